@@ -12,7 +12,7 @@ Sources of observations (640 x 480 depth, Habitat conventions):
 * ``synthetic``: :func:`semnav.mapping.synthetic.grid_house` (a 19.5 m square house of 3 x 3 rooms
   with doors and furniture) with ray-cast depth, an agent spinning once then walking its ring.
 
-``bench_mapping(frames)`` takes any iterable of :class:`~semnav.types.Observation`, so other
+``bench_mapping(frames)`` takes any iterable of :class:`~semnav.datatypes.Observation`, so other
 episode sources can be fed in. Bar: median <= 15 ms per step on one core, aim 10 ms.
 """
 
@@ -32,7 +32,7 @@ import numpy as np
 from semnav.errors import RendererUnavailable
 from semnav.mapping import EpisodeMap, MapConfig
 from semnav.mapping.synthetic import grid_house, loop_poses, make_observation, render_depth
-from semnav.types import Action, CameraSpec, Observation
+from semnav.datatypes import Action, CameraSpec, Observation
 
 BAR_MS = 15.0
 AIM_MS = 10.0
@@ -155,7 +155,7 @@ class HouseTour:
         return float(self._dist[c[0], c[1]])
 
     def act(self, pose: Any, step_m: float = 0.25, turn_deg: float = 30.0) -> Action:
-        """The next action from the world pose (:class:`~semnav.types.Pose2D`)."""
+        """The next action from the world pose (:class:`~semnav.datatypes.Pose2D`)."""
         xy = pose.xy
         if self._dist is None or self._d(xy) < 0.5 or not math.isfinite(self._d(xy)):
             self._new_goal(xy)

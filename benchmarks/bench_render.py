@@ -19,7 +19,7 @@ import sys
 
 from semnav.sim.house import House, HouseObject, Opening, Room, Wall
 from semnav.sim.render import Renderer, bench_render
-from semnav.types import CameraSpec, Pose2D
+from semnav.datatypes import CameraSpec, Pose2D
 
 
 def example_house() -> House:

@@ -23,7 +23,7 @@ from semnav.scoring.image import encode_jpeg
 from semnav.scoring.openai_vlm import OpenAIVLMScorer
 from semnav.scoring.parse import parse_likelihood
 from semnav.scoring.sim_semantic import SimSemanticScorer
-from semnav.types import LabelFrames
+from semnav.datatypes import LabelFrames
 
 ANSWERS = ("0.7", "Likelihood: 0.65 (moderate)", "70%", "7/10", "I cannot tell.", "between 0.6 and 0.8")
 

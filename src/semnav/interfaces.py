@@ -7,7 +7,7 @@ from typing import Any, Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import NDArray
 
-from semnav.types import Action, Detection, LabelFrames
+from semnav.datatypes import Action, Detection, LabelFrames
 
 
 @runtime_checkable

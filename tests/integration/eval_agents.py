@@ -23,7 +23,7 @@ from semnav.agents.oracle import OracleAgent
 from semnav.categories import SEMANTIC_ID
 from semnav.errors import DependencyNotInstalled
 from semnav.interfaces import Agent
-from semnav.types import Action, Observation
+from semnav.datatypes import Action, Observation
 
 RAISE_ON_LAST_DIGITS = frozenset("14")
 

@@ -50,7 +50,7 @@ def test_frame_from_metadata_agent_has_valid_depth_and_walls(houses) -> None:
     pytest.importorskip("moderngl")
     from semnav.errors import RendererUnavailable
     from semnav.sim.render import Renderer
-    from semnav.types import CameraSpec
+    from semnav.datatypes import CameraSpec
 
     cam = CameraSpec(width=160, height=120)
     with_start = [h for h in houses if h.agent_start is not None][:12]

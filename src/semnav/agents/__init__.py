@@ -1,6 +1,6 @@
 """Agents and their registry: a plain table of name -> "module:attr" factory.
 
-Every factory takes ``(camera, overrides)``: the :class:`~semnav.types.CameraSpec` of the env and a
+Every factory takes ``(camera, overrides)``: the :class:`~semnav.datatypes.CameraSpec` of the env and a
 mapping of config overrides (``--set agent.<key>=...``), and returns an object following
 :class:`semnav.interfaces.Agent`.
 """
@@ -10,7 +10,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-from semnav.types import CameraSpec
+from semnav.datatypes import CameraSpec
 
 AGENTS: dict[str, str] = {
     "semnav": "semnav.agents.semnav:make_semnav",

@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from semnav.sim.geodesic import GoalField
-from semnav.types import Action, Pose2D
+from semnav.datatypes import Action, Pose2D
 
 log = logging.getLogger(__name__)
 

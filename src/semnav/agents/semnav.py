@@ -43,7 +43,7 @@ from semnav.registry import check_name, lookup
 from semnav.scoring.constant import ConstantConfig
 from semnav.scoring.openai_vlm import OpenAIVLMConfig
 from semnav.scoring.sim_semantic import SimSemanticConfig
-from semnav.types import Action, CameraSpec, LabelFrames, Observation, Pose2D, wrap_angle
+from semnav.datatypes import Action, CameraSpec, LabelFrames, Observation, Pose2D, wrap_angle
 
 log = logging.getLogger(__name__)
 

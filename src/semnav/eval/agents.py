@@ -16,7 +16,7 @@ from typing import Any
 
 from semnav.config import to_dict
 from semnav.interfaces import Agent
-from semnav.types import CameraSpec
+from semnav.datatypes import CameraSpec
 
 AgentFactory = Callable[[str, Any], Agent]
 """``(agent name, run config) -> Agent``; must be picklable (a module-level function) for workers."""

@@ -29,7 +29,7 @@ from semnav.mapping.grid import GridFrame, Padding
 from semnav.mapping.obstacle import ObstacleConfig, ObstacleMap, obstacle_points
 from semnav.mapping.projection import DepthProjector
 from semnav.mapping.value import ValueMap, ValueMapConfig
-from semnav.types import CameraSpec, Frontier, Observation, Pose2D
+from semnav.datatypes import CameraSpec, Frontier, Observation, Pose2D
 
 logger = logging.getLogger(__name__)
 

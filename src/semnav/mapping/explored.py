@@ -29,7 +29,7 @@ from numpy.typing import NDArray
 
 from semnav.mapping.grid import GridFrame, Window
 from semnav.mapping.projection import ProjectedDepth
-from semnav.types import Pose2D
+from semnav.datatypes import Pose2D
 
 _SHIFT = 4  # fillPoly sub-cell precision: 1/16 cell
 

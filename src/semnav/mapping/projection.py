@@ -1,6 +1,6 @@
 """Depth image -> 3D points in the episode frame (subsampled, vectorised).
 
-The camera is a pinhole (intrinsics from :class:`~semnav.types.CameraSpec`: ``fx = fy =
+The camera is a pinhole (intrinsics from :class:`~semnav.datatypes.CameraSpec`: ``fx = fy =
 (W/2) / tan(hfov/2)``, principal point at the image centre) mounted ``height_m`` above the floor
 at the agent's position, pitch 0, looking along the agent's heading. Depth is metric **Z-depth**
 (along the optical axis). Pixel ``(v, u)`` (row, column; row 0 at the top) has its centre at
@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from semnav.types import CameraSpec, Pose2D
+from semnav.datatypes import CameraSpec, Pose2D
 
 #: Normalised depth at or above this is treated as "at max range" (invalid).
 MAX_RANGE_THRESHOLD = 1.0 - 1e-6

@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from semnav.types import CameraSpec, Observation, Pose2D
+from semnav.datatypes import CameraSpec, Observation, Pose2D
 
 
 @dataclass(frozen=True)

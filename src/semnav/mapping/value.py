@@ -30,7 +30,7 @@ from numpy.typing import NDArray
 
 from semnav.mapping.explored import ViewWedge
 from semnav.mapping.grid import GridFrame, Padding
-from semnav.types import Frontier
+from semnav.datatypes import Frontier
 
 
 @dataclass(frozen=True)

@@ -28,7 +28,7 @@ from numpy.typing import NDArray
 from scipy import ndimage
 
 from semnav.mapping.grid import GridFrame
-from semnav.types import Action, Pose2D, wrap_angle
+from semnav.datatypes import Action, Pose2D, wrap_angle
 
 log = logging.getLogger(__name__)
 

@@ -21,7 +21,7 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
-from semnav.types import CameraSpec, Pose2D, wrap_angle
+from semnav.datatypes import CameraSpec, Pose2D, wrap_angle
 
 
 @dataclass(frozen=True)

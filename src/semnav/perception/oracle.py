@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from semnav.categories import SEMANTIC_ID, TARGET_CATEGORIES
-from semnav.types import Detection, LabelFrames
+from semnav.datatypes import Detection, LabelFrames
 
 _NON_OBJECT = {SEMANTIC_ID[c] for c in ("wall", "floor", "ceiling", "door_frame", "window")}
 

@@ -18,7 +18,7 @@ Pipeline for one (H, W, 3) uint8 RGB frame and a target category:
 4. With SAM weights, SAM / MobileSAM is prompted with all kept boxes at once
    (``sam(image, bboxes=...)``); its ``masks.data`` (N, H, W) come back at the frame's size, one
    per box in prompt order. Without SAM, each mask is its box filled.
-5. Each kept box becomes a :class:`~semnav.types.Detection` (score = YOLO confidence, box rounded
+5. Each kept box becomes a :class:`~semnav.datatypes.Detection` (score = YOLO confidence, box rounded
    outwards to whole pixels, mask (H, W) bool); detections whose mask is empty are dropped.
 
 Weights are never downloaded: ultralytics fetches any *name* it does not find on disk (e.g.
@@ -49,7 +49,7 @@ from numpy.typing import NDArray
 
 from semnav.categories import TARGET_CATEGORIES
 from semnav.errors import ConfigError, DependencyNotInstalled
-from semnav.types import Detection, LabelFrames
+from semnav.datatypes import Detection, LabelFrames
 
 log = logging.getLogger(__name__)
 

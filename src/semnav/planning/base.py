@@ -16,7 +16,7 @@ class FrontierCandidates:
     """The reachable frontiers a planner chooses among, aligned index by index.
 
     Attributes:
-        ids: (m,) int64 stable frontier ids (:attr:`semnav.types.Frontier.id`), unique.
+        ids: (m,) int64 stable frontier ids (:attr:`semnav.datatypes.Frontier.id`), unique.
         probabilities: (m,) float64 in [0, 1], P_S: the likelihood of finding the target beyond each.
         distances: geodesic distances in metres over the same m frontiers, same order.
     """

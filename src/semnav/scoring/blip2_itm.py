@@ -25,7 +25,7 @@ from semnav.errors import ConfigError, DependencyNotInstalled, VLMError
 from semnav.scoring.image import check_rgb
 from semnav.scoring.prompt import check_template, format_prompt
 from semnav.scoring.usage import UsageCounter, VLMUsage
-from semnav.types import LabelFrames
+from semnav.datatypes import LabelFrames
 
 log = logging.getLogger(__name__)
 

@@ -10,7 +10,7 @@ from numpy.typing import NDArray
 from semnav.errors import ConfigError
 from semnav.scoring.image import check_rgb
 from semnav.scoring.usage import UsageCounter, VLMUsage
-from semnav.types import LabelFrames
+from semnav.datatypes import LabelFrames
 
 
 @dataclass(frozen=True)

@@ -43,7 +43,7 @@ from semnav.scoring.image import check_rgb, encode_jpeg, jpeg_data_url
 from semnav.scoring.parse import parse_likelihood
 from semnav.scoring.prompt import DEFAULT_PROMPT_TEMPLATE, check_template, format_prompt
 from semnav.scoring.usage import UsageCounter, VLMUsage
-from semnav.types import LabelFrames
+from semnav.datatypes import LabelFrames
 
 log = logging.getLogger(__name__)
 

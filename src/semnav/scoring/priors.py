@@ -109,7 +109,7 @@ def generic_room_prior(target: str) -> float:
 
 
 def room_prior_vector(target: str, room_types: tuple[str, ...]) -> NDArray[np.float64]:
-    """(R,) prior per room index of a :class:`~semnav.types.LabelFrames` ``room_types`` tuple."""
+    """(R,) prior per room index of a :class:`~semnav.datatypes.LabelFrames` ``room_types`` tuple."""
     row = ROOM_PRIOR[target]
     generic = generic_room_prior(target)
     out = np.empty(len(room_types), dtype=np.float64)

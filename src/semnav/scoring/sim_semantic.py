@@ -2,7 +2,7 @@
 
 :class:`SimSemanticScorer` is the default frontier scorer on the embedded simulator, where no VLM
 is at hand. It imitates what a VLM would judge from one frame, using only the ground-truth
-:class:`~semnav.types.LabelFrames` rendered for that frame (the pixels the camera sees, nothing
+:class:`~semnav.datatypes.LabelFrames` rendered for that frame (the pixels the camera sees, nothing
 behind walls, no map, no episode goal position).
 
 The formula
@@ -59,7 +59,7 @@ from semnav.scoring.priors import (
     room_prior_vector,
 )
 from semnav.scoring.usage import UsageCounter, VLMUsage
-from semnav.types import LabelFrames
+from semnav.datatypes import LabelFrames
 
 log = logging.getLogger(__name__)
 

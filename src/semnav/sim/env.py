@@ -31,7 +31,7 @@ from semnav.categories import goal_id
 from semnav.sim.episodes import EpisodeSpec, HouseTask, SamplerConfig, sample_episodes
 from semnav.sim.houses import HouseSource, ProceduralHouses
 from semnav.sim.occupancy import OccupancyConfig
-from semnav.types import Action, CameraSpec, LabelFrames, Pose2D, wrap_angle
+from semnav.datatypes import Action, CameraSpec, LabelFrames, Pose2D, wrap_angle
 
 log = logging.getLogger(__name__)
 

@@ -20,7 +20,7 @@ from shapely.geometry import Point, Polygon
 
 from semnav.categories import ALL_CATEGORIES, ROOM_TYPES, TARGET_CATEGORIES
 from semnav.errors import HouseValidationError
-from semnav.types import Pose2D
+from semnav.datatypes import Pose2D
 
 XY = tuple[float, float]
 XYZ = tuple[float, float, float]

@@ -63,7 +63,7 @@ from shapely.ops import unary_union
 
 from semnav.errors import ConfigError, HouseValidationError, ProcTHORFormatError
 from semnav.sim.house import House, HouseObject, Opening, Room, Wall
-from semnav.types import Pose2D, wrap_angle
+from semnav.datatypes import Pose2D, wrap_angle
 
 logger = logging.getLogger(__name__)
 

@@ -36,7 +36,7 @@ from numpy.typing import NDArray
 from semnav.errors import ConfigError, RendererUnavailable
 from semnav.sim.house import House
 from semnav.sim.meshes import DRAW_ORDER, VERTEX_ATTRIBUTES, HouseMesh, build_house_mesh
-from semnav.types import CameraSpec, LabelFrames, Pose2D
+from semnav.datatypes import CameraSpec, LabelFrames, Pose2D
 
 if TYPE_CHECKING:
     import moderngl
@@ -112,7 +112,7 @@ class RenderedFrame:
     room: NDArray[np.int32]
 
     def label_frames(self, room_types: tuple[str, ...]) -> LabelFrames:
-        """The label part as :class:`~semnav.types.LabelFrames` (``room_types`` per room index)."""
+        """The label part as :class:`~semnav.datatypes.LabelFrames` (``room_types`` per room index)."""
         return LabelFrames(self.semantic, self.instance, self.room, room_types, self.depth)
 
 

@@ -16,7 +16,7 @@ from semnav.navigation.controller import NavStatus
 from semnav.sim.env import ObjectNavEnv, SimConfig
 from semnav.sim.episodes import EpisodeSpec
 from semnav.sim.houses import HouseList
-from semnav.types import Action
+from semnav.datatypes import Action
 
 SIM = replace(SimConfig(), width=160, height=120)
 LOWRES = {"map": {"depth_stride": 2}}

@@ -11,7 +11,7 @@ from semnav.agents.oracle import OracleAgent, OracleConfig
 from semnav.errors import ConfigError
 from semnav.eval.agents import agent_overrides, build_agent, check_agent_names, run_camera
 from semnav.sim.env import SimConfig
-from semnav.types import CameraSpec
+from semnav.datatypes import CameraSpec
 
 
 @dataclass(frozen=True)

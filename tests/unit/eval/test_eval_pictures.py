@@ -138,7 +138,7 @@ def test_video_writer_mp4_and_gif_fallback(tmp_path: Path, monkeypatch) -> None:
 def test_recorder_composes_panels(canvas: TopDownCanvas, tmp_path: Path) -> None:
     from tests.houses import two_room_house
 
-    from semnav.types import Pose2D
+    from semnav.datatypes import Pose2D
     from semnav.viz.video import EpisodeVideoRecorder, VideoWriter
 
     td = EpisodeTopDown(canvas, two_room_house(), "bed", (2.0, 2.0), 0.0)

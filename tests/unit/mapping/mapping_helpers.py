@@ -8,7 +8,7 @@ import numpy as np
 
 from semnav.mapping import EpisodeMap, MapConfig
 from semnav.mapping.synthetic import BoxScene, render_depth
-from semnav.types import CameraSpec, Pose2D
+from semnav.datatypes import CameraSpec, Pose2D
 
 CAMERA = CameraSpec()  # Habitat ObjectNav: 640x480, hfov 79 deg, 0.88 m, 0.5-5.0 m
 

@@ -12,7 +12,7 @@ from semnav.config import from_mapping
 from semnav.errors import ConfigError
 from semnav.mapping import EpisodeMap, MapConfig
 from semnav.mapping.synthetic import Box, BoxScene, grid_house, loop_poses, make_observation, render_depth
-from semnav.types import Pose2D
+from semnav.datatypes import Pose2D
 
 WALL = BoxScene((Box(2.01, -5.0, 2.11, 5.0),))
 

@@ -12,7 +12,7 @@ from semnav.mapping.explored import column_ranges, footprint, visible_wedge
 from semnav.mapping.grid import GridFrame
 from semnav.mapping.projection import ProjectedDepth
 from semnav.mapping.synthetic import Box, BoxScene
-from semnav.types import Pose2D
+from semnav.datatypes import Pose2D
 
 
 def _projected(range_m: np.ndarray, valid: np.ndarray, height: np.ndarray) -> ProjectedDepth:

@@ -12,7 +12,7 @@ from semnav.mapping import FrontierConfig, FrontierTracker, GridFrame
 from semnav.mapping.frontiers import frontier_mask, order_segment, split_segments
 from semnav.mapping.grid import Window
 from semnav.mapping.synthetic import Box, BoxScene, render_depth
-from semnav.types import Pose2D
+from semnav.datatypes import Pose2D
 
 RES = 0.05
 SQ2 = math.sqrt(2.0)

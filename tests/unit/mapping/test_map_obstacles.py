@@ -12,7 +12,7 @@ from semnav.mapping import DepthProjector, EpisodeMap, ExploredConfig, MapConfig
 from semnav.mapping.grid import GridFrame
 from semnav.mapping.obstacle import ObstacleMap, disk_kernel
 from semnav.mapping.synthetic import Box, BoxScene, normalize_depth, render_metric_depth
-from semnav.types import CameraSpec, Pose2D
+from semnav.datatypes import CameraSpec, Pose2D
 
 NO_FOOTPRINT = MapConfig(explored=ExploredConfig(mark_footprint=False))
 # A wall 2 m ahead, with a floor. Its face is at 2.01 m so that it falls robustly in the cell

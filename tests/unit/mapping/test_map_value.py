@@ -13,7 +13,7 @@ from semnav.mapping.explored import visible_wedge
 from semnav.mapping.grid import GridFrame
 from semnav.mapping.synthetic import BoxScene
 from semnav.mapping.value import fuse, view_confidence
-from semnav.types import Frontier, Pose2D
+from semnav.datatypes import Frontier, Pose2D
 
 HFOV = CAMERA.hfov
 

@@ -8,7 +8,7 @@ import pytest
 from semnav.categories import SEMANTIC_ID
 from semnav.perception.goal_point import GoalPointConfig, GoalTracker, goal_point, in_view
 from semnav.perception.oracle import GroundTruthDetector, GroundTruthDetectorConfig
-from semnav.types import CameraSpec, LabelFrames, Pose2D
+from semnav.datatypes import CameraSpec, LabelFrames, Pose2D
 
 CAM = CameraSpec(width=64, height=48)
 

@@ -8,7 +8,7 @@ import pytest
 from tests.houses import two_room_house
 
 from semnav.scoring.sim_semantic import SimSemanticScorer
-from semnav.types import CameraSpec, Pose2D
+from semnav.datatypes import CameraSpec, Pose2D
 
 
 @pytest.fixture(scope="module")

@@ -12,7 +12,7 @@ from tests.houses import two_room_house
 from semnav.sim.env import ObjectNavEnv, SimConfig
 from semnav.sim.episodes import EpisodeSpec
 from semnav.sim.houses import HouseList
-from semnav.types import Action
+from semnav.datatypes import Action
 
 SMALL = replace(SimConfig(), width=80, height=60)
 

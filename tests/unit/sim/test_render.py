@@ -17,7 +17,7 @@ from semnav.sim import meshes
 from semnav.sim.house import House, HouseObject, Opening, Room, Wall
 from semnav.sim.meshes import MeshBuilder, add_object, build_house_mesh, triangulate_polygon
 from semnav.sim.render import RenderConfig, Renderer, create_egl_context
-from semnav.types import CameraSpec, Pose2D
+from semnav.datatypes import CameraSpec, Pose2D
 
 SMALL = CameraSpec(width=320, height=240)
 

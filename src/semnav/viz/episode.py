@@ -23,8 +23,8 @@ from matplotlib.figure import Figure
 from matplotlib.transforms import Affine2D
 from numpy.typing import NDArray
 
-from semnav.eval.failures import classify
-from semnav.eval.metrics import EpisodeRecord, spl
+from semnav.outcomes.failures import classify
+from semnav.outcomes.metrics import EpisodeRecord, spl
 from semnav.sim.geodesic import GoalField
 from semnav.sim.house import House
 from semnav.viz.topdown import apply_affine, episode_to_world_affine, layer_affine

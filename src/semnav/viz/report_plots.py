@@ -15,7 +15,7 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from semnav.eval.failures import FAILURE_MODES
+from semnav.outcomes.failures import FAILURE_MODES
 
 MODE_COLOURS: dict[str, str] = {
     "success": "#2ca02c",

@@ -1,0 +1,124 @@
+"""Failure modes of finished episodes, classified from the record alone (pure functions).
+
+The runner stores what this needs in ``EpisodeRecord.extra``:
+
+* ``saw_target_step``: first step at which the agent's info reported ``detections > 0`` (None if it
+  never did). The key is **absent** when the agent never reports ``detections`` at all.
+* ``target_in_view_step``: first step at which the simulator saw a target instance in the camera
+  image (ground truth; the runner records it), None if never.
+* ``collision_steps``: the step numbers (1-based) of blocked moves.
+* ``trajectory``: world poses ``[x, y, yaw]``, one per step, the start included.
+
+Rules, first match wins (``near_m`` etc. are :class:`FailureConfig` fields):
+
+========================  ====================================================================
+``success``               STOP inside the success region.
+``stopped_too_far``       STOP outside the region but within ``near_m`` (geodesic) of it.
+``false_positive``        STOP farther than ``near_m`` while the agent had reported seeing the
+                          target (``saw_target_step`` not None).
+``stopped_elsewhere``     any other STOP outside the region (far, nothing reported).
+``stuck``                 ran out of steps, and over the last ``window_steps`` steps either the
+                          positions span less than ``min_span_m`` (bounding-box diagonal) or at
+                          least ``max_window_collisions`` moves were blocked.
+``timeout_after_seeing``  ran out of steps after seeing the target: the agent reported it, or
+                          (for agents that report no detections) it was in view.
+``never_saw_target``      ran out of steps without that.
+``error``                 the episode crashed (an error record).
+========================  ====================================================================
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from semnav.outcomes.metrics import EpisodeRecord
+
+FAILURE_MODES: tuple[str, ...] = (
+    "success",
+    "stopped_too_far",
+    "false_positive",
+    "stopped_elsewhere",
+    "stuck",
+    "timeout_after_seeing",
+    "never_saw_target",
+    "error",
+)
+"""Every outcome :func:`classify` can return, in table order."""
+
+
+@dataclass(frozen=True)
+class FailureConfig:
+    """Thresholds of the failure-mode rules.
+
+    Attributes:
+        near_m: a STOP within this geodesic distance (metres) of the success region is "too far".
+        window_steps: the final window (steps) looked at for "stuck".
+        min_span_m: "stuck" if the final window's positions span less than this (metres).
+        max_window_collisions: "stuck" if at least this many moves in the final window were blocked.
+    """
+
+    near_m: float = 2.0
+    window_steps: int = 50
+    min_span_m: float = 1.0
+    max_window_collisions: int = 15
+
+
+def saw_target(extra: Mapping[str, Any]) -> bool | None:
+    """Whether the agent reported seeing the target; None if it reports no detections."""
+    if "saw_target_step" not in extra:
+        return None
+    return extra["saw_target_step"] is not None
+
+
+def is_stuck(rec: EpisodeRecord, config: FailureConfig = FailureConfig()) -> bool:
+    """Whether the end of the episode shows little displacement or many blocked moves."""
+    extra = rec.extra or {}
+    w = config.window_steps
+    hits = extra.get("collision_steps") or []
+    if sum(1 for s in hits if s > rec.steps - w) >= config.max_window_collisions:
+        return True
+    traj = extra.get("trajectory") or []
+    if len(traj) >= w + 1:
+        xy = np.asarray(traj, dtype=np.float64)[-(w + 1):, :2]
+        span = float(np.hypot(*np.ptp(xy, axis=0)))
+        return span < config.min_span_m
+    return False
+
+
+def classify(rec: EpisodeRecord, config: FailureConfig = FailureConfig()) -> str:
+    """The outcome of one episode, one of :data:`FAILURE_MODES` (see the module docstring).
+
+    >>> r = EpisodeRecord("e", "h", "bed", "a", 4.0, 3.0, 1.5, False, True, 20, 0)
+    >>> classify(r)
+    'stopped_too_far'
+    """
+    if rec.success:
+        return "success"
+    extra = rec.extra or {}
+    saw = saw_target(extra)
+    if rec.stopped:
+        d = rec.distance_to_goal
+        if math.isfinite(d) and d <= config.near_m:
+            return "stopped_too_far"
+        if saw:
+            return "false_positive"
+        return "stopped_elsewhere"
+    if is_stuck(rec, config):
+        return "stuck"
+    seen = saw if saw is not None else extra.get("target_in_view_step") is not None
+    return "timeout_after_seeing" if seen else "never_saw_target"
+
+
+def classify_row(row: Mapping[str, Any], config: FailureConfig = FailureConfig()) -> str:
+    """:func:`classify` for a record dict as read from ``episodes.jsonl`` (error records too)."""
+    if "error" in row:
+        return "error"
+    return classify(EpisodeRecord.from_json(row), config)
+
+
+__all__ = ["FAILURE_MODES", "FailureConfig", "classify", "classify_row", "is_stuck", "saw_target"]

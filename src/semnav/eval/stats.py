@@ -1,16 +1,30 @@
-"""Bootstrap confidence intervals (percentile method), seeded and vectorised with numpy.
+"""Bootstrap confidence intervals (percentile method) with :func:`scipy.stats.bootstrap`, seeded.
 
-The resample index matrix depends only on ``(n, resamples, seed)``, so the same values always give
-the same interval, and a paired comparison resamples whole episodes (both agents together).
+Every call draws its resamples from ``numpy.random.default_rng(config.seed)``, so the same values
+always give the same interval. A paired comparison uses ``paired=True``: scipy then resamples one
+array of episode *indices* and applies it to both agents, so each resample keeps whole episodes
+(resampling the two agents independently, ``paired=False``, is the unpaired interval). For the mean
+difference this is the same as bootstrapping the per-episode differences.
+
+scipy needs at least two values and says nothing useful for a sample without spread, so those
+cases are answered here without it: no values give nan, one value or all-equal values give the
+point interval ``[mean, mean]``.
 """
 
 from __future__ import annotations
 
+import inspect
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from scipy.stats import bootstrap
+
+# scipy >= 1.15 seeds through ``rng``; older releases (the floor is 1.10) through ``random_state``
+_RNG_KEYWORD = "rng" if "rng" in inspect.signature(bootstrap).parameters else "random_state"
 
 
 @dataclass(frozen=True)
@@ -21,7 +35,8 @@ class BootstrapConfig:
         resamples: number of bootstrap resamples.
         confidence: two-sided confidence level of the interval, in (0, 1).
         seed: seed of the resampling generator.
-        chunk_elements: resample indices drawn at most this many at a time (bounds memory).
+        chunk_elements: resample indices drawn at most this many at a time (bounds memory; the
+            resamples do not depend on it).
     """
 
     resamples: int = 2000
@@ -34,6 +49,8 @@ class BootstrapConfig:
             raise ValueError(f"resamples must be >= 1, got {self.resamples}")
         if not 0.0 < self.confidence < 1.0:
             raise ValueError(f"confidence must be in (0, 1), got {self.confidence}")
+        if self.chunk_elements < 1:
+            raise ValueError(f"chunk_elements must be >= 1, got {self.chunk_elements}")
 
 
 @dataclass(frozen=True)
@@ -61,24 +78,62 @@ class Interval:
         return {"mean": r(self.mean), "lo": r(self.lo), "hi": r(self.hi), "n": self.n}
 
 
-def bootstrap_means(values: NDArray[np.float64], config: BootstrapConfig = BootstrapConfig()) -> NDArray[np.float64]:
+def _mean(x: NDArray[np.float64], axis: int = -1) -> NDArray[np.float64]:
+    return np.mean(x, axis=axis)
+
+
+def _mean_difference(a: NDArray[np.float64], b: NDArray[np.float64], axis: int = -1) -> NDArray[np.float64]:
+    return np.mean(b - a, axis=axis)
+
+
+def _scipy_bootstrap(samples: tuple[NDArray[np.float64], ...], statistic: Callable[..., Any], paired: bool,
+                     config: BootstrapConfig) -> Any:
+    """:func:`scipy.stats.bootstrap` (percentile method) of ``samples`` (each 1-D, n >= 2) under ``config``."""
+    n = samples[0].size
+    kwargs: dict[str, Any] = {_RNG_KEYWORD: np.random.default_rng(config.seed)}
+    return bootstrap(samples, statistic, n_resamples=config.resamples, batch=max(1, config.chunk_elements // n),
+                     vectorized=True, paired=paired, axis=-1, confidence_level=config.confidence,
+                     alternative="two-sided", method="percentile", **kwargs)
+
+
+def bootstrap_means(values: ArrayLike, config: BootstrapConfig = BootstrapConfig()) -> NDArray[np.float64]:
     """Means of ``config.resamples`` resamples (with replacement) of the 1-D ``values``.
+
+    The bootstrap distribution :func:`bootstrap_ci` takes its percentiles of (same seed, same draws).
 
     Returns:
         (resamples,) float64.
+
+    Raises:
+        ValueError: no values.
     """
     v = np.asarray(values, dtype=np.float64).ravel()
-    n = v.size
-    if n == 0:
+    if v.size == 0:
         raise ValueError("no values to resample")
-    rng = np.random.default_rng(config.seed)
-    out = np.empty(config.resamples, dtype=np.float64)
-    step = max(1, config.chunk_elements // n)
-    for i in range(0, config.resamples, step):
-        m = min(step, config.resamples - i)
-        idx = rng.integers(0, n, size=(m, n))
-        out[i:i + m] = v[idx].mean(axis=1)
-    return out
+    if v.size == 1:  # every resample is the value itself (scipy refuses a single value)
+        return np.full(config.resamples, v[0], dtype=np.float64)
+    res = _scipy_bootstrap((v,), _mean, False, config)
+    return np.asarray(res.bootstrap_distribution, dtype=np.float64)
+
+
+def _interval(mean: float, lo: float, hi: float, n: int) -> Interval:
+    """An interval whose bounds bracket ``mean`` when they miss it only by float rounding."""
+    tol = 1e-12 * max(1.0, abs(mean))
+    if mean < lo <= mean + tol:
+        lo = mean
+    if mean - tol <= hi < mean:
+        hi = mean
+    return Interval(mean, float(lo), float(hi), n)
+
+
+def _degenerate(v: NDArray[np.float64]) -> Interval | None:
+    """The interval of a sample scipy cannot or need not resample: empty, one value, no spread."""
+    if v.size == 0:
+        return Interval(math.nan, math.nan, math.nan, 0)
+    if v.size == 1 or np.all(v == v[0]):
+        m = float(v[0])
+        return Interval(m, m, m, int(v.size))
+    return None
 
 
 def bootstrap_ci(values: ArrayLike, config: BootstrapConfig = BootstrapConfig()) -> Interval:
@@ -90,33 +145,37 @@ def bootstrap_ci(values: ArrayLike, config: BootstrapConfig = BootstrapConfig())
     """
     v = np.asarray(values, dtype=np.float64).ravel()
     v = v[np.isfinite(v)]
-    if v.size == 0:
-        return Interval(math.nan, math.nan, math.nan, 0)
-    mean = float(v.mean())
-    if v.size == 1:
-        return Interval(mean, mean, mean, 1)
-    means = bootstrap_means(v, config)
-    a = (1.0 - config.confidence) / 2.0
-    lo, hi = np.quantile(means, [a, 1.0 - a])
-    # the percentile interval of a mean always brackets it up to float rounding; make that exact
-    return Interval(mean, float(min(lo, mean)), float(max(hi, mean)), int(v.size))
+    special = _degenerate(v)
+    if special is not None:
+        return special
+    ci = _scipy_bootstrap((v,), _mean, False, config).confidence_interval
+    return _interval(float(v.mean()), float(ci.low), float(ci.high), int(v.size))
 
 
 def paired_difference_ci(a: ArrayLike, b: ArrayLike, config: BootstrapConfig = BootstrapConfig()) -> Interval:
-    """Mean of the per-episode difference ``b - a`` with a paired bootstrap interval.
+    """Mean of the per-episode difference ``b - a`` with a paired percentile bootstrap interval.
 
     Args:
         a: (n,) per-episode values of the reference agent.
         b: (n,) values of the other agent on the same episodes, same order.
 
     Pairs where either value is non-finite are dropped.
+
+    Raises:
+        ValueError: ``a`` and ``b`` differ in length.
     """
     x = np.asarray(a, dtype=np.float64).ravel()
     y = np.asarray(b, dtype=np.float64).ravel()
     if x.shape != y.shape:
         raise ValueError(f"paired values need the same length, got {x.size} and {y.size}")
     ok = np.isfinite(x) & np.isfinite(y)
-    return bootstrap_ci(y[ok] - x[ok], config)
+    x, y = x[ok], y[ok]
+    d = y - x
+    special = _degenerate(d)
+    if special is not None:
+        return special
+    ci = _scipy_bootstrap((x, y), _mean_difference, True, config).confidence_interval
+    return _interval(float(d.mean()), float(ci.low), float(ci.high), int(d.size))
 
 
 __all__ = ["BootstrapConfig", "Interval", "bootstrap_ci", "bootstrap_means", "paired_difference_ci"]

@@ -58,12 +58,13 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.sparse import coo_array, csgraph
 from shapely.geometry import LineString, Point, Polygon
 from shapely.ops import unary_union
 
+from semnav.datatypes import Pose2D, wrap_angle
 from semnav.errors import ConfigError, HouseValidationError, ProcTHORFormatError
 from semnav.sim.house import House, HouseObject, Opening, Room, Wall
-from semnav.datatypes import Pose2D, wrap_angle
 
 logger = logging.getLogger(__name__)
 
@@ -867,23 +868,19 @@ def room_graph(house: House, min_gap: float = 0.5) -> dict[str, set[str]]:
 
 
 def connected_components(graph: Mapping[str, set[str]]) -> list[set[str]]:
-    """Connected components of an adjacency mapping, largest first.
+    """Connected components of a symmetric adjacency mapping (every neighbour is a key), largest first.
+
+    Ties in size are ordered by the components' sorted members.
 
     >>> [sorted(c) for c in connected_components({"a": {"b"}, "b": {"a"}, "c": set()})]
     [['a', 'b'], ['c']]
     """
-    seen: set[str] = set()
-    comps: list[set[str]] = []
-    for start in graph:
-        if start in seen:
-            continue
-        comp, stack = set(), [start]
-        while stack:
-            n = stack.pop()
-            if n in comp:
-                continue
-            comp.add(n)
-            stack.extend(graph[n] - comp)
-        seen |= comp
-        comps.append(comp)
-    return sorted(comps, key=lambda c: (-len(c), sorted(c)))
+    names = list(graph)
+    index = {n: i for i, n in enumerate(names)}
+    edges = np.array([(index[a], index[b]) for a in names for b in graph[a]], dtype=np.int64).reshape(-1, 2)
+    adj = coo_array((np.ones(len(edges), dtype=np.int8), (edges[:, 0], edges[:, 1])), shape=(len(names), len(names)))
+    _, labels = csgraph.connected_components(adj, directed=False)
+    comps: dict[int, set[str]] = {}
+    for n, lab in zip(names, labels.tolist(), strict=True):
+        comps.setdefault(lab, set()).add(n)
+    return sorted(comps.values(), key=lambda c: (-len(c), sorted(c)))

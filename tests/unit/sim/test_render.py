@@ -12,12 +12,12 @@ import pytest
 from shapely.geometry import Polygon
 
 from semnav.categories import ALL_CATEGORIES, SEMANTIC_ID
+from semnav.datatypes import CameraSpec, Pose2D
 from semnav.errors import RendererUnavailable
 from semnav.sim import meshes
 from semnav.sim.house import House, HouseObject, Opening, Room, Wall
 from semnav.sim.meshes import MeshBuilder, add_object, build_house_mesh, triangulate_polygon
 from semnav.sim.render import RenderConfig, Renderer, create_egl_context
-from semnav.datatypes import CameraSpec, Pose2D
 
 SMALL = CameraSpec(width=320, height=240)
 

@@ -29,10 +29,10 @@ from typing import Any
 
 import numpy as np
 
+from semnav.datatypes import Action, CameraSpec, Observation
 from semnav.errors import RendererUnavailable
 from semnav.mapping import EpisodeMap, MapConfig
 from semnav.mapping.synthetic import grid_house, loop_poses, make_observation, render_depth
-from semnav.datatypes import Action, CameraSpec, Observation
 
 BAR_MS = 15.0
 AIM_MS = 10.0

@@ -17,9 +17,9 @@ import json
 import math
 import sys
 
+from semnav.datatypes import CameraSpec, Pose2D
 from semnav.sim.house import House, HouseObject, Opening, Room, Wall
 from semnav.sim.render import Renderer, bench_render
-from semnav.datatypes import CameraSpec, Pose2D
 
 
 def example_house() -> House:

@@ -24,20 +24,49 @@ log = logging.getLogger("semnav")
 
 @dataclass(frozen=True)
 class RunConfig:
-    """Everything ``--set`` can change: ``sim.*``, ``sampler.*`` and ``agent.*``.
+    """Everything ``--set`` can change: ``sim.*``, ``sampler.*`` and ``agent.*``, plus the run's agents.
 
-    ``agent.*`` are overrides of the agent's own config (e.g. ``agent.planner=greedy``,
-    ``agent.lsp.success_cost=2``, ``agent.detector.false_positive_rate=0.1``), checked against the
-    agent's config class when the agent is built (unknown keys are an error naming the nearest).
+    ``agent.*`` are overrides of the agents' own configs (e.g. ``agent.planner.name=greedy``,
+    ``agent.planner.success_cost=2``, ``agent.detector.false_positive_rate=0.1``), applied to every
+    agent that has the key and checked against its config class when it is built (unknown keys are
+    an error naming the nearest). ``agents`` holds each label's variant and own overrides
+    (``--agent VARIANT@LABEL:KEY=VALUE`` or ``--agents FILE``; see :mod:`semnav.eval.agents`).
     """
 
     sim: SimConfig = field(default_factory=SimConfig)
     sampler: SamplerConfig = field(default_factory=SamplerConfig)
     agent: dict[str, Any] = field(default_factory=dict)
+    agents: dict[str, Any] = field(default_factory=dict)
 
 
 def _run_config(sets: list[str]) -> RunConfig:
-    return from_mapping(RunConfig, parse_overrides(sets))
+    over = parse_overrides(sets)
+    if "agents" in over:
+        raise SemNavError("--set agents.* is not a setting: give agents with --agent or --agents FILE")
+    return from_mapping(RunConfig, over)
+
+
+def _with_agents(cfg: RunConfig, agent_args: list[str] | None, agents_file: str | None,
+                 default: str) -> tuple[RunConfig, list[str]]:
+    """The run config with its ``agents`` section from ``--agent`` specs and ``--agents FILE``; the labels."""
+    from dataclasses import replace
+
+    from semnav.eval.agents import AgentSpec, load_agents_file, resolve_specs
+
+    specs = [AgentSpec.parse(a) for a in (agent_args or [])]
+    if agents_file:
+        specs += load_agents_file(agents_file)
+    if not specs:
+        specs = [AgentSpec(default, default)]
+    seen: dict[str, AgentSpec] = {}
+    for s in specs:
+        if s.label in seen and seen[s.label] == s:
+            continue  # the same --agent twice: once
+        if s.label in seen:
+            raise SemNavError(f"agent label {s.label!r} is given twice with different settings")
+        seen[s.label] = s
+    resolved = resolve_specs(list(seen.values()), cfg.agent)
+    return replace(cfg, agents=resolved), list(seen)
 
 
 from semnav.agents import DEFAULT_AGENT  # noqa: E402  (agent used by demo and by eval without --agent)
@@ -52,15 +81,12 @@ def _check_counts(args: argparse.Namespace) -> None:
 
 
 def cmd_eval(args: argparse.Namespace) -> int:
-    from semnav.eval.agents import check_agent_names
     from semnav.eval.evaluate import EvalPlan, run_eval
     from semnav.eval.report import SUMMARY_MD
     from semnav.eval.sources import house_source
     from semnav.sim.episodes import sample_episodes
 
-    cfg = _run_config(args.set)
-    agents = list(dict.fromkeys(args.agent or [DEFAULT_AGENT]))
-    check_agent_names(agents)
+    cfg, agents = _with_agents(_run_config(args.set), args.agent, args.agents, DEFAULT_AGENT)
     _check_counts(args)
     houses, ident = house_source(args.houses, args.asset_sizes)
     episodes = sample_episodes(houses, args.episodes, args.seed, cfg.sampler, cfg.sim.occupancy, cfg.sim.camera_height)
@@ -97,7 +123,6 @@ def cmd_report(args: argparse.Namespace) -> int:
 def cmd_demo(args: argparse.Namespace) -> int:
     import shutil
 
-    from semnav.eval.agents import check_agent_names
     from semnav.eval.evaluate import EPISODES_FILENAME, VIDEOS_DIR, EvalPlan, run_eval
     from semnav.eval.failures import classify
     from semnav.eval.metrics import EpisodeRecord
@@ -106,9 +131,8 @@ def cmd_demo(args: argparse.Namespace) -> int:
     from semnav.sim.episodes import sample_episodes
     from semnav.sim.houses import ProceduralHouses
 
-    cfg = _run_config(args.set)
-    agent = args.agent or DEFAULT_AGENT
-    check_agent_names([agent])
+    cfg, labels = _with_agents(_run_config(args.set), [args.agent] if args.agent else None, None, DEFAULT_AGENT)
+    agent = labels[0]
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     for name in (RECORDS_FILENAME, CONFIG_JSON, EPISODES_FILENAME, SUMMARY_JSON, SUMMARY_MD, "episode.mp4",
@@ -189,8 +213,11 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     e = sub.add_parser("eval", help="run agents on sampled episodes; write episodes.jsonl, summary.json/.md, plots")
-    e.add_argument("--agent", action="append", default=None, metavar="NAME",
-                   help=f"agent name (repeatable: all run on the same episodes); default {DEFAULT_AGENT}")
+    e.add_argument("--agent", action="append", default=None, metavar="SPEC",
+                   help="VARIANT[@LABEL][:KEY=VALUE,...], e.g. semnav or semnav@noisy:scorer.noise_sigma=0.2 "
+                        f"(repeatable: all run on the same episodes); default {DEFAULT_AGENT}")
+    e.add_argument("--agents", default=None, metavar="FILE",
+                   help="YAML file of agents: label -> {variant, set: {key: value}} (with or instead of --agent)")
     e.add_argument("--episodes", type=int, default=10, help="number of episodes (default 10)")
     e.add_argument("--seed", type=int, default=0, help="episode sampling seed (default 0)")
     e.add_argument("--houses", default="procedural", help="'procedural' or a ProcTHOR .jsonl.gz / .json file")
@@ -215,7 +242,8 @@ def build_parser() -> argparse.ArgumentParser:
     d = sub.add_parser("demo", help="one episode in a procedural house; writes a video, a top-down PNG and a summary")
     d.add_argument("--out", default="runs/demo", help="output folder (default runs/demo)")
     d.add_argument("--seed", type=int, default=0, help="episode sampling seed (default 0)")
-    d.add_argument("--agent", default=None, help=f"agent name (default {DEFAULT_AGENT})")
+    d.add_argument("--agent", default=None, metavar="SPEC",
+                   help=f"VARIANT[@LABEL][:KEY=VALUE,...] (default {DEFAULT_AGENT})")
     d.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="config override, e.g. sim.width=160")
     d.set_defaults(func=cmd_demo)
 

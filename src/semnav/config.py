@@ -12,13 +12,79 @@ import difflib
 import types
 import typing
 from collections.abc import Mapping
-from typing import Any, TypeVar
+from dataclasses import dataclass
+from typing import Any, TypeVar, cast
 
 import yaml
 
 from semnav.errors import ConfigError
 
 T = TypeVar("T")
+
+
+@dataclass(frozen=True)
+class Choice:
+    """A part chosen by name from a registry, with that part's own frozen config.
+
+    Written ``{"name": NAME, <fields of NAME's config>...}`` in mappings and ``--set``
+    (``agent.scorer.name=openai``, ``agent.scorer.model=gpt-4o``); see :func:`choice_field`.
+
+    Attributes:
+        name: the registered name.
+        config: the part's config (an instance of its class's ``config_cls``).
+    """
+
+    name: str
+    config: Any
+
+
+def choice_field(table: str, what: str, default: str) -> Any:
+    """A dataclass field holding a :class:`Choice` from the registry ``table``.
+
+    Args:
+        table: ``"module:ATTR"`` of a name -> ``"module:Class"`` registry whose classes have a
+            ``config_cls`` frozen dataclass.
+        what: the kind of part, for messages (``"scorer"``).
+        default: the default name (built with its config's defaults).
+    """
+    return dataclasses.field(default_factory=lambda: build_choice(table, what, {"name": default}, what),
+                             metadata={"choice": (table, what, default)})
+
+
+def choice_config_class(table: str, what: str, name: str) -> type:
+    """The ``config_cls`` of ``name`` in the registry ``table`` (imports that part's module only)."""
+    from semnav.registry import load_attr, lookup
+
+    cls = lookup(load_attr(table), name, what)
+    cfg_cls = getattr(cls, "config_cls", None)
+    if cfg_cls is None:
+        raise TypeError(f"{what} {name!r} ({cls.__name__}) has no config_cls")
+    return cast(type, cfg_cls)
+
+
+def build_choice(table: str, what: str, value: Any, where: str, default: str | None = None) -> Choice:
+    """A :class:`Choice` from a mapping ``{"name": ..., **fields}`` (or a bare name string).
+
+    Raises:
+        ConfigError: unknown name (naming the nearest), unknown field or bad value.
+    """
+    if isinstance(value, Choice):
+        return value
+    if isinstance(value, str):
+        value = {"name": value}
+    if not isinstance(value, Mapping):
+        raise ConfigError(f"{where}: expected a name or a mapping with 'name', got {value!r}")
+    data = dict(value)
+    name = data.pop("name", default)
+    if not isinstance(name, str) or not name:
+        raise ConfigError(f"{where}: needs a 'name' (a registered {what})")
+    cfg_cls = choice_config_class(table, what, name)
+    return Choice(name, from_mapping(cfg_cls, data, where))
+
+
+def suggest(key: str, valid: list[str]) -> str:
+    """``"; did you mean 'x'?"`` for the nearest valid key, else the list of valid keys."""
+    return _suggest(key, valid)
 
 
 def _suggest(key: str, valid: list[str]) -> str:
@@ -105,7 +171,11 @@ def from_mapping(cls: type[T], data: Mapping[str, Any], where: str = "") -> T:
         name = f"{where}.{key}" if where else str(key)
         if key not in fields:
             raise ConfigError(f"unknown config key {name!r}{_suggest(str(key), list(fields))}")
-        kwargs[key] = _coerce(value, hints[key], name)
+        spec = fields[key].metadata.get("choice")
+        if spec is not None:
+            kwargs[key] = build_choice(spec[0], spec[1], value, name, spec[2])
+        else:
+            kwargs[key] = _coerce(value, hints[key], name)
     try:
         return cls(**kwargs)
     except (TypeError, ValueError) as e:
@@ -133,11 +203,24 @@ def parse_overrides(items: list[str]) -> dict[str, Any]:
 
 
 def merge(base: Mapping[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:
-    """Deep-merge two nested mappings; ``over`` wins."""
+    """Deep-merge two nested mappings; ``over`` wins.
+
+    A section that names a part (``{"name": ...}``, see :class:`Choice`) is replaced, not merged,
+    when ``over`` names a different part: the old part's fields do not apply to the new one.
+
+    >>> merge({"scorer": {"name": "sim", "noise_sigma": 0.1}}, {"scorer": {"name": "openai"}})
+    {'scorer': {'name': 'openai'}}
+    >>> merge({"scorer": {"name": "sim"}}, {"scorer": {"noise_sigma": 0.2}})
+    {'scorer': {'name': 'sim', 'noise_sigma': 0.2}}
+    """
     out = dict(base)
     for k, v in over.items():
-        if isinstance(v, Mapping) and isinstance(out.get(k), Mapping):
-            out[k] = merge(out[k], v)
+        old = out.get(k)
+        if isinstance(v, Mapping) and isinstance(old, Mapping):
+            if "name" in v and "name" in old and v["name"] != old["name"]:
+                out[k] = dict(v)
+            else:
+                out[k] = merge(old, v)
         else:
             out[k] = v
     return out
@@ -145,6 +228,8 @@ def merge(base: Mapping[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:
 
 def to_dict(cfg: Any) -> Any:
     """A dataclass config as plain nested dicts/lists (for writing resolved configs)."""
+    if isinstance(cfg, Choice):
+        return {"name": cfg.name, **to_dict(cfg.config)}
     if dataclasses.is_dataclass(cfg) and not isinstance(cfg, type):
         return {f.name: to_dict(getattr(cfg, f.name)) for f in dataclasses.fields(cfg)}
     if isinstance(cfg, (list, tuple)):

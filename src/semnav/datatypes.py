@@ -15,6 +15,8 @@ from __future__ import annotations
 
 import enum
 import math
+import typing
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -94,8 +96,10 @@ class CameraSpec:
             raise ValueError(f"camera size must be positive, got {self.width}x{self.height}")
         if not 0.0 < self.hfov < math.pi:
             raise ValueError(f"hfov must be in (0, pi) radians, got {self.hfov}")
-        if not 0.0 <= self.min_depth < self.max_depth:
-            raise ValueError(f"need 0 <= min_depth < max_depth, got {self.min_depth}, {self.max_depth}")
+        if not 0.0 <= self.min_depth < self.max_depth < math.inf:
+            raise ValueError(f"need 0 <= min_depth < max_depth (finite metres), got {self.min_depth}, {self.max_depth}")
+        if not (math.isfinite(self.height_m) and self.height_m > 0.0):
+            raise ValueError(f"camera height must be > 0 metres, got {self.height_m}")
 
     @property
     def fx(self) -> float:
@@ -230,3 +234,166 @@ class LabelFrames:
     room: NDArray[np.int32]
     room_types: tuple[str, ...]
     depth_m: NDArray[np.float32] | None = None
+
+
+ALL_ACTIONS: tuple[Action, ...] = (Action.STOP, Action.MOVE_FORWARD, Action.TURN_LEFT, Action.TURN_RIGHT)
+"""The ObjectNav action set (habitat's ``look_up`` / ``look_down`` are not used)."""
+
+
+@dataclass(frozen=True)
+class Embodiment:
+    """The robot an agent drives: owned by the environment, handed to every agent factory.
+
+    These are the only copies of the step, turn and radius numbers: agents, controllers and the
+    oracle read them from here (never assume 30 degree turns or 0.25 m steps). Defaults are
+    habitat-lab's ObjectNav HM3D settings.
+
+    Attributes:
+        camera: the RGB-D camera (pitch 0: tilted cameras are not supported by the mapping).
+        forward_step_m: metres per MOVE_FORWARD.
+        turn_rad: RADIANS per TURN_LEFT / TURN_RIGHT.
+        agent_radius_m: robot radius in metres (obstacle inflation, collision checks).
+        max_steps: episode step limit (STOP counts as a step).
+        actions: the actions the environment accepts.
+
+    >>> Embodiment(turn_rad=math.radians(15)).turns_per_circle
+    24
+    """
+
+    camera: CameraSpec = field(default_factory=CameraSpec)
+    forward_step_m: float = 0.25
+    turn_rad: float = math.radians(30.0)
+    agent_radius_m: float = 0.18
+    max_steps: int = 500
+    actions: tuple[Action, ...] = ALL_ACTIONS
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.forward_step_m) and self.forward_step_m > 0.0):
+            raise ValueError(f"forward_step_m must be > 0 metres, got {self.forward_step_m}")
+        if not (math.isfinite(self.turn_rad) and 0.0 < self.turn_rad <= math.pi):
+            raise ValueError(f"turn_rad must be in (0, pi] radians, got {self.turn_rad}")
+        if not (math.isfinite(self.agent_radius_m) and self.agent_radius_m >= 0.0):
+            raise ValueError(f"agent_radius_m must be >= 0 metres, got {self.agent_radius_m}")
+        if self.max_steps < 1:
+            raise ValueError(f"max_steps must be >= 1, got {self.max_steps}")
+        missing = [a.name for a in (Action.STOP, Action.MOVE_FORWARD, Action.TURN_LEFT, Action.TURN_RIGHT)
+                   if a not in self.actions]
+        if missing:
+            raise ValueError(f"an ObjectNav embodiment needs the actions {missing}")
+
+    @property
+    def turn_deg(self) -> float:
+        """Degrees per turn (for messages and plots)."""
+        return math.degrees(self.turn_rad)
+
+    @property
+    def turns_per_circle(self) -> int:
+        """Turns in one full circle, ``round(2 pi / turn_rad)`` (12 at 30 degrees)."""
+        return max(1, int(round(2.0 * math.pi / self.turn_rad)))
+
+
+@dataclass(frozen=True, eq=False)
+class Privileged:
+    """Simulator truth, handed only to agents that declare they need it (``agent.privileged``).
+
+    The runner fills exactly the declared fields and leaves the others None: a real robot or
+    habitat without ground truth gives none.
+
+    Attributes:
+        labels: label frames of the current view (ground-truth detector, simulator scorer).
+        goal: the simulator's goal (success region and its geodesic field; oracle).
+        pose: world-frame pose of the agent (oracle).
+        collided: whether the last MOVE_FORWARD was blocked (oracle).
+        episode_id: the episode's id (logging, test agents).
+    """
+
+    labels: LabelFrames | None = None
+    goal: Any = None
+    pose: Pose2D | None = None
+    collided: bool | None = None
+    episode_id: str | None = None
+
+    FIELDS: typing.ClassVar[frozenset[str]] = frozenset({"labels", "goal", "pose", "collided", "episode_id"})
+
+    @staticmethod
+    def select(keys: frozenset[str] | set[str], source: Mapping[str, Any]) -> Privileged | None:
+        """The declared ``keys`` taken from an env's info mapping; None when nothing is declared.
+
+        Raises:
+            ValueError: a key that is not a :class:`Privileged` field.
+        """
+        if not keys:
+            return None
+        bad = sorted(set(keys) - Privileged.FIELDS)
+        if bad:
+            raise ValueError(f"unknown privileged fields {bad}; known: {sorted(Privileged.FIELDS)}")
+        return Privileged(**{k: source.get(k) for k in keys})
+
+
+class Mode(str, enum.Enum):
+    """What an agent is doing at a step (a ``str`` so records and counts stay plain JSON)."""
+
+    SPIN = "spin"
+    EXPLORE = "explore"
+    APPROACH = "approach"
+    ESCAPE = "escape"
+    STOP = "stop"
+    ORACLE = "oracle"
+    OTHER = "other"
+
+    def __str__(self) -> str:
+        return self.value
+
+
+@dataclass(frozen=True)
+class FrontierInfo:
+    """One frontier as an agent saw it at a step (for records and pictures).
+
+    Attributes:
+        id: stable frontier id.
+        waypoint: (x, y) metres, episode frame.
+        p: probability of success P_S read from the value map.
+        blacklisted: the agent will not choose it again.
+    """
+
+    id: int
+    waypoint: tuple[float, float]
+    p: float
+    blacklisted: bool = False
+
+
+@dataclass(frozen=True, eq=False)
+class StepRecord:
+    """What an agent reports about one step, besides its action. Episode frame, metres.
+
+    Attributes:
+        mode: the agent's mode.
+        reason: a short human-readable reason for the action.
+        chosen_frontier: id of the frontier being pursued, if any.
+        frontiers: the frontiers of the map at this step.
+        path: (x, y) points of the planned path from the agent toward its goal.
+        goal_point: (x, y) of the tracked target goal point, if any.
+        goal_confirmed: the goal point is confirmed (the agent approaches it).
+        score: the scorer's likelihood for this view, None when it was not scored.
+        detections: detections of the target tracked so far (None: the agent has no detector).
+        saw_target_step: first step at which the target was detected (None if never).
+        collisions_detected: blocked moves the agent noticed so far.
+        vlm_usage: the scorer's cumulative usage counters.
+        map: a read-only snapshot of the agent's map (pictures), or None.
+        extra: anything else an agent wants in plots or logs (plain values).
+    """
+
+    mode: Mode = Mode.OTHER
+    reason: str = ""
+    chosen_frontier: int | None = None
+    frontiers: tuple[FrontierInfo, ...] = ()
+    path: tuple[tuple[float, float], ...] = ()
+    goal_point: tuple[float, float] | None = None
+    goal_confirmed: bool = False
+    score: float | None = None
+    detections: int | None = None
+    saw_target_step: int | None = None
+    collisions_detected: int = 0
+    vlm_usage: Mapping[str, int] | None = None
+    map: Any = None
+    extra: Mapping[str, Any] = field(default_factory=dict)

@@ -49,10 +49,6 @@ class NoPathFound(SemNavError, RuntimeError):
     """No path exists between two points on a map."""
 
 
-class StartOccupied(NoPathFound):
-    """The start of a path query lies in an obstacle."""
-
-
 class NoFrontiers(SemNavError, ValueError):
     """A planner was asked to choose among zero frontiers."""
 

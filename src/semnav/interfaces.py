@@ -7,7 +7,7 @@ from typing import Any, Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import NDArray
 
-from semnav.datatypes import Action, Detection, LabelFrames
+from semnav.datatypes import Action, Detection, LabelFrames, Observation, Privileged, StepRecord
 
 
 @runtime_checkable
@@ -25,17 +25,23 @@ class Env(Protocol):
 
 @runtime_checkable
 class Agent(Protocol):
-    """An ObjectNav agent."""
+    """An ObjectNav agent: the one boundary our runner, habitat-lab and a robot all call.
+
+    Attributes:
+        privileged: the :class:`~semnav.datatypes.Privileged` fields this agent needs (empty for
+            an agent that runs on a robot); the caller fills exactly these and nothing else.
+    """
+
+    privileged: frozenset[str]
 
     def reset(self, target: str) -> None:
         """Forget everything; the next episode looks for ``target`` (a category name)."""
         ...
 
-    def act(self, observation: dict[str, Any], info: dict[str, Any] | None = None) -> tuple[Action, dict[str, Any]]:
-        """Choose the next action from an observation; return it and a dict for plots/logs.
+    def act(self, observation: Observation, privileged: Privileged | None = None) -> tuple[Action, StepRecord]:
+        """Choose the next action from a typed observation; return it and a typed step record.
 
-        ``info`` is the env's info dict; only simulator stand-ins (ground-truth detector,
-        simulator-semantics scorer, oracle) may read it.
+        ``privileged`` is None unless the agent declared fields in :attr:`privileged`.
         """
         ...
 

@@ -1,13 +1,14 @@
 """Agents for the evaluation tests, importable in spawned workers as ``tests.integration.eval_agents``.
 
 * ``oracle``: :class:`~semnav.agents.oracle.OracleAgent`.
-* ``raising``: the oracle, but it raises at step 3 of every episode whose id ends in a digit in
-  :data:`RAISE_ON_LAST_DIGITS`.
-* ``mapping``: the oracle's actions with a SemNav-like info dict: an :class:`EpisodeMap` built from
-  depth (value = target pixel share), frontiers with P_S, a chosen frontier, a path, a goal point,
-  ``detections`` (ground-truth target pixels in view), ``mode`` and a fake ``vlm_usage``.
+* ``raising``: the oracle, but it raises at its step 3 of every episode whose id ends in a digit in
+  :data:`RAISE_ON_LAST_DIGITS` (it declares the privileged ``episode_id``).
+* ``mapping``: the oracle's actions with a SemNav-like step record: a snapshot of an
+  :class:`EpisodeMap` built from depth (value = target pixel share), frontiers with P_S, a chosen
+  frontier, a path, a goal point, ``detections`` (ground-truth target pixels in view), ``mode`` and
+  a fake ``vlm_usage``.
 * ``spinner``: turns left forever (times out without moving: "stuck").
-* ``dying``: the oracle, but its process exits at step 2 of every episode whose id ends in ``1``
+* ``dying``: the oracle, but its process exits at its step 2 of every episode whose id ends in ``1``
   (only ever run it in worker processes).
 * ``broken``: cannot be built (``DependencyNotInstalled``): a fatal error for the whole run.
 """
@@ -21,35 +22,49 @@ import numpy as np
 
 from semnav.agents.oracle import OracleAgent
 from semnav.categories import SEMANTIC_ID
+from semnav.datatypes import Action, Embodiment, FrontierInfo, Mode, Observation, Privileged, StepRecord
 from semnav.errors import DependencyNotInstalled
 from semnav.interfaces import Agent
-from semnav.datatypes import Action, Observation
 
 RAISE_ON_LAST_DIGITS = frozenset("14")
 
 
-class RaisingOracle(OracleAgent):
+class _Counting(OracleAgent):
+    privileged = frozenset({"goal", "pose", "collided", "episode_id"})
+
+    def reset(self, target: str) -> None:
+        super().reset(target)
+        self.steps = 0
+
+    def act(self, observation: Observation, privileged: Privileged | None = None) -> tuple[Action, StepRecord]:
+        self.steps += 1
+        return super().act(observation, privileged)
+
+
+class RaisingOracle(_Counting):
     """Raises ``RuntimeError`` at step 3 of some episodes (see the module docstring)."""
 
-    def act(self, observation: dict[str, Any], info: dict[str, Any] | None = None) -> tuple[Action, dict[str, Any]]:
-        assert info is not None
-        if info["steps"] == 3 and info["episode"].episode_id[-1] in RAISE_ON_LAST_DIGITS:
-            raise RuntimeError(f"planned failure in {info['episode'].episode_id}")
-        return super().act(observation, info)
+    def act(self, observation: Observation, privileged: Privileged | None = None) -> tuple[Action, StepRecord]:
+        assert privileged is not None and privileged.episode_id is not None
+        if self.steps == 3 and privileged.episode_id[-1] in RAISE_ON_LAST_DIGITS:
+            raise RuntimeError(f"planned failure in {privileged.episode_id}")
+        return super().act(observation, privileged)
 
 
-class DyingOracle(OracleAgent):
+class DyingOracle(_Counting):
     """Kills its own process (``os._exit``) at step 2 of every episode whose id ends in ``1``."""
 
-    def act(self, observation: dict[str, Any], info: dict[str, Any] | None = None) -> tuple[Action, dict[str, Any]]:
-        assert info is not None
-        if info["steps"] == 2 and info["episode"].episode_id.endswith("1"):
+    def act(self, observation: Observation, privileged: Privileged | None = None) -> tuple[Action, StepRecord]:
+        assert privileged is not None and privileged.episode_id is not None
+        if self.steps == 2 and privileged.episode_id.endswith("1"):
             os._exit(3)
-        return super().act(observation, info)
+        return super().act(observation, privileged)
 
 
 class MappingOracle(OracleAgent):
-    """The oracle's actions with a SemNav-like info dict (see the module docstring)."""
+    """The oracle's actions with a SemNav-like step record (see the module docstring)."""
+
+    privileged = frozenset({"goal", "pose", "collided", "labels"})
 
     def __init__(self) -> None:
         super().__init__()
@@ -61,49 +76,50 @@ class MappingOracle(OracleAgent):
         self._map = None
         self._calls = 0
 
-    def act(self, observation: dict[str, Any], info: dict[str, Any] | None = None) -> tuple[Action, dict[str, Any]]:
+    def act(self, observation: Observation, privileged: Privileged | None = None) -> tuple[Action, StepRecord]:
         from semnav.mapping import EpisodeMap
         from semnav.sim.env import SimConfig
 
-        assert info is not None and self._target is not None
+        assert privileged is not None and privileged.labels is not None and self._target is not None
         if self._map is None:
-            h, w = observation["rgb"].shape[:2]
+            h, w = observation.rgb.shape[:2]
             self._map = EpisodeMap(SimConfig(width=w, height=h).camera)
-        labels = info["labels"]
+        labels = privileged.labels
         target_px = int(np.count_nonzero(labels.semantic == SEMANTIC_ID[self._target]))
         score = min(1.0, 0.2 + 20.0 * target_px / labels.semantic.size)
-        self._map.update(Observation.from_dict(observation), score)
+        self._map.update(observation, score)
         self._calls += 1
-        action, _ = super().act(observation, info)
-        frontiers = [{"id": f.id, "waypoint": f.waypoint, "p": self._map.frontier_probability(f)}
-                     for f in self._map.frontiers]
-        chosen = max(frontiers, key=lambda f: f["p"])["id"] if frontiers else None
-        pose = Observation.from_dict(observation).pose
-        path = None
+        action, _ = super().act(observation, privileged)
+        frontiers = tuple(FrontierInfo(f.id, f.waypoint, self._map.frontier_probability(f)) for f in self._map.frontiers)
+        chosen = max(frontiers, key=lambda f: f.p).id if frontiers else None
+        pose = observation.pose
+        path: tuple[tuple[float, float], ...] = ()
         if chosen is not None:
-            wp = next(f["waypoint"] for f in frontiers if f["id"] == chosen)
-            path = [(pose.x, pose.y), wp]
-        return action, {
-            "mode": "approach" if target_px else "explore",
-            "frontiers": frontiers,
-            "chosen_frontier": chosen,
-            "path": path,
-            "goal_point": (pose.x + 1.0, pose.y) if target_px else None,
-            "map": self._map,
-            "detections": 1 if target_px else 0,
-            "vlm_usage": {"calls": self._calls, "requests": self._calls // 2, "prompt_tokens": 100 * self._calls,
-                          "completion_tokens": 5 * self._calls, "cache_hits": self._calls - self._calls // 2},
-        }
+            wp = next(f.waypoint for f in frontiers if f.id == chosen)
+            path = ((pose.x, pose.y), wp)
+        return action, StepRecord(
+            mode=Mode.APPROACH if target_px else Mode.EXPLORE,
+            frontiers=frontiers,
+            chosen_frontier=chosen,
+            path=path,
+            goal_point=(pose.x + 1.0, pose.y) if target_px else None,
+            map=self._map.snapshot(),
+            detections=1 if target_px else 0,
+            vlm_usage={"calls": self._calls, "requests": self._calls // 2, "prompt_tokens": 100 * self._calls,
+                       "completion_tokens": 5 * self._calls, "cache_hits": self._calls - self._calls // 2},
+        )
 
 
 class Spinner:
     """Turns left forever."""
 
+    privileged: frozenset[str] = frozenset()
+
     def reset(self, target: str) -> None:
         pass
 
-    def act(self, observation: dict[str, Any], info: dict[str, Any] | None = None) -> tuple[Action, dict[str, Any]]:
-        return Action.TURN_LEFT, {"mode": "spin", "detections": 0}
+    def act(self, observation: Observation, privileged: Privileged | None = None) -> tuple[Action, StepRecord]:
+        return Action.TURN_LEFT, StepRecord(Mode.SPIN, detections=0)
 
 
 def factory(name: str, run_config: Any) -> Agent:
@@ -112,4 +128,6 @@ def factory(name: str, run_config: Any) -> Agent:
         raise DependencyNotInstalled("the broken test agent", "detect", "nothing")
     table: dict[str, Any] = {"oracle": OracleAgent, "raising": RaisingOracle, "mapping": MappingOracle,
                              "spinner": Spinner, "dying": DyingOracle}
-    return table[name]()  # type: ignore[no-any-return]
+    emb = getattr(getattr(run_config, "sim", None), "embodiment", None) or Embodiment()
+    cls = table[name]
+    return cls() if cls in (MappingOracle, Spinner) else cls(emb)  # type: ignore[no-any-return]

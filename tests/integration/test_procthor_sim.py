@@ -48,9 +48,9 @@ def test_every_room_is_reachable_through_doors(houses) -> None:
 
 def test_frame_from_metadata_agent_has_valid_depth_and_walls(houses) -> None:
     pytest.importorskip("moderngl")
+    from semnav.datatypes import CameraSpec
     from semnav.errors import RendererUnavailable
     from semnav.sim.render import Renderer
-    from semnav.datatypes import CameraSpec
 
     cam = CameraSpec(width=160, height=120)
     with_start = [h for h in houses if h.agent_start is not None][:12]

@@ -1,10 +1,11 @@
 """The oracle agent: shortest lattice path to the success region on the simulator's ground truth.
 
 It is the check that simulator, episodes and metrics agree: it plans, by A* over the poses
-reachable with the discrete actions (positions rounded to 1 cm, 360/turn headings), the path with
-the fewest forward moves into the success region, using the ground-truth geodesic field as the
-heuristic, and STOPs as soon as it stands in the region. It reads ``info["goal"]`` and
-``info["pose"]``: simulator truth, which only stand-in agents may use.
+reachable with the embodiment's discrete actions (its forward step; positions rounded to 1 cm;
+``turns_per_circle`` headings of its turn angle), the path with the fewest forward moves into the
+success region, using the ground-truth geodesic field as the heuristic, and STOPs as soon as it
+stands in the region. It declares the privileged fields ``goal``, ``pose`` (world frame) and
+``collided``: simulator truth, which only stand-in agents may use.
 """
 
 from __future__ import annotations
@@ -12,13 +13,14 @@ from __future__ import annotations
 import heapq
 import logging
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
+from semnav.datatypes import Action, Embodiment, Mode, Observation, Pose2D, Privileged, StepRecord
 from semnav.sim.geodesic import GoalField
-from semnav.datatypes import Action, Pose2D
 
 log = logging.getLogger(__name__)
 
@@ -27,25 +29,30 @@ log = logging.getLogger(__name__)
 class OracleConfig:
     """Oracle settings.
 
+    Step and turn come from the :class:`~semnav.datatypes.Embodiment`, not from here.
+
     Attributes:
-        forward_step: metres per MOVE_FORWARD (must match the env).
-        turn_deg: degrees per turn (must match the env).
-        max_expansions: A* budget; beyond it the oracle stops (and fails the episode).
+        max_expansions: A* budget at a 0.25 m step, scaled by ``(0.25 / step)^2`` for other steps
+            (the lattice is that much denser); beyond it the oracle stops (and fails the episode).
         merge_decimals: lattice positions equal to this many decimals (metres) are one state.
     """
 
-    forward_step: float = 0.25
-    turn_deg: float = 30.0
     max_expansions: int = 60_000
     merge_decimals: int = 2
+
+    def __post_init__(self) -> None:
+        if self.max_expansions < 1 or self.merge_decimals < 0:
+            raise ValueError("max_expansions must be >= 1 and merge_decimals >= 0")
 
 
 class OracleAgent:
     """Ground-truth agent (see module docstring)."""
 
     name = "oracle"
+    privileged: frozenset[str] = frozenset({"goal", "pose", "collided"})
 
-    def __init__(self, config: OracleConfig = OracleConfig()) -> None:
+    def __init__(self, embodiment: Embodiment | None = None, config: OracleConfig = OracleConfig()) -> None:
+        self.embodiment = embodiment if embodiment is not None else Embodiment()
         self.config = config
         self._plan: list[Action] = []
         self._target: str | None = None
@@ -55,25 +62,28 @@ class OracleAgent:
         self._plan = []
         self._target = target
 
-    def act(self, observation: dict[str, Any], info: dict[str, Any] | None = None) -> tuple[Action, dict[str, Any]]:
+    def act(self, observation: Observation, privileged: Privileged | None = None) -> tuple[Action, StepRecord]:
         """Next action along the planned lattice path (plans on first call or after a deviation)."""
-        if info is None or "goal" not in info or "pose" not in info:
-            raise ValueError("OracleAgent needs the simulator's info dict (goal and pose)")
-        goal: GoalField = info["goal"]
-        pose: Pose2D = info["pose"]
+        if privileged is None or privileged.goal is None or privileged.pose is None:
+            raise ValueError("OracleAgent needs the simulator's privileged goal and pose")
+        goal: GoalField = privileged.goal
+        pose: Pose2D = privileged.pose
         if goal.is_success(pose.xy):
-            return Action.STOP, {"mode": "stop"}
-        if not self._plan or info.get("collided"):
+            return Action.STOP, StepRecord(Mode.STOP, "in the success region")
+        if not self._plan or privileged.collided:
             self._plan = self._search(goal, pose)
         if not self._plan:
-            return Action.STOP, {"mode": "stop", "reason": "no path"}
-        return self._plan.pop(0), {"mode": "oracle", "plan_len": len(self._plan)}
+            return Action.STOP, StepRecord(Mode.STOP, "no path", extra={"failure_hint": "oracle found no path"})
+        return self._plan.pop(0), StepRecord(Mode.ORACLE, "lattice path", extra={"plan_len": len(self._plan)})
 
     # ------------------------------------------------------------------
     def _search(self, goal: GoalField, pose: Pose2D) -> list[Action]:
         cfg = self.config
-        nh = int(round(360.0 / cfg.turn_deg))
-        turn = math.radians(cfg.turn_deg)
+        emb = self.embodiment
+        nh = emb.turns_per_circle
+        turn = emb.turn_rad
+        step = emb.forward_step_m
+        budget = int(cfg.max_expansions * max(1.0, (0.25 / step) ** 2))
         h0 = 0
         # headings are relative to the current yaw, in steps of `turn`
         dirs = np.array([[math.cos(pose.yaw + k * turn), math.sin(pose.yaw + k * turn)] for k in range(nh)])
@@ -87,7 +97,7 @@ class OracleAgent:
         closed: set[tuple[float, float]] = set()
         found: tuple[float, float] | None = None
         expansions = 0
-        while heap and expansions < cfg.max_expansions:
+        while heap and expansions < budget:
             _, g, key = heapq.heappop(heap)
             if key in closed:
                 continue
@@ -97,12 +107,12 @@ class OracleAgent:
                 found = key
                 break
             expansions += 1
-            ends = p[None, :] + cfg.forward_step * dirs  # (nh, 2)
+            ends = p[None, :] + step * dirs  # (nh, 2)
             ok = grid.moves_free(p, ends)
             for k in np.flatnonzero(ok):
                 q = ends[k]
                 qk = (round(float(q[0]), nd), round(float(q[1]), nd))
-                ng = g + cfg.forward_step
+                ng = g + step
                 if qk in closed or ng >= g_cost.get(qk, math.inf):
                     continue
                 h = goal.distance_at(q)
@@ -134,8 +144,8 @@ class OracleAgent:
         return actions
 
 
-def make_oracle(camera: object = None, overrides: dict[str, Any] | None = None) -> OracleAgent:
-    """Registry factory: the oracle ignores the camera; ``overrides`` set :class:`OracleConfig`."""
+def make_oracle(embodiment: Embodiment, overrides: Mapping[str, Any] | None = None) -> OracleAgent:
+    """Registry factory: ``overrides`` set :class:`OracleConfig`."""
     from semnav.config import from_mapping
 
-    return OracleAgent(from_mapping(OracleConfig, overrides or {}, "agent"))
+    return OracleAgent(embodiment, from_mapping(OracleConfig, dict(overrides or {}), "agent"))

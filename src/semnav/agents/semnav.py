@@ -1,68 +1,93 @@
 """The SemNav agent: map -> VLM-scored frontiers -> planner -> local navigation, plus detection.
 
-Modes, explicit in ``info["mode"]``:
+Modes (:class:`~semnav.datatypes.Mode`, in every :class:`~semnav.datatypes.StepRecord`):
 
-* ``spin``: an initial full turn in place (360 / turn_deg left turns) to map and score around.
+* ``spin``: an initial full turn in place (``embodiment.turns_per_circle`` left turns).
 * ``explore``: choose a frontier with the planner (LSP, greedy or nearest) over P_S read from the
   value map and geodesic distances on the agent's own map; walk to its waypoint.
 * ``approach``: a confirmed detection of the target gives a goal point; walk until it is within
   ``stop_radius_m`` and in view, re-detected in the current frame.
 * ``stop``: STOP was sent (goal reached, or no frontier left and nothing detected).
 
+Parts are chosen by name (``agent.<part>.name=...``), each from its registry with its own config:
+``scorer`` (:data:`semnav.scoring.SCORERS`), ``planner`` (:data:`semnav.planning.registry.PLANNERS`),
+``detector`` and ``goal_point`` (:data:`semnav.perception.DETECTORS`, :data:`~semnav.perception.GOAL_POINTS`)
+and ``controller`` (:data:`semnav.navigation.CONTROLLERS`). Step, turn, radius and camera come from
+the :class:`~semnav.datatypes.Embodiment` the agent is built with.
+
+One grid per planning step: the frontier planner's distances and the follower's path come from the
+same :class:`~semnav.planning.fields.NavGrid` and its distance fields (``grid_cell_m`` cells, the
+ANY coarsening rule, traversable = explored free cells bridged ``bridge_cells`` into navigable
+unknown cells), so a frontier the planner calls reachable is one the follower can reach.
+
 Robustness: a MOVE_FORWARD that does not move the agent (gps unchanged) is a collision: the cells
 in front are marked as obstacles and the path re-planned; goals whose geodesic distance stops
-shrinking (:class:`~semnav.navigation.NavStatus` STUCK) or that become unreachable are
-blacklisted (frontiers) or rejected (goal points); after repeated collisions the agent escapes by
-turning away. The agent reads only the observation, except that simulator stand-ins (the
-ground-truth detector and the simulator-semantics scorer) receive ``info["labels"]``.
+shrinking (:class:`~semnav.navigation.NavStatus` STUCK) are blacklisted (frontiers) or rejected
+(goal points); after repeated collisions the agent escapes by turning away. The agent reads only the
+observation, except that parts that declare ``needs_labels`` (the ground-truth detector and the
+simulator-semantics scorer) make it declare the privileged field ``labels``.
 """
 
 from __future__ import annotations
 
 import logging
 import math
-from dataclasses import dataclass, field, replace
-from typing import Any, Literal
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy import ndimage
 
 from semnav.categories import TARGET_CATEGORIES
+from semnav.config import Choice, choice_field
+from semnav.datatypes import (
+    Action,
+    Embodiment,
+    FrontierInfo,
+    Mode,
+    Observation,
+    Pose2D,
+    Privileged,
+    StepRecord,
+    wrap_angle,
+)
 from semnav.errors import NoFrontiers
 from semnav.interfaces import Detector, FrontierScorer
 from semnav.mapping.episode_map import EpisodeMap, MapConfig
-from semnav.navigation.controller import ControllerConfig, NavStatus, PathFollower
-from semnav.perception.goal_point import GoalPointConfig, GoalTracker, goal_point, in_view
-from semnav.perception.oracle import GroundTruthDetector, GroundTruthDetectorConfig
-from semnav.planning.base import FrontierCandidates, PlanDecision, Planner
-from semnav.planning.geodesic import GeodesicConfig, geodesic_distances
-from semnav.planning.greedy import GreedyConfig
-from semnav.planning.lsp import LSPConfig
-from semnav.planning.nearest import NearestConfig
-from semnav.registry import check_name, lookup
-from semnav.scoring.constant import ConstantConfig
-from semnav.scoring.openai_vlm import OpenAIVLMConfig
-from semnav.scoring.sim_semantic import SimSemanticConfig
-from semnav.datatypes import Action, CameraSpec, LabelFrames, Observation, Pose2D, wrap_angle
+from semnav.navigation.controller import NavStatus
+from semnav.perception.goal_point import GoalTracker, TrackerConfig, in_view
+from semnav.planning.base import FrontierCandidates, Planner
+from semnav.planning.fields import NavGrid, frontier_fields, goal_disk
+from semnav.registry import check_name, load_attr, lookup
 
 log = logging.getLogger(__name__)
+
+SCORER_TABLE = "semnav.scoring.registry:SCORERS"
+PLANNER_TABLE = "semnav.planning.registry:PLANNERS"
+DETECTOR_TABLE = "semnav.perception:DETECTORS"
+GOAL_POINT_TABLE = "semnav.perception:GOAL_POINTS"
+CONTROLLER_TABLE = "semnav.navigation:CONTROLLERS"
 
 
 @dataclass(frozen=True)
 class SemNavConfig:
-    """The SemNav agent and its components (``--set agent.<key>=...``).
+    """The SemNav agent and its parts (``--set agent.<key>=...``).
 
     Attributes:
-        planner: frontier choice: ``"lsp"`` (SemNav), ``"greedy"`` (SemNav-Greedy, VLFM) or ``"nearest"``.
-        lsp, greedy, nearest: the planners' own configs.
-        scorer: frontier scorer name (see :data:`semnav.scoring.SCORERS`): ``"sim"`` by default.
-        sim, openai, constant: the scorers' own configs.
-        use_values: write scores into the value map (False: every frontier has the prior).
-        detector: ground-truth detector config (simulator).
+        scorer: frontier scorer by name + its config (``agent.scorer.name=openai``, ``agent.scorer.model=...``).
+        planner: frontier choice: ``lsp`` (SemNav), ``greedy`` (SemNav-Greedy, VLFM) or ``nearest``.
+        detector: ``ground_truth`` (simulator) or ``ultralytics`` (YOLO + SAM, extra ``detect``).
+        goal_point: goal-point extractor (``closest``).
+        controller: local controller (``fmm``).
+        tracker: goal tracking across frames.
         map: the agent's map.
-        nav: local navigation.
-        goal: goal-point extraction and tracking.
-        geodesic: frontier distance computation.
+        use_values: write scores into the value map (False: every frontier has the prior).
+        grid_cell_m: planning cell of the navigation grid, metres (a whole multiple of the map cell).
+        bridge_cells: explored free space is grown by this many map cells into navigable unknown cells
+            for planning (views through doorways at an angle leave thin diagonal strips of free space
+            that 4-connected fast marching cannot follow).
         initial_spin: start with a full turn in place.
         stop_radius_m: STOP when the goal point is this close (VLFM's point-nav stop: 0.9 m).
         plan_every: re-run the planner at least every this many steps while exploring.
@@ -73,20 +98,16 @@ class SemNavConfig:
         unreachable_retry_steps: a frontier unreachable on the current map is set aside this many steps.
     """
 
-    planner: Literal["lsp", "greedy", "nearest"] = "lsp"
-    lsp: LSPConfig = field(default_factory=LSPConfig)
-    greedy: GreedyConfig = field(default_factory=GreedyConfig)
-    nearest: NearestConfig = field(default_factory=NearestConfig)
-    scorer: str = "sim"
-    sim: SimSemanticConfig = field(default_factory=SimSemanticConfig)
-    openai: OpenAIVLMConfig = field(default_factory=OpenAIVLMConfig)
-    constant: ConstantConfig = field(default_factory=ConstantConfig)
-    use_values: bool = True
-    detector: GroundTruthDetectorConfig = field(default_factory=GroundTruthDetectorConfig)
+    scorer: Choice = choice_field(SCORER_TABLE, "scorer", "sim")
+    planner: Choice = choice_field(PLANNER_TABLE, "planner", "lsp")
+    detector: Choice = choice_field(DETECTOR_TABLE, "detector", "ground_truth")
+    goal_point: Choice = choice_field(GOAL_POINT_TABLE, "goal point extractor", "closest")
+    controller: Choice = choice_field(CONTROLLER_TABLE, "controller", "fmm")
+    tracker: TrackerConfig = field(default_factory=TrackerConfig)
     map: MapConfig = field(default_factory=MapConfig)
-    nav: ControllerConfig = field(default_factory=ControllerConfig)
-    goal: GoalPointConfig = field(default_factory=GoalPointConfig)
-    geodesic: GeodesicConfig = field(default_factory=GeodesicConfig)
+    use_values: bool = True
+    grid_cell_m: float = 0.1
+    bridge_cells: int = 2
     initial_spin: bool = True
     stop_radius_m: float = 0.9
     plan_every: int = 4
@@ -97,15 +118,19 @@ class SemNavConfig:
     unreachable_retry_steps: int = 25
 
     def __post_init__(self) -> None:
-        if self.stop_radius_m <= 0 or self.plan_every < 1 or self.score_every < 1:
-            raise ValueError("stop_radius_m must be > 0; plan_every and score_every >= 1")
+        if not (self.stop_radius_m > 0 and self.grid_cell_m > 0 and self.waypoint_tolerance_m > 0):
+            raise ValueError("stop_radius_m, grid_cell_m and waypoint_tolerance_m must be > 0 metres")
+        if self.plan_every < 1 or self.score_every < 1 or self.escape_after_collisions < 1:
+            raise ValueError("plan_every, score_every and escape_after_collisions must be >= 1")
+        if self.bridge_cells < 0 or self.unreachable_retry_steps < 0 or self.approach_open_radius_m < 0:
+            raise ValueError("bridge_cells, unreachable_retry_steps and approach_open_radius_m must be >= 0")
 
 
 VARIANTS: dict[str, dict[str, Any]] = {
-    "semnav": {"planner": "lsp"},
-    "semnav-greedy": {"planner": "greedy", "greedy": {"hysteresis": 0.0}},
-    "vlfm": {"planner": "greedy", "greedy": {"hysteresis": 0.05}},
-    "frontier": {"planner": "nearest", "use_values": False, "scorer": "constant"},
+    "semnav": {"planner": {"name": "lsp"}},
+    "semnav-greedy": {"planner": {"name": "greedy", "hysteresis": 0.0}},
+    "vlfm": {"planner": {"name": "greedy", "hysteresis": 0.05}},
+    "frontier": {"planner": {"name": "nearest"}, "use_values": False, "scorer": {"name": "constant"}},
 }
 """Named compositions (see the README): overrides applied to :class:`SemNavConfig` defaults.
 
@@ -116,55 +141,46 @@ VARIANTS: dict[str, dict[str, Any]] = {
 """
 
 
-def _make_planner(cfg: SemNavConfig) -> Planner:
-    """The planner named by ``cfg.planner``, with its own config section (``cfg.lsp``, ...)."""
-    from semnav.planning.registry import PLANNERS
-
-    planner: Planner = lookup(PLANNERS, cfg.planner, "planner")(getattr(cfg, cfg.planner))
-    return planner
-
-
-def _make_scorer(cfg: SemNavConfig) -> FrontierScorer:
-    from semnav.scoring.registry import scorer_class
-
-    cls = scorer_class(cfg.scorer)
-    section = getattr(cfg, cfg.scorer, None)
-    return cls.from_config(section) if section is not None else cls()
-
-
-def _disk(frame_shape: tuple[int, int], center_rc: NDArray[np.floating], radius_cells: float) -> tuple[slice, slice, NDArray[np.bool_]]:
-    r = int(math.ceil(radius_cells))
-    r0, c0 = int(math.floor(center_rc[0])) - r, int(math.floor(center_rc[1])) - r
-    r1, c1 = r0 + 2 * r + 2, c0 + 2 * r + 2
-    rr, cc = np.mgrid[r0:r1, c0:c1]
-    m = (rr + 0.5 - center_rc[0]) ** 2 + (cc + 0.5 - center_rc[1]) ** 2 <= radius_cells**2
-    # clip to the frame
-    h, w = frame_shape
-    a0, b0, a1, b1 = max(r0, 0), max(c0, 0), min(r1, h), min(c1, w)
-    return slice(a0, a1), slice(b0, b1), m[a0 - r0 : a1 - r0, b0 - c0 : b1 - c0]
+def build_part(table: str, what: str, choice: Choice, *args: Any) -> Any:
+    """Build the part ``choice.name`` of the registry ``table`` with ``cls.from_config(config, *args)``."""
+    cls = lookup(load_attr(table), choice.name, what)
+    return cls.from_config(choice.config, *args)
 
 
 class SemNavAgent:
     """The SemNav agent (see module docstring).
 
     Args:
-        camera: the camera the observations come from.
+        embodiment: the robot (camera, step, turn, radius), from the environment.
         config: agent settings.
-        scorer, detector, planner: components; built from ``config`` when None.
+        scorer, detector, planner: ready parts to use instead of building them from ``config``.
         name: agent name for records.
     """
 
-    def __init__(self, camera: CameraSpec, config: SemNavConfig = SemNavConfig(), scorer: FrontierScorer | None = None,
+    def __init__(self, embodiment: Embodiment, config: SemNavConfig | None = None, scorer: FrontierScorer | None = None,
                  detector: Detector | None = None, planner: Planner | None = None, name: str = "semnav") -> None:
-        self.camera = camera
-        self.config = config
+        if not isinstance(embodiment, Embodiment):
+            raise TypeError(f"SemNavAgent needs an Embodiment (env.embodiment), got {type(embodiment).__name__}")
+        cfg = config if config is not None else SemNavConfig()
+        self.embodiment = embodiment
+        self.camera = embodiment.camera
+        self.config = cfg
         self.name = name
-        self.scorer = scorer if scorer is not None else _make_scorer(config)
-        self.detector = detector if detector is not None else GroundTruthDetector(config.detector)
-        self.planner = planner if planner is not None else _make_planner(config)
-        self.map = EpisodeMap(camera, config.map)
-        self.follower = PathFollower(replace(config.nav))
-        self.tracker = GoalTracker(config.goal)
+        self.scorer: FrontierScorer = scorer if scorer is not None else build_part(SCORER_TABLE, "scorer", cfg.scorer)
+        self.detector: Detector = (detector if detector is not None
+                                   else build_part(DETECTOR_TABLE, "detector", cfg.detector))
+        self.planner: Planner = planner if planner is not None else build_part(PLANNER_TABLE, "planner", cfg.planner)
+        self.goal_points = build_part(GOAL_POINT_TABLE, "goal point extractor", cfg.goal_point)
+        self.follower = build_part(CONTROLLER_TABLE, "controller", cfg.controller, embodiment)
+        self.map = EpisodeMap(self.camera, cfg.map, agent_radius_m=embodiment.agent_radius_m)
+        self.tracker = GoalTracker(cfg.tracker)
+        needs = any(getattr(p, "needs_labels", False) for p in (self.scorer, self.detector))
+        self.privileged: frozenset[str] = frozenset({"labels"}) if needs else frozenset()
+        factor = cfg.grid_cell_m / cfg.map.resolution_m
+        if abs(factor - round(factor)) > 1e-6 or round(factor) < 1:
+            raise ValueError(f"grid_cell_m ({cfg.grid_cell_m}) must be a whole multiple of map.resolution_m "
+                             f"({cfg.map.resolution_m})")
+        self._factor = int(round(factor))
         self.target = TARGET_CATEGORIES[0]
         self.reset(self.target)
 
@@ -180,27 +196,26 @@ class SemNavAgent:
         if hasattr(self.detector, "reset"):
             self.detector.reset()
         self._steps = 0
-        self._spin_left = int(round(2 * math.pi / math.radians(30.0))) if self.config.initial_spin else 0
+        self._spin_left = self.embodiment.turns_per_circle if self.config.initial_spin else 0
         self._last_action: Action | None = None
         self._last_pose: Pose2D | None = None
         self._collision_streak = 0
         self._escape: list[Action] = []
         self._target_id: int | None = None
-        self._target_waypoint: NDArray[np.float64] | None = None
         self._since_plan = 0
-        self._decision: PlanDecision | None = None
         self._blacklist_ids: set[int] = set()
         self._blacklist_pts: list[NDArray[np.float64]] = []
         self._deferred: dict[int, int] = {}  # frontier id -> step until which it is not considered
         self._saw_target_step: int | None = None
         self._collisions = 0
-        self._mode = "spin"
+        self._mode = Mode.SPIN
+        self._stats = {"plans": 0, "defers": 0, "blacklists": 0}
 
-    def act(self, observation: dict[str, Any], info: dict[str, Any] | None = None) -> tuple[Action, dict[str, Any]]:
+    def act(self, observation: Observation, privileged: Privileged | None = None) -> tuple[Action, StepRecord]:
         """One step: update the map, detect, decide. See the module docstring."""
-        obs = Observation.from_dict(observation)
+        obs = observation if isinstance(observation, Observation) else Observation.from_dict(observation)
         pose = obs.pose
-        labels: LabelFrames | None = (info or {}).get("labels")
+        labels = privileged.labels if privileged is not None else None
         self._check_collision(pose)
         cfg = self.config
         score: float | None = None
@@ -212,15 +227,21 @@ class SemNavAgent:
         self._steps += 1
         self._last_action = action
         self._last_pose = pose
-        return action, self._info(pose, score, hint)
+        return action, self._record(score, hint)
+
+    @property
+    def planning_stats(self) -> dict[str, int]:
+        """Counts this episode: ``plans`` (planner runs), ``defers`` and ``blacklists`` of frontiers."""
+        return dict(self._stats)
 
     # ------------------------------------------------------------------ pieces
     def _check_collision(self, pose: Pose2D) -> None:
+        emb = self.embodiment
         if self._last_action == Action.MOVE_FORWARD and self._last_pose is not None:
-            if pose.distance_to(self._last_pose) < 0.05:
+            if pose.distance_to(self._last_pose) < 0.2 * emb.forward_step_m:
                 self._collisions += 1
                 self._collision_streak += 1
-                r = self.config.map.obstacles.agent_radius_m
+                r = emb.agent_radius_m
                 d = np.array([math.cos(pose.yaw), math.sin(pose.yaw)])
                 n = np.array([-d[1], d[0]])
                 pts = [pose.xy + d * (r + 0.1) + n * o for o in np.linspace(-0.12, 0.12, 5)]
@@ -230,26 +251,30 @@ class SemNavAgent:
         if self._last_action == Action.MOVE_FORWARD:
             self._collision_streak = 0
 
-    def _detect(self, obs: Observation, pose: Pose2D, labels: LabelFrames | None) -> bool:
+    def _detect(self, obs: Observation, pose: Pose2D, labels: Any) -> bool:
         dets = self.detector.detect(obs.rgb, self.target, labels)
         depth_m = self.camera.denormalize_depth(obs.depth[..., 0])
-        pts = [p for p in (goal_point(d.mask, depth_m, self.camera, pose, self.config.goal) for d in dets) if p is not None]
+        pts = [p for p in (self.goal_points.extract(d.mask, depth_m, self.camera, pose) for d in dets) if p is not None]
         seen = self.tracker.update(pts, pose, self.camera)
         if pts and self._saw_target_step is None:
             self._saw_target_step = self._steps
         return seen
 
+    def _turn_toward(self, bearing: float) -> Action:
+        return Action.TURN_LEFT if bearing >= 0 else Action.TURN_RIGHT
+
     def _decide(self, pose: Pose2D, seen: bool) -> tuple[Action, str]:
         cfg = self.config
         if self._escape:
-            self._mode = "escape"
+            self._mode = Mode.ESCAPE
             return self._escape.pop(0), "escaping after collisions"
         if self._collision_streak >= cfg.escape_after_collisions:
             self._collision_streak = 0
-            self._escape = [Action.TURN_LEFT] * 3 + [Action.MOVE_FORWARD]
-            if self._mode == "explore" and self._target_id is not None:
+            quarter = max(1, int(round((math.pi / 2) / self.embodiment.turn_rad)))
+            self._escape = [Action.TURN_LEFT] * quarter + [Action.MOVE_FORWARD]
+            if self._mode == Mode.EXPLORE and self._target_id is not None:
                 self._blacklist(self._target_id)
-            self._mode = "escape"
+            self._mode = Mode.ESCAPE
             return self._escape.pop(0), "escape"
         if self.tracker.confirmed:
             act = self._approach(pose, seen)
@@ -257,45 +282,45 @@ class SemNavAgent:
                 return act
         if self._spin_left > 0:
             self._spin_left -= 1
-            self._mode = "spin"
+            self._mode = Mode.SPIN
             return Action.TURN_LEFT, "initial spin"
         return self._explore(pose)
+
+    def _grid(self, traversable: NDArray[np.bool_], keep: NDArray[np.bool_], pose: Pose2D) -> NavGrid:
+        return NavGrid.build(self.map.frame, traversable, self._factor, keep=keep, keep_xy=pose.xy)
 
     def _approach(self, pose: Pose2D, seen: bool) -> tuple[Action, str] | None:
         cfg = self.config
         goal = self.tracker.point
         assert goal is not None
-        self._mode = "approach"
+        self._mode = Mode.APPROACH
         dist = float(np.hypot(goal[0] - pose.x, goal[1] - pose.y))
+        bearing = wrap_angle(math.atan2(goal[1] - pose.y, goal[0] - pose.x) - pose.yaw)
         if dist <= cfg.stop_radius_m:
             if seen and self.tracker.ready_to_stop() and in_view(goal, pose, self.camera, margin=0.0):
-                self._mode = "stop"
+                self._mode = Mode.STOP
                 return Action.STOP, "goal within stop radius and in view"
-            bearing = wrap_angle(math.atan2(goal[1] - pose.y, goal[0] - pose.x) - pose.yaw)
             if not in_view(goal, pose, self.camera, margin=0.05):
                 return (Action.TURN_LEFT if bearing > 0 else Action.TURN_RIGHT), "turn toward the goal"
         frame = self.map.frame
-        res = frame.res
-        center = frame.world_to_grid(goal)
         nav = self.map.navigable
-        traversable = self.map.free.copy()
-        rs, cs, m = _disk(frame.shape, center, cfg.approach_open_radius_m / res)
-        traversable[rs, cs] |= m & nav[rs, cs]
-        goal_cells = np.zeros(frame.shape, dtype=bool)
-        rs, cs, m = _disk(frame.shape, center, max(cfg.stop_radius_m - 0.2, 0.3) / res)
-        goal_cells[rs, cs] = m & nav[rs, cs]
-        if not goal_cells.any():
-            goal_cells[rs, cs] = m
         key = ("goal", self.tracker.goal_id)
-        action, status = self.follower.step(frame, traversable, nav, goal_cells, pose, key)
+        if self.follower.wants_field(key):
+            traversable = self.map.free | (frame.disk_mask(goal, cfg.approach_open_radius_m) & nav)
+            disk = frame.disk_mask(goal, max(cfg.stop_radius_m - 0.2, 0.3))
+            goal_cells = disk & nav
+            if not goal_cells.any():
+                goal_cells = disk
+            grid = self._grid(traversable, goal_cells, pose)
+            self.follower.set_field(grid.field(grid.coarse_mask(goal_cells)), key)
+        action, status = self.follower.step(frame, nav, pose)
         if action is not None:
             return action, f"approach ({dist:.2f} m)"
         if status == NavStatus.REACHED:
-            bearing = wrap_angle(math.atan2(goal[1] - pose.y, goal[0] - pose.x) - pose.yaw)
             if dist <= cfg.stop_radius_m + 0.3 and not in_view(goal, pose, self.camera, margin=0.05):
                 return (Action.TURN_LEFT if bearing > 0 else Action.TURN_RIGHT), "turn toward the goal"
             # close but not re-detected: look again by turning; the tracker sheds it after misses
-            return (Action.TURN_LEFT if bearing >= 0 else Action.TURN_RIGHT), "re-detect"
+            return self._turn_toward(bearing), "re-detect"
         log.debug("goal %s %s: rejected", goal, status.value)
         self.tracker.reject()
         self.follower.reset()
@@ -304,19 +329,19 @@ class SemNavAgent:
     def _defer(self, fid: int) -> None:
         """Set aside a frontier that is unreachable on today's map; the map may open later."""
         self._deferred[fid] = self._steps + self.config.unreachable_retry_steps
+        self._stats["defers"] += 1
         if self._target_id == fid:
             self._target_id = None
-            self._decision = None
 
     def _blacklist(self, fid: int) -> None:
         """Never again: the frontier was reached without revealing anything, or could not be reached."""
         self._blacklist_ids.add(fid)
+        self._stats["blacklists"] += 1
         for f in self.map.frontiers:
             if f.id == fid:
                 self._blacklist_pts.append(np.array(f.waypoint))
         if self._target_id == fid:
             self._target_id = None
-            self._decision = None
 
     def _candidates(self) -> list[Any]:
         out = []
@@ -330,15 +355,23 @@ class SemNavAgent:
         return out
 
     def _plan(self, pose: Pose2D, frontiers: list[Any]) -> None:
+        """One planning step: one grid, one field per frontier; the planner's choice goes to the follower."""
+        cfg = self.config
         frame = self.map.frame
-        wps = frame.world_to_cell(np.array([f.waypoint for f in frontiers]))
-        robot = frame.world_to_cell(pose.xy)
-        dm = geodesic_distances(self.map.free, frame.res, robot, wps, self.config.geodesic)
+        self._stats["plans"] += 1
+        keep = np.zeros(frame.shape, dtype=np.bool_)
+        for f in frontiers:
+            win, m = frame.disk(f.waypoint, cfg.waypoint_tolerance_m)
+            if not win.empty:
+                keep[win.slices] |= m
+        grid = self._grid(self._explore_traversable(), keep, pose)
+        goals = [goal_disk(grid, f.waypoint, cfg.waypoint_tolerance_m) for f in frontiers]
+        dm, fields = frontier_fields(grid, pose.xy, goals)
         for i in dm.dropped:
             log.debug("frontier %d unreachable on the map, deferred", frontiers[i].id)
             self._defer(frontiers[i].id)
+        self._since_plan = 0
         if dm.kept.size == 0:
-            self._decision = None
             self._target_id = None
             return
         ids = np.array([f.id for f in frontiers])
@@ -347,18 +380,17 @@ class SemNavAgent:
         try:
             decision = self.planner.choose(cands, self._target_id)
         except NoFrontiers:
-            self._decision = None
             self._target_id = None
             return
         if decision.frontier_id != self._target_id:
             self.follower.reset()
-        self._decision = decision
         self._target_id = decision.frontier_id
-        self._since_plan = 0
+        k = int(np.flatnonzero(ids[dm.kept] == decision.frontier_id)[0])
+        self.follower.set_field(fields[k], ("frontier", decision.frontier_id))
 
     def _explore(self, pose: Pose2D) -> tuple[Action, str]:
         cfg = self.config
-        self._mode = "explore"
+        self._mode = Mode.EXPLORE
         for _ in range(4):  # a few re-plans if targets turn out unreachable
             frontiers = self._candidates()
             if not frontiers and any(self._deferred.get(f.id, -1) > self._steps for f in self.map.frontiers):
@@ -366,92 +398,95 @@ class SemNavAgent:
                 frontiers = self._candidates()
             ids = {f.id for f in frontiers}
             if not frontiers:
-                self._mode = "stop"
+                self._mode = Mode.STOP
                 return Action.STOP, "no frontier left"
             self._since_plan += 1
-            if self._target_id not in ids or self._since_plan >= cfg.plan_every:
+            key = ("frontier", self._target_id)
+            if self._target_id not in ids or self._since_plan >= cfg.plan_every or self.follower.wants_field(key):
                 self._plan(pose, frontiers)
                 if self._target_id is None:
                     continue
-            f = next(fr for fr in frontiers if fr.id == self._target_id)
-            frame = self.map.frame
-            goal_cells = np.zeros(frame.shape, dtype=bool)
-            rs, cs, m = _disk(frame.shape, frame.world_to_grid(np.array(f.waypoint)), cfg.waypoint_tolerance_m / frame.res)
-            goal_cells[rs, cs] = m
-            action, status = self.follower.step(frame, self._explore_traversable(), self.map.navigable, goal_cells,
-                                                pose, ("frontier", f.id))
-            self._target_waypoint = np.array(f.waypoint)
+            fid = self._target_id
+            assert fid is not None
+            action, status = self.follower.step(self.map.frame, self.map.navigable, pose)
             if action is not None:
-                return action, f"to frontier {f.id}"
+                return action, f"to frontier {fid}"
             # reached but still a frontier (nothing revealed) or stuck: never again; unreachable on
             # today's map: set aside for a while
-            log.debug("frontier %d at %s: %s", f.id, np.round(f.waypoint, 2), status.value)
+            log.debug("frontier %d: %s", fid, status.value)
             if status == NavStatus.UNREACHABLE:
-                self._defer(f.id)
+                self._defer(fid)
             else:
-                self._blacklist(f.id)
+                self._blacklist(fid)
             self.follower.reset()
-        self._mode = "stop"
+        self._mode = Mode.STOP
         return Action.STOP, "no reachable frontier"
 
     def _explore_traversable(self) -> NDArray[np.bool_]:
-        """Free cells, grown by two cells into unknown navigable space.
+        """Free cells, bridged ``bridge_cells`` into navigable unknown cells (see ``SemNavConfig``)."""
+        free = self.map.free
+        if self.config.bridge_cells == 0:
+            return free
+        grown = ndimage.binary_dilation(free, iterations=self.config.bridge_cells)
+        return np.asarray(grown & self.map.navigable)
 
-        Views through doorways at an angle leave thin diagonal strips of free space that fast
-        marching (4-connected) cannot follow; the margin reconnects them without trusting much of
-        the unknown.
-        """
-        from scipy import ndimage
-
-        grown = ndimage.binary_dilation(self.map.free, iterations=2)
-        return grown & self.map.navigable
-
-    def _info(self, pose: Pose2D, score: float | None, hint: str) -> dict[str, Any]:
-        fr = []
-        for f in self.map.frontiers:
-            fr.append({"id": f.id, "waypoint": f.waypoint, "p": self.map.frontier_probability(f),
-                       "blacklisted": f.id in self._blacklist_ids})
-        return {
-            "mode": self._mode,
-            "reason": hint,
-            "frontiers": fr,
-            "chosen_frontier": self._target_id,
-            "path": [tuple(p) for p in self.follower.path],
-            "goal_point": None if self.tracker.point is None else tuple(self.tracker.point),
-            "goal_confirmed": self.tracker.confirmed,
-            "map": self.map,
-            "score": score,
-            "detections": int(self.tracker.hits),
-            "saw_target_step": self._saw_target_step,
-            "collisions_detected": self._collisions,
-            "vlm_usage": self.scorer.usage().as_dict() if hasattr(self.scorer, "usage") else None,
-        }
+    def _record(self, score: float | None, hint: str) -> StepRecord:
+        fr = tuple(FrontierInfo(f.id, f.waypoint, self.map.frontier_probability(f), f.id in self._blacklist_ids)
+                   for f in self.map.frontiers)
+        usage = self.scorer.usage().as_dict() if hasattr(self.scorer, "usage") else None
+        extra: dict[str, Any] = dict(self._stats)
+        if self._mode == Mode.STOP and not hint.startswith("goal"):
+            extra["failure_hint"] = hint
+        return StepRecord(
+            mode=self._mode,
+            reason=hint,
+            chosen_frontier=self._target_id,
+            frontiers=fr,
+            path=tuple((float(p[0]), float(p[1])) for p in self.follower.path),
+            goal_point=None if self.tracker.point is None else (float(self.tracker.point[0]), float(self.tracker.point[1])),
+            goal_confirmed=self.tracker.confirmed,
+            score=score,
+            detections=int(self.tracker.hits),
+            saw_target_step=self._saw_target_step,
+            collisions_detected=self._collisions,
+            vlm_usage=usage,
+            map=self.map.snapshot(),
+            extra=extra,
+        )
 
 
-def make_variant(name: str, camera: CameraSpec, overrides: dict[str, Any] | None = None) -> SemNavAgent:
-    """Build a named variant (see :data:`VARIANTS`) with extra ``overrides`` on top."""
+def make_variant(name: str, embodiment: Embodiment, overrides: Mapping[str, Any] | None = None,
+                 label: str | None = None) -> SemNavAgent:
+    """Build a named variant (see :data:`VARIANTS`) with extra ``overrides`` on top.
+
+    Old override spellings (``scorer=openai``, ``openai.*``, ``nav.*``, ...) are translated with a
+    one-line deprecation warning (see :mod:`semnav.agents.legacy`).
+    """
+    from semnav.agents.legacy import upgrade_overrides
     from semnav.config import from_mapping, merge
 
     check_name(VARIANTS, name, "agent variant")
-    cfg = from_mapping(SemNavConfig, merge(VARIANTS[name], overrides or {}), "agent")
-    return SemNavAgent(camera, cfg, name=name)
+    base = VARIANTS[name]
+    over = upgrade_overrides(dict(overrides or {}), base)
+    cfg = from_mapping(SemNavConfig, merge(base, over), "agent")
+    return SemNavAgent(embodiment, cfg, name=label or name)
 
 
-def make_semnav(camera: CameraSpec, overrides: dict[str, Any] | None = None) -> SemNavAgent:
+def make_semnav(embodiment: Embodiment, overrides: Mapping[str, Any] | None = None) -> SemNavAgent:
     """SemNav: LSP over the value map."""
-    return make_variant("semnav", camera, overrides)
+    return make_variant("semnav", embodiment, overrides)
 
 
-def make_semnav_greedy(camera: CameraSpec, overrides: dict[str, Any] | None = None) -> SemNavAgent:
+def make_semnav_greedy(embodiment: Embodiment, overrides: Mapping[str, Any] | None = None) -> SemNavAgent:
     """SemNav-Greedy: highest P_S on the same value map."""
-    return make_variant("semnav-greedy", camera, overrides)
+    return make_variant("semnav-greedy", embodiment, overrides)
 
 
-def make_vlfm(camera: CameraSpec, overrides: dict[str, Any] | None = None) -> SemNavAgent:
+def make_vlfm(embodiment: Embodiment, overrides: Mapping[str, Any] | None = None) -> SemNavAgent:
     """VLFM's rule: greedy on value with its stickiness."""
-    return make_variant("vlfm", camera, overrides)
+    return make_variant("vlfm", embodiment, overrides)
 
 
-def make_frontier(camera: CameraSpec, overrides: dict[str, Any] | None = None) -> SemNavAgent:
+def make_frontier(embodiment: Embodiment, overrides: Mapping[str, Any] | None = None) -> SemNavAgent:
     """Classical nearest-frontier exploration, no semantics."""
-    return make_variant("frontier", camera, overrides)
+    return make_variant("frontier", embodiment, overrides)

@@ -1,29 +1,174 @@
-"""Building agents by name for an evaluation (the hook between the run config and the registry).
+"""Agents of an evaluation: labels, each a registered variant with its own overrides.
 
-:func:`build_agent` calls :func:`semnav.agents.make_agent` with the camera of the run's simulator
-(``run_config.sim.camera``) and the agent overrides of the run config: ``run_config.agent``, a
-mapping (or a dataclass, turned into one) of ``--set agent.<key>=...`` values; none when the run
-config has no ``agent`` section. The same overrides go to every agent of a run. An evaluation may
-pass any other picklable ``(name, run_config) -> Agent`` callable instead (e.g. tests with special
-agents).
+An evaluation runs a list of *labels*. Each label names a registered agent (its *variant*) and
+that label's own overrides; results, resume and the paired comparisons key on the label. Labels
+come from ``--agent`` specs (:meth:`AgentSpec.parse`) or an agents file (:func:`load_agents_file`)
+and are kept in the run config's ``agents`` section, so ``config.json`` records them and a resume
+with other overrides for a label is refused.
+
+Overrides of a label = the run's global ``--set agent.*`` keys that this agent accepts (a key is
+applied to every agent whose config has it; a key no agent of the run has is an error naming the
+nearest), then the label's own overrides on top.
+
+:func:`build_agent` builds a label with the run's :class:`~semnav.datatypes.Embodiment`
+(``run_config.sim.embodiment``). An evaluation may pass any other picklable
+``(label, run_config) -> Agent`` callable instead (e.g. tests with special agents).
 """
 
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Callable, Mapping
+import re
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
-from semnav.config import to_dict
+import yaml
+
+from semnav.config import merge, parse_overrides, suggest, to_dict
+from semnav.datatypes import Embodiment
+from semnav.errors import ConfigError
 from semnav.interfaces import Agent
-from semnav.datatypes import CameraSpec
 
 AgentFactory = Callable[[str, Any], Agent]
-"""``(agent name, run config) -> Agent``; must be picklable (a module-level function) for workers."""
+"""``(agent label, run config) -> Agent``; must be picklable (a module-level function) for workers."""
+
+_LABEL = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.+-]*$")
+_SPLIT = re.compile(r",(?=\s*[A-Za-z_][\w.]*\s*=)")
+
+
+@dataclass(frozen=True)
+class AgentSpec:
+    """One agent of a run.
+
+    Attributes:
+        label: the name in records, tables and comparisons (letters, digits, ``_ . + -``).
+        variant: a registered agent (:data:`semnav.agents.AGENTS`).
+        overrides: nested ``agent.*`` overrides of this label only.
+    """
+
+    label: str
+    variant: str
+    overrides: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if not _LABEL.match(self.label):
+            raise ConfigError(f"agent label {self.label!r}: use letters, digits and _ . + - (starting with a letter "
+                              "or digit)")
+
+    @staticmethod
+    def parse(text: str) -> AgentSpec:
+        """``VARIANT[@LABEL][:KEY=VALUE[,KEY=VALUE...]]``, keys relative to ``agent.``.
+
+        >>> AgentSpec.parse("semnav@noisy:scorer.noise_sigma=0.2,planner.name=greedy")
+        AgentSpec(label='noisy', variant='semnav', overrides={'scorer': {'noise_sigma': 0.2}, 'planner': {'name': 'greedy'}})
+        >>> AgentSpec.parse("oracle").label
+        'oracle'
+        """
+        head, sep, rest = text.partition(":")
+        variant, at, label = head.strip().partition("@")
+        variant, label = variant.strip(), label.strip()
+        if not variant or (at and not label):
+            raise ConfigError(f"--agent {text!r}: expected VARIANT[@LABEL][:KEY=VALUE,...]")
+        over: dict[str, Any] = {}
+        if sep:
+            items = [s.strip() for s in _SPLIT.split(rest) if s.strip()]
+            if not items:
+                raise ConfigError(f"--agent {text!r}: nothing after ':'")
+            items = [s[len("agent."):] if s.startswith("agent.") else s for s in items]
+            over = parse_overrides(items)
+            if not label:
+                raise ConfigError(f"--agent {text!r}: an agent with its own overrides needs a label "
+                                  f"({variant}@LABEL:...), so that results can tell it apart")
+        return AgentSpec(label or variant, variant, over)
+
+    def as_dict(self) -> dict[str, Any]:
+        """The form kept in the run config (``agents.<label>``)."""
+        return {"variant": self.variant, "set": dict(self.overrides)}
+
+
+def _nest(m: Mapping[str, Any]) -> dict[str, Any]:
+    """Dotted keys -> nested dicts, recursively (``{"a.b": 1}`` -> ``{"a": {"b": 1}}``)."""
+    out: dict[str, Any] = {}
+    for k, v in m.items():
+        parts = str(k).split(".")
+        if not all(parts):
+            raise ConfigError(f"override key {k!r} has an empty part")
+        node: Any = _nest(v) if isinstance(v, Mapping) else v
+        for part in reversed(parts):
+            node = {part: node}
+        out = merge(out, node)
+    return out
+
+
+def load_agents_file(path: str | Path) -> list[AgentSpec]:
+    """Agents from a YAML file: one entry per label, ``variant`` (default: the label) and ``set``.
+
+    ``set`` holds overrides relative to ``agent.``, nested or dotted::
+
+        semnav: {}
+        noisy:
+          variant: semnav
+          set: {scorer.noise_sigma: 0.2}
+
+    Raises:
+        ConfigError: unreadable file, bad structure, unknown entry key.
+    """
+    p = Path(path)
+    try:
+        data = yaml.safe_load(p.read_text(encoding="utf-8"))
+    except OSError as e:
+        raise ConfigError(f"{p}: cannot read the agents file ({e.strerror or e})") from None
+    except yaml.YAMLError as e:
+        raise ConfigError(f"{p}: not valid YAML ({str(e).splitlines()[0]})") from None
+    if not isinstance(data, Mapping) or not data:
+        raise ConfigError(f"{p}: expected a mapping of label -> {{variant, set}}")
+    out = []
+    for label, entry in data.items():
+        entry = {} if entry is None else entry
+        if not isinstance(entry, Mapping):
+            raise ConfigError(f"{p}: entry {label!r} must be a mapping with 'variant' and/or 'set'")
+        bad = set(entry) - {"variant", "set"}
+        if bad:
+            raise ConfigError(f"{p}: entry {label!r} has unknown key(s) {sorted(bad)}; expected 'variant' and 'set'")
+        sets = entry.get("set") or {}
+        if not isinstance(sets, Mapping):
+            raise ConfigError(f"{p}: entry {label!r}: 'set' must be a mapping")
+        sets = {str(k)[len("agent."):] if str(k).startswith("agent.") else str(k): v for k, v in sets.items()}
+        over = _nest(sets)
+        out.append(AgentSpec(str(label), str(entry.get("variant") or label), over))
+    return out
+
+
+def resolve_specs(specs: Sequence[AgentSpec], global_overrides: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
+    """The run config's ``agents`` section, checked: names exist, labels unique, every global key used.
+
+    Raises:
+        ConfigError: an unknown variant (naming the nearest), a repeated label, or a global
+            ``agent.*`` key that no agent of the run accepts.
+    """
+    from semnav.agents import AGENTS, agent_keys
+    from semnav.registry import check_name
+
+    out: dict[str, dict[str, Any]] = {}
+    for s in specs:
+        check_name(AGENTS, s.variant, "agent")
+        if s.label in out:
+            raise ConfigError(f"agent label {s.label!r} is given twice")
+        out[s.label] = s.as_dict()
+    accepted: set[str] = set()
+    for s in specs:
+        accepted |= agent_keys(s.variant)
+    for key in global_overrides:
+        if key not in accepted:
+            raise ConfigError(f"unknown config key 'agent.{key}'{suggest(str(key), sorted(accepted))} "
+                              "(no agent of this run takes it)")
+    return out
 
 
 def agent_overrides(run_config: Any) -> dict[str, Any]:
-    """The ``agent`` section of a run config as a plain dict (empty when there is none)."""
+    """The global ``agent`` section of a run config as a plain dict (empty when there is none)."""
     section = getattr(run_config, "agent", None)
     if section is None:
         return {}
@@ -34,22 +179,51 @@ def agent_overrides(run_config: Any) -> dict[str, Any]:
     raise TypeError(f"run_config.agent must be a mapping or a dataclass, got {type(section).__name__}")
 
 
-def run_camera(run_config: Any) -> CameraSpec:
-    """The camera of the run's simulator (``run_config.sim.camera``), default if absent."""
+def run_embodiment(run_config: Any) -> Embodiment:
+    """The robot of the run's simulator (``run_config.sim.embodiment``), default if absent."""
     sim = getattr(run_config, "sim", None)
-    cam = getattr(sim, "camera", None)
-    return cam if isinstance(cam, CameraSpec) else CameraSpec()
+    emb = getattr(sim, "embodiment", None)
+    return emb if isinstance(emb, Embodiment) else Embodiment()
 
 
-def build_agent(name: str, run_config: Any = None) -> Agent:
-    """Construct the registered agent ``name`` (see the module docstring).
+def label_overrides(label: str, run_config: Any) -> tuple[str, dict[str, Any]]:
+    """(variant, merged overrides) of ``label`` in the run (see the module docstring)."""
+    from semnav.agents import agent_keys
+
+    specs = getattr(run_config, "agents", None) or {}
+    entry = specs.get(label)
+    variant = str(entry.get("variant", label)) if entry else label
+    own = dict(entry.get("set") or {}) if entry else {}
+    glob = agent_overrides(run_config)
+    if glob and specs:  # a run of several agents: each takes the global keys it has
+        accepted: set[str] = set()
+        for e in specs.values():
+            accepted |= agent_keys(str(e.get("variant")))
+        for key in glob:
+            if key not in accepted:
+                raise ConfigError(f"unknown config key 'agent.{key}'{suggest(str(key), sorted(accepted))} "
+                                  "(no agent of this run takes it)")
+        keys = agent_keys(variant)
+        glob = {k: v for k, v in glob.items() if k in keys}
+    return variant, merge(glob, own)
+
+
+def build_agent(label: str, run_config: Any = None) -> Agent:
+    """Construct the agent of ``label`` (see the module docstring).
 
     Raises:
         ConfigError: unknown agent name (the message suggests the nearest), or bad overrides.
     """
     from semnav.agents import make_agent
 
-    return make_agent(name, run_camera(run_config), agent_overrides(run_config))
+    variant, over = label_overrides(label, run_config)
+    agent = make_agent(variant, run_embodiment(run_config), over)
+    if hasattr(agent, "name"):
+        try:
+            agent.name = label
+        except AttributeError:
+            pass
+    return agent
 
 
 def check_agent_names(names: list[str]) -> None:
@@ -62,4 +236,5 @@ def check_agent_names(names: list[str]) -> None:
             lookup(AGENTS, n, "agent")
 
 
-__all__ = ["AgentFactory", "agent_overrides", "build_agent", "check_agent_names", "run_camera"]
+__all__ = ["AgentFactory", "AgentSpec", "agent_overrides", "build_agent", "check_agent_names", "label_overrides",
+           "load_agents_file", "resolve_specs", "run_embodiment"]

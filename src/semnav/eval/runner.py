@@ -7,10 +7,14 @@ Besides the metrics, the record's ``extra`` keeps what failure analysis and pict
 * ``target_in_view_step``: first step whose camera image shows at least
   ``VIEW_MIN_FRACTION`` of its pixels on an instance of the target category within the camera's
   depth range (simulator truth; None if never);
-* ``saw_target_step``: first step at which the agent's info had ``detections > 0`` (None if never;
-  absent when the agent's info never carries ``detections``);
-* ``modes``: steps spent per agent ``mode`` (when the info has one), ``final_mode``,
-  ``failure_hint`` (the last one the agent gave);
+* ``saw_target_step``: first step at which the agent's step record had ``detections > 0`` (None if
+  never; absent when the agent has no detector, ``detections`` None);
+* ``modes``: steps spent per agent :class:`~semnav.datatypes.Mode`, ``final_mode``,
+  ``failure_hint`` (the last ``extra["failure_hint"]`` the agent gave);
+
+The agent sees a typed :class:`~semnav.datatypes.Observation` and, only for the fields it declares
+in ``agent.privileged``, a :class:`~semnav.datatypes.Privileged` view of the env's info; nothing else
+of the simulator reaches it.
 * ``vlm_usage``: this episode's scorer usage (see :func:`run_episode`);
 * ``seed`` (when given), ``agent_ms_per_step`` and ``wall_s`` (timings).
 
@@ -29,6 +33,7 @@ from typing import Any
 import numpy as np
 
 from semnav.categories import SEMANTIC_ID
+from semnav.datatypes import Mode, Observation, Privileged, StepRecord
 from semnav.eval.metrics import EpisodeRecord
 from semnav.eval.records import append_record, to_jsonable
 from semnav.interfaces import Agent
@@ -37,9 +42,9 @@ from semnav.sim.episodes import EpisodeSpec
 
 log = logging.getLogger(__name__)
 
-StepHook = Callable[[dict[str, Any], dict[str, Any], Any, dict[str, Any]], None]
-"""Called after every action with (observation, env info, action, agent info), and once more at the end
-with the final observation and info, action None and an empty agent info."""
+StepHook = Callable[[dict[str, Any], dict[str, Any], Any, "StepRecord | None"], None]
+"""Called after every action with (observation dict, env info, action, the agent's step record), and once
+more at the end with the final observation and info, action None and record None."""
 
 VIEW_MIN_FRACTION = 1e-3
 """Fraction of the image a target must cover to count as in view (at least one pixel)."""
@@ -111,19 +116,19 @@ class _StepStats:
             if int(np.count_nonzero(hit)) >= max(1, int(VIEW_MIN_FRACTION * sem.size)):
                 self.in_view = step
 
-    def agent_info(self, step: int, ainfo: Mapping[str, Any]) -> None:
-        """Facts from the agent's info of the action taken at ``step``."""
-        if "detections" in ainfo:
+    def agent_info(self, step: int, rec: StepRecord) -> None:
+        """Facts from the agent's step record of the action taken at ``step``."""
+        if rec.detections is not None:
             self.reports_detections = True
-            if self.saw is None and (ainfo.get("detections") or 0) > 0:
+            if self.saw is None and rec.detections > 0:
                 self.saw = step
-        mode = ainfo.get("mode")
-        if isinstance(mode, str):
-            self.modes[mode] = self.modes.get(mode, 0) + 1
-            self.final_mode = mode
-        if ainfo.get("failure_hint"):
-            self.hint = str(ainfo["failure_hint"])
-        u = _usage(ainfo.get("vlm_usage"))
+        mode = Mode(rec.mode).value
+        self.modes[mode] = self.modes.get(mode, 0) + 1
+        self.final_mode = mode
+        hint = rec.extra.get("failure_hint")
+        if hint:
+            self.hint = str(hint)
+        u = _usage(rec.vlm_usage)
         if u is not None:
             self.usage = u
 
@@ -159,7 +164,7 @@ def run_episode(env: ObjectNavEnv, agent: Agent, spec: EpisodeSpec, agent_name: 
     VLM usage: if the agent has a ``vlm_usage()`` method, or a ``scorer`` with a ``usage()`` method
     (returning a :class:`~semnav.scoring.usage.VLMUsage` or a dict of counters), the record keeps
     the difference of its counters after and before the episode (so cumulative counters are fine);
-    otherwise the last ``info["vlm_usage"]`` the agent gave, taken as the counts of this episode.
+    otherwise the last ``vlm_usage`` of the agent's step records, taken as the counts of this episode.
 
     Raises:
         Whatever the env or the agent raises (the caller turns it into an error record).
@@ -174,17 +179,21 @@ def run_episode(env: ObjectNavEnv, agent: Agent, spec: EpisodeSpec, agent_name: 
     usage0 = _usage(usage_fn()) if usage_fn is not None else None
     obs, info = env.reset(options={"episode": spec})
     agent.reset(spec.object_category)
+    wants = frozenset(getattr(agent, "privileged", frozenset()))
     stats = _StepStats(spec.object_category, env.camera.max_depth)
     stats.observe(info)
     agent_time = 0.0
     try:
         while True:
             t0 = time.perf_counter()
-            action, ainfo = agent.act(obs, info)
+            action, rec = agent.act(Observation.from_dict(obs),
+                                    Privileged.select(wants, {**info, "episode_id": spec.episode_id}))
             agent_time += time.perf_counter() - t0
-            stats.agent_info(int(info["steps"]), ainfo or {})
+            if not isinstance(rec, StepRecord):
+                raise TypeError(f"agent {agent_name} returned {type(rec).__name__}, not a StepRecord, from act()")
+            stats.agent_info(int(info["steps"]), rec)
             if on_step is not None:
-                on_step(obs, info, action, ainfo or {})
+                on_step(obs, info, action, rec)
             obs, _, terminated, truncated, info = env.step(action)
             stats.observe(info)
             if terminated or truncated:
@@ -194,7 +203,7 @@ def run_episode(env: ObjectNavEnv, agent: Agent, spec: EpisodeSpec, agent_name: 
             e.add_note(f"(episode {spec.episode_id}, agent {agent_name}, at step {info.get('steps')})")
         raise
     if on_step is not None:
-        on_step(obs, info, None, {})
+        on_step(obs, info, None, None)
     steps = int(info["steps"])
     extra = stats.extra()
     if usage_fn is not None:

@@ -139,7 +139,7 @@ class Worker:
             writer.abort()
             raise
         video = writer.close()
-        png = save_topdown(task.house, goal, rec, out / f"{spec.episode_id}.png", agent_info=rec_hook.final_agent_info,
+        png = save_topdown(task.house, goal, rec, out / f"{spec.episode_id}.png", agent_record=rec_hook.final_record,
                            start=(spec.start_position[0], spec.start_position[1], spec.start_yaw))
         d = rec.to_json()
         d["extra"] = dict(d["extra"] or {}, media=[str(video.name), str(png.name)])

@@ -23,13 +23,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from semnav.datatypes import CameraSpec, Embodiment, Frontier, Observation, Pose2D
 from semnav.mapping.explored import ExploredConfig, ViewWedge, column_ranges, footprint, visible_wedge
 from semnav.mapping.frontiers import FrontierConfig, FrontierTracker
 from semnav.mapping.grid import GridFrame, Padding
 from semnav.mapping.obstacle import ObstacleConfig, ObstacleMap, obstacle_points
 from semnav.mapping.projection import DepthProjector
 from semnav.mapping.value import ValueMap, ValueMapConfig
-from semnav.datatypes import CameraSpec, Frontier, Observation, Pose2D
 
 logger = logging.getLogger(__name__)
 
@@ -67,6 +67,31 @@ class MapConfig:
             raise ValueError("initial_half_size_m and growth_chunk_m must be > 0")
 
 
+@dataclass(frozen=True, eq=False)
+class MapSnapshot:
+    """A read-only copy of an :class:`EpisodeMap`'s layers at one step (for pictures and records).
+
+    Attributes:
+        frame: the grid frame of every layer (episode frame, see :mod:`semnav.mapping.grid`).
+        explored: (rows, cols) bool cells seen at least once.
+        obstacles: (rows, cols) bool obstacle cells.
+        value: (rows, cols) float32 fused value V.
+        confidence: (rows, cols) float32 fused confidence C.
+    """
+
+    frame: GridFrame
+    explored: NDArray[np.bool_]
+    obstacles: NDArray[np.bool_]
+    value: NDArray[np.float32]
+    confidence: NDArray[np.float32]
+
+
+def _frozen_copy(a: NDArray[Any]) -> NDArray[Any]:
+    c = np.array(a, copy=True)
+    c.flags.writeable = False
+    return c
+
+
 def _readonly(a: NDArray[Any]) -> NDArray[Any]:
     v = a.view()
     v.flags.writeable = False
@@ -79,14 +104,20 @@ class EpisodeMap:
     Args:
         camera: the depth camera (intrinsics, height, depth normalisation).
         config: map options.
+        agent_radius_m: the robot's radius in metres (from its :class:`~semnav.datatypes.Embodiment`):
+            obstacles are inflated by it for navigability.
 
     Layers are (rows, cols) arrays on :attr:`frame` (see :mod:`semnav.mapping.grid` for the axis
     convention); accessors return read-only views that are replaced when the frame grows.
     """
 
-    def __init__(self, camera: CameraSpec, config: MapConfig | None = None) -> None:
+    def __init__(self, camera: CameraSpec, config: MapConfig | None = None,
+                 agent_radius_m: float = Embodiment.agent_radius_m) -> None:
+        if not (math.isfinite(agent_radius_m) and agent_radius_m >= 0):
+            raise ValueError(f"agent_radius_m must be >= 0 metres, got {agent_radius_m}")
         self.camera = camera
         self.config = config or MapConfig()
+        self.agent_radius_m = float(agent_radius_m)
         self._projector = DepthProjector(camera, self.config.depth_stride)
         # Every point of a view lies within this distance of the agent.
         self._reach_m = self._projector.max_range_m + self.config.explored.obstacle_margin_m + self.config.resolution_m
@@ -97,7 +128,7 @@ class EpisodeMap:
         cfg = self.config
         frame = GridFrame.around((0.0, 0.0), max(cfg.initial_half_size_m, self._reach_m), cfg.resolution_m)
         self._frame = frame
-        self._obstacles = ObstacleMap(frame, cfg.obstacles)
+        self._obstacles = ObstacleMap(frame, cfg.obstacles, self.agent_radius_m)
         self._explored = np.zeros(frame.shape, dtype=np.bool_)
         self._value = ValueMap(frame, self.camera.hfov, cfg.value)
         self._frontiers = FrontierTracker(frame, cfg.frontiers)
@@ -140,7 +171,7 @@ class EpisodeMap:
             self._explored[view.window.slices] |= view.mask
             changed = changed.union(view.window)
         if cfg.explored.mark_footprint:
-            win, mask = footprint(frame, pose, cfg.obstacles.agent_radius_m)
+            win, mask = footprint(frame, pose, self.agent_radius_m)
             if not win.empty:
                 self._explored[win.slices] |= mask
                 changed = changed.union(win)
@@ -239,6 +270,11 @@ class EpisodeMap:
         """P_S of a frontier from the value map (see :mod:`semnav.mapping.value`)."""
         return self._value.frontier_probability(frontier)
 
+
+    def snapshot(self) -> MapSnapshot:
+        """A read-only copy of the layers now (later updates do not change it)."""
+        return MapSnapshot(self._frame, _frozen_copy(self._explored), _frozen_copy(self._obstacles.obstacles),
+                           _frozen_copy(self._value.value), _frozen_copy(self._value.confidence))
 
     # ------------------------------------------------------------------ edits
 

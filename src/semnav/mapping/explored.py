@@ -27,9 +27,9 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
+from semnav.datatypes import Pose2D
 from semnav.mapping.grid import GridFrame, Window
 from semnav.mapping.projection import ProjectedDepth
-from semnav.datatypes import Pose2D
 
 _SHIFT = 4  # fillPoly sub-cell precision: 1/16 cell
 

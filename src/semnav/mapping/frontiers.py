@@ -38,8 +38,8 @@ import scipy.sparse as sp
 from numpy.typing import NDArray
 from scipy.sparse.csgraph import dijkstra
 
-from semnav.mapping.grid import GridFrame, Padding, Window
 from semnav.datatypes import Frontier
+from semnav.mapping.grid import GridFrame, Padding, Window
 
 _SQRT2 = math.sqrt(2.0)
 _NEIGHBOURS = ((0, 1, 1.0), (1, 0, 1.0), (1, 1, _SQRT2), (1, -1, _SQRT2))

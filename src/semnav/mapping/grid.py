@@ -182,6 +182,107 @@ class GridFrame:
         """Whether episode-frame points (shape (..., 2), metres) fall in the frame; shape (...)."""
         return self.contains(self.world_to_cell(xy))
 
+    def cell_centers(self, window: Window | None = None) -> NDArray[np.float64]:
+        """(h, w, 2) float64 (x, y) metres of the centres of the cells of ``window`` (default: all)."""
+        win = window if window is not None else Window(0, self.rows, 0, self.cols)
+        rr, cc = np.mgrid[win.r0 : win.r1, win.c0 : win.c1]
+        return self.cell_to_world(np.stack([rr, cc], axis=-1))
+
+    def disk(self, center_xy: ArrayLike, radius_m: float) -> tuple[Window, NDArray[np.bool_]]:
+        """The cells whose centres lie within ``radius_m`` of a point, clipped to the frame.
+
+        Args:
+            center_xy: (2,) (x, y) metres, episode frame.
+            radius_m: metres (>= 0).
+
+        Returns:
+            (window, mask): ``mask`` is (h, w) bool over ``window`` (empty window if the disk misses
+            the frame). ``layer[window.slices] |= mask`` paints it.
+
+        >>> f = GridFrame(res=0.1, rows=30, cols=30)
+        >>> win, m = f.disk((1.0, 1.0), 0.1)
+        >>> sorted(map(tuple, f.cell_to_world(np.argwhere(m) + [win.r0, win.c0]).round(2).tolist()))
+        [(0.95, 0.95), (0.95, 1.05), (1.05, 0.95), (1.05, 1.05)]
+        """
+        c = np.asarray(center_xy, dtype=np.float64).reshape(2)
+        r = max(0.0, float(radius_m))
+        lo = self.world_to_cell(c - r)
+        hi = self.world_to_cell(c + r)
+        win = Window(max(0, int(lo[0])), min(self.rows, int(hi[0]) + 1), max(0, int(lo[1])), min(self.cols, int(hi[1]) + 1))
+        if win.empty:
+            return Window.none(), np.zeros((0, 0), dtype=np.bool_)
+        centres = self.cell_centers(win)
+        mask = (centres[..., 0] - c[0]) ** 2 + (centres[..., 1] - c[1]) ** 2 <= r * r + 1e-12
+        return win, mask
+
+    def disk_mask(self, center_xy: ArrayLike, radius_m: float) -> NDArray[np.bool_]:
+        """(rows, cols) bool layer of :meth:`disk` (cells whose centres are within ``radius_m``)."""
+        out = np.zeros(self.shape, dtype=np.bool_)
+        win, m = self.disk(center_xy, radius_m)
+        if not win.empty:
+            out[win.slices] = m
+        return out
+
+    def window(self, win: Window) -> GridFrame:
+        """The sub-frame covering ``win`` (same lattice; its cell (0, 0) is this frame's (win.r0, win.c0))."""
+        if win.empty:
+            raise ValueError("cannot make a frame of an empty window")
+        return GridFrame(res=self.res, row0=self.row0 + win.r0, col0=self.col0 + win.c0,
+                         rows=win.r1 - win.r0, cols=win.c1 - win.c0)
+
+    def coarsen(self, layer: NDArray[np.bool_], factor: int) -> tuple[GridFrame, NDArray[np.bool_]]:
+        """Block-downsample a bool layer onto the lattice of cells ``factor`` times larger.
+
+        The one coarsening rule of semnav: **a coarse cell is True if ANY of its fine cells is**.
+        Coarse cells are aligned to the global lattice (coarse global cell ``i`` covers fine global
+        cells ``i * factor ... i * factor + factor - 1``), so every conversion of the coarse layer
+        goes through the returned frame's own methods, and the same fine layer always gives the
+        same coarse cells whatever the window.
+
+        Why ANY: free space next to frontiers and in doorways is thin; ALL erodes it by up to
+        ``factor - 1`` fine cells and cuts reachable places off. ANY can only bridge an obstacle
+        band thinner than ``2 * factor - 1`` fine cells; navigable layers are obstacles inflated by
+        the agent radius on both sides (>= 0.36 m thick for a 0.18 m robot), so at 0.1 m coarse
+        cells nothing leaks. Moves are still checked on the fine layer.
+
+        Args:
+            layer: (rows, cols) bool on this frame.
+            factor: integer >= 1.
+
+        Returns:
+            (coarse frame, (rows', cols') bool layer on it).
+
+        >>> f = GridFrame(res=0.05, row0=-1, col0=0, rows=3, cols=4)
+        >>> cf, c = f.coarsen(np.eye(3, 4, dtype=bool), 2)
+        >>> (cf.res, cf.row0, cf.col0, cf.shape), c.astype(int).tolist()
+        ((0.1, -1, 0, (2, 2)), [[1, 0], [1, 1]])
+        """
+        a = np.asarray(layer)
+        if a.shape != self.shape or a.dtype != np.bool_:
+            raise ValueError(f"layer must be a {self.shape} bool array, got {a.dtype} {a.shape}")
+        f = int(factor)
+        if f < 1:
+            raise ValueError(f"factor must be >= 1, got {factor}")
+        if f == 1:
+            return self, a
+        r0, c0 = self.row0 // f, self.col0 // f  # floor: coarse global cell of fine global row0
+        r1, c1 = -((-(self.row0 + self.rows)) // f), -((-(self.col0 + self.cols)) // f)
+        pad_t, pad_l = self.row0 - r0 * f, self.col0 - c0 * f
+        pad_b, pad_r = r1 * f - (self.row0 + self.rows), c1 * f - (self.col0 + self.cols)
+        p = np.pad(a, ((pad_t, pad_b), (pad_l, pad_r)))
+        h, w = r1 - r0, c1 - c0
+        coarse: NDArray[np.bool_] = np.asarray(p.reshape(h, f, w, f).any(axis=(1, 3)))
+        return GridFrame(res=self.res * f, row0=r0, col0=c0, rows=h, cols=w), coarse
+
+    def pixel_affine(self) -> NDArray[np.float64]:
+        """(3, 3) affine from layer pixel coordinates (col, row; cell centres at integers) to (x, y) metres.
+
+        >>> GridFrame(res=0.5, row0=2, col0=-1, rows=1, cols=1).pixel_affine().tolist()
+        [[0.5, 0.0, -0.25], [0.0, 0.5, 1.25], [0.0, 0.0, 1.0]]
+        """
+        x0, y0 = self.cell_to_world(np.array([0, 0]))
+        return np.array([[self.res, 0.0, x0], [0.0, self.res, y0], [0.0, 0.0, 1.0]])
+
     def to_global(self, rc: NDArray[np.integer[Any]]) -> NDArray[np.int64]:
         """Frame (row, col) (shape (..., 2)) -> global lattice (row, col), independent of growth."""
         return np.asarray(rc, dtype=np.int64) + np.array([self.row0, self.col0], dtype=np.int64)

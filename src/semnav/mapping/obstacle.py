@@ -36,23 +36,19 @@ from semnav.mapping.projection import ProjectedDepth
 
 @dataclass(frozen=True)
 class ObstacleConfig:
-    """Obstacle height band and agent size.
+    """Obstacle height band (the agent's radius comes from its embodiment, not from here).
 
     Attributes:
         min_height_m: lowest obstacle point above the floor, metres.
         max_height_m: highest obstacle point above the floor, metres.
-        agent_radius_m: agent radius in metres; obstacles are dilated by it for navigability.
     """
 
     min_height_m: float = 0.15
     max_height_m: float = 1.0
-    agent_radius_m: float = 0.18
 
     def __post_init__(self) -> None:
         if not self.min_height_m < self.max_height_m:
             raise ValueError(f"need min_height_m < max_height_m, got {self.min_height_m}, {self.max_height_m}")
-        if self.agent_radius_m < 0.0:
-            raise ValueError(f"agent_radius_m must be >= 0, got {self.agent_radius_m}")
 
 
 def obstacle_points(projected: ProjectedDepth, config: ObstacleConfig) -> NDArray[np.bool_]:
@@ -78,13 +74,17 @@ class ObstacleMap:
 
     Args:
         frame: the grid frame the layers live on.
-        config: height band and agent radius.
+        config: height band.
+        agent_radius_m: obstacles are dilated by this many metres for navigability.
     """
 
-    def __init__(self, frame: GridFrame, config: ObstacleConfig) -> None:
+    def __init__(self, frame: GridFrame, config: ObstacleConfig, agent_radius_m: float) -> None:
+        if not agent_radius_m >= 0.0:
+            raise ValueError(f"agent_radius_m must be >= 0, got {agent_radius_m}")
         self.config = config
         self.frame = frame
-        self._radius_cells = config.agent_radius_m / frame.res
+        self.agent_radius_m = float(agent_radius_m)
+        self._radius_cells = agent_radius_m / frame.res
         self._kernel = disk_kernel(self._radius_cells)
         self._k = self._kernel.shape[0] // 2
         self.obstacles: NDArray[np.bool_] = np.zeros(frame.shape, dtype=np.bool_)

@@ -28,9 +28,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from semnav.datatypes import Frontier
 from semnav.mapping.explored import ViewWedge
 from semnav.mapping.grid import GridFrame, Padding
-from semnav.datatypes import Frontier
 
 
 @dataclass(frozen=True)

@@ -1,5 +1,14 @@
-"""Local navigation on the agent's own map: shortest paths to a goal region and discrete actions."""
+"""Local navigation on the agent's own map: distance fields to a goal region -> discrete actions.
+
+:data:`CONTROLLERS` is the plain registry of local controllers (name -> ``"module:Class"``); each
+class has a frozen ``config_cls`` and ``from_config(config, embodiment)``.
+"""
 
 from semnav.navigation.controller import ControllerConfig, NavStatus, PathFollower
 
-__all__ = ["ControllerConfig", "NavStatus", "PathFollower"]
+CONTROLLERS: dict[str, str] = {
+    "fmm": "semnav.navigation.controller:PathFollower",
+}
+"""Registered local controllers: ``fmm`` (descends the planner's fast-marching distance field)."""
+
+__all__ = ["CONTROLLERS", "ControllerConfig", "NavStatus", "PathFollower"]

@@ -1,18 +1,21 @@
-"""Waypoint following on the agent's own map: a geodesic field to the goal, then discrete actions.
+"""Waypoint following on the agent's own map: descend a distance field with discrete actions.
 
-All coordinates are in the episode frame (x forward, y left, metres) on the agent's
-:class:`~semnav.mapping.grid.GridFrame`. The follower:
+All coordinates are in the episode frame (x forward, y left, metres). The follower does not plan:
+it follows a :class:`~semnav.planning.fields.DistanceField` handed to it by the agent, the same
+field the frontier planner measured its distances on (so what the planner calls reachable is what
+the follower can reach). Each step it
 
-1. computes a fast-marching distance field to the goal cells over a traversable mask, on a grid
-   ``coarse_factor`` times coarser than the map (a coarse cell is traversable only if ALL its fine
-   cells are, so paths never squeeze through gaps the robot cannot pass), cropped to the cells
-   that matter; it is recomputed when the goal or the map's obstacles change, after a collision,
-   and every ``replan_every`` steps;
-2. evaluates the moves the robot can make after 0, 1, 2, ... turns (a 0.25 m step along each
-   heading) on the map and the field, and moves forward when the current heading's free move
-   descends the field as well as any other (within 2 cm), else turns toward the best heading.
+1. reports REACHED when the agent stands on a goal cell of the field, UNREACHABLE when its cell has
+   no finite distance, STUCK when the distance has not dropped by ``stuck_progress_m`` over
+   ``stuck_window`` steps;
+2. otherwise evaluates the moves the robot can make after 0, 1, 2, ... turns (one forward step of
+   the :class:`~semnav.datatypes.Embodiment` along each reachable heading) on the map's navigable
+   cells and on the field, and moves forward when the current heading's free move descends the
+   field as well as any other (within 2 cm), else turns toward the best heading and keeps turning
+   toward it at that spot (no dithering).
 
-It reports progress so the agent can give up on goals it cannot reach (:class:`NavStatus`).
+:meth:`PathFollower.wants_field` tells the agent when to hand it a fresh field (new goal, after a
+collision, or every ``replan_every`` steps).
 """
 
 from __future__ import annotations
@@ -23,17 +26,13 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import skfmm
 from numpy.typing import NDArray
-from scipy import ndimage
 
+from semnav.datatypes import Action, Embodiment, Pose2D, wrap_angle
 from semnav.mapping.grid import GridFrame
-from semnav.datatypes import Action, Pose2D, wrap_angle
+from semnav.planning.fields import DistanceField
 
 log = logging.getLogger(__name__)
-
-_NEIGHBOURS = np.array([(-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1)])
-_STEP_LEN = np.hypot(_NEIGHBOURS[:, 0], _NEIGHBOURS[:, 1])
 
 
 class NavStatus(enum.Enum):
@@ -47,53 +46,53 @@ class NavStatus(enum.Enum):
 
 @dataclass(frozen=True)
 class ControllerConfig:
-    """Path-following settings.
+    """Path-following settings (``agent.controller.*`` of the ``fmm`` controller).
+
+    Step and turn sizes come from the :class:`~semnav.datatypes.Embodiment`, not from here.
 
     Attributes:
-        turn_deg: degrees per TURN_LEFT / TURN_RIGHT (to evaluate the reachable headings).
         lookahead_m: length of the path kept for plots, metres.
-        replan_every: recompute the field at least every this many steps.
-        coarse_factor: planning cell = map cell x this (ALL-rule downsampling).
-        crop_margin_m: margin around the agent, goal and traversable cells when cropping, metres.
+        replan_every: ask for a fresh field at least every this many steps.
         stuck_window: steps over which the geodesic distance to the goal must drop ...
         stuck_progress_m: ... by at least this many metres, else the goal is reported STUCK.
-        forward_step: metres per MOVE_FORWARD (to test moves against the map).
     """
 
-    turn_deg: float = 30.0
     lookahead_m: float = 0.6
     replan_every: int = 5
-    coarse_factor: int = 2
-    crop_margin_m: float = 1.0
     stuck_window: int = 25
     stuck_progress_m: float = 0.5
-    forward_step: float = 0.25
 
     def __post_init__(self) -> None:
-        if self.coarse_factor < 1 or self.replan_every < 1 or self.stuck_window < 2:
-            raise ValueError("coarse_factor and replan_every must be >= 1, stuck_window >= 2")
-
-
-@dataclass(frozen=True, eq=False)
-class _Field:
-    r0: int
-    c0: int
-    factor: int
-    dist: NDArray[np.float64]  # coarse (h, w) metres, inf where unreachable
-    free: NDArray[np.bool_]
+        if self.replan_every < 1 or self.stuck_window < 2:
+            raise ValueError("replan_every must be >= 1, stuck_window >= 2")
+        if not (self.lookahead_m >= 0 and self.stuck_progress_m >= 0):
+            raise ValueError("lookahead_m and stuck_progress_m must be >= 0 metres")
 
 
 class PathFollower:
-    """Follows a geodesic path to a goal region on a changing map (state per instance)."""
+    """Follows distance fields to goal regions on a changing map (state per instance).
 
-    def __init__(self, config: ControllerConfig = ControllerConfig()) -> None:
+    Args:
+        config: settings.
+        embodiment: the robot (forward step, turn angle).
+    """
+
+    config_cls = ControllerConfig
+
+    def __init__(self, config: ControllerConfig = ControllerConfig(), embodiment: Embodiment | None = None) -> None:
         self.config = config
+        self.embodiment = embodiment if embodiment is not None else Embodiment()
         self.reset()
 
+    @classmethod
+    def from_config(cls, config: ControllerConfig, embodiment: Embodiment) -> PathFollower:
+        """Build from its config and the robot (the registry's constructor)."""
+        return cls(config, embodiment)
+
     def reset(self) -> None:
-        """Forget the goal and the progress history."""
+        """Forget the goal, the field and the progress history."""
         self._goal_key: object = None
-        self._field: _Field | None = None
+        self._field: DistanceField | None = None
         self._age = 0
         self._history: list[float] = []
         self._path: NDArray[np.float64] = np.zeros((0, 2))
@@ -102,50 +101,57 @@ class PathFollower:
 
     @property
     def path(self) -> NDArray[np.float64]:
-        """(K, 2) episode-frame metres: the last planned path from the agent toward the goal."""
+        """(K, 2) episode-frame metres: the last path from the agent toward the goal."""
         return self._path
 
+    @property
+    def goal_key(self) -> object:
+        """The key of the goal being followed (None when none)."""
+        return self._goal_key
+
     def invalidate(self) -> None:
-        """Recompute the field at the next step (after a collision or a map edit)."""
+        """Ask for a fresh field at the next step (after a collision or a map edit)."""
         self._force = True
 
-    def distance_to_goal(self, frame: GridFrame, pose: Pose2D) -> float:
-        """Geodesic metres from the agent to the goal on the last field (inf if unknown)."""
+    def wants_field(self, goal_key: object) -> bool:
+        """Whether the agent should hand a fresh field for ``goal_key`` before :meth:`step`."""
+        return (self._field is None or self._force or goal_key != self._goal_key
+                or self._age >= self.config.replan_every)
+
+    def set_field(self, field: DistanceField, goal_key: object) -> None:
+        """Follow ``field`` toward the goal ``goal_key`` (a new key resets progress tracking)."""
+        if goal_key != self._goal_key:
+            self._goal_key = goal_key
+            self._history = []
+            self._commit = None
+        self._field = field
+        self._age = 0
+        self._force = False
+
+    def distance_to_goal(self, pose: Pose2D) -> float:
+        """Geodesic metres from the agent to the goal on the current field (inf if unknown)."""
         if self._field is None:
             return math.inf
-        return self._value_at(self._field, frame.world_to_cell(pose.xy))
+        return self._field.value(pose.xy)
 
-    def step(self, frame: GridFrame, traversable: NDArray[np.bool_], navigable: NDArray[np.bool_],
-             goal: NDArray[np.bool_], pose: Pose2D, goal_key: object) -> tuple[Action | None, NavStatus]:
-        """One control step.
+    def step(self, frame: GridFrame, navigable: NDArray[np.bool_], pose: Pose2D) -> tuple[Action | None, NavStatus]:
+        """One control step on the current field.
 
         Args:
-            frame: the map frame.
-            traversable: (rows, cols) bool cells a path may use.
+            frame: the map frame ``navigable`` lives on.
             navigable: (rows, cols) bool cells the robot's centre may occupy (move check).
-            goal: (rows, cols) bool goal cells (need not be traversable).
             pose: agent pose, episode frame.
-            goal_key: identifies the goal; a new key resets progress tracking.
 
         Returns:
             (action, status): action None when REACHED, UNREACHABLE or STUCK.
         """
         cfg = self.config
-        cell = frame.world_to_cell(pose.xy)
-        if goal_key != self._goal_key:
-            self._goal_key = goal_key
-            self._history = []
-            self._field = None
-            self._commit = None
-        if 0 <= cell[0] < goal.shape[0] and 0 <= cell[1] < goal.shape[1] and goal[cell[0], cell[1]]:
-            return None, NavStatus.REACHED
+        if self._field is None:
+            raise RuntimeError("PathFollower.step before set_field")
         self._age += 1
-        if self._field is None or self._force or self._age >= cfg.replan_every or frame.shape != self._frame_shape:
-            self._field = self._plan(frame, traversable, goal, cell)
-            self._frame_shape = frame.shape
-            self._age = 0
-            self._force = False
-        d = self.distance_to_goal(frame, pose)
+        d = self.distance_to_goal(pose)
+        if d <= 0.0:
+            return None, NavStatus.REACHED
         if not math.isfinite(d):
             self._path = np.zeros((0, 2))
             return None, NavStatus.UNREACHABLE
@@ -154,13 +160,15 @@ class PathFollower:
             self._history.pop(0)
             if self._history[0] - min(self._history[1:]) < cfg.stuck_progress_m:
                 return None, NavStatus.STUCK
-        self._path = self._descend(frame, cell)
-        return self._choose_heading(frame, navigable, pose, d), NavStatus.MOVING
+        n = max(2, int(math.ceil(cfg.lookahead_m * 2.0 / self._field.grid.frame.res)))
+        self._path = self._field.descend(pose.xy, n)
+        return self._choose_heading(frame, navigable, pose), NavStatus.MOVING
 
-    def _choose_heading(self, frame: GridFrame, navigable: NDArray[np.bool_], pose: Pose2D, here: float) -> Action:
+    def _choose_heading(self, frame: GridFrame, navigable: NDArray[np.bool_], pose: Pose2D) -> Action:
         """Forward if the move is free and no other heading descends the field clearly faster, else turn."""
-        cfg = self.config
-        half = math.radians(cfg.turn_deg) / 2.0
+        emb = self.embodiment
+        turn = emb.turn_rad
+        half = turn / 2.0
         if self._commit is not None:
             cx, cy, cyaw = self._commit
             if math.hypot(pose.x - cx, pose.y - cy) < 0.01:
@@ -171,15 +179,16 @@ class PathFollower:
                 if self._move_free(frame, navigable, pose):
                     return Action.MOVE_FORWARD
             self._commit = None
-        n = int(round(360.0 / cfg.turn_deg))
+        n = emb.turns_per_circle
         ks = np.array([0] + [k for j in range(1, n // 2 + 1) for k in (j, -j)][: n - 1])
-        yaws = pose.yaw + np.radians(cfg.turn_deg) * ks
+        yaws = pose.yaw + turn * ks
         best_k, best_v = None, math.inf
+        step = emb.forward_step_m
         for k, yaw in zip(ks, yaws, strict=True):
-            q = Pose2D(pose.x + cfg.forward_step * math.cos(yaw), pose.y + cfg.forward_step * math.sin(yaw), yaw)
+            q = Pose2D(pose.x + step * math.cos(yaw), pose.y + step * math.sin(yaw), yaw)
             if not self._move_free(frame, navigable, Pose2D(pose.x, pose.y, float(yaw))):
                 continue
-            v = self.distance_to_goal(frame, q)
+            v = self.distance_to_goal(q)
             # prefer small turns: a heading must beat the current best by a margin to win
             if v < best_v - 0.02:
                 best_k, best_v = int(k), v
@@ -188,96 +197,11 @@ class PathFollower:
             return Action.TURN_LEFT
         if best_k == 0:
             return Action.MOVE_FORWARD
-        self._commit = (pose.x, pose.y, pose.yaw + math.radians(cfg.turn_deg) * best_k)
+        self._commit = (pose.x, pose.y, pose.yaw + turn * best_k)
         return Action.TURN_LEFT if best_k > 0 else Action.TURN_RIGHT
 
-    # ------------------------------------------------------------------ internals
-    _frame_shape: tuple[int, int] = (0, 0)
-
-    def _plan(self, frame: GridFrame, traversable: NDArray[np.bool_], goal: NDArray[np.bool_],
-              cell: NDArray[np.int64]) -> _Field:
-        """The goal's distance field on the coarse grid; on the map's own grid if the coarse one
-        (ALL rule) closes a passage that is open at full resolution."""
-        fld = self._plan_at(frame, traversable, goal, cell, self.config.coarse_factor)
-        if self.config.coarse_factor > 1 and not math.isfinite(self._value_at(fld, cell)):
-            fld = self._plan_at(frame, traversable, goal, cell, 1)
-        return fld
-
-    @staticmethod
-    def _value_at(fld: _Field, cell: NDArray[np.int64]) -> float:
-        rc = ((int(cell[0]) - fld.r0) // fld.factor, (int(cell[1]) - fld.c0) // fld.factor)
-        if not (0 <= rc[0] < fld.dist.shape[0] and 0 <= rc[1] < fld.dist.shape[1]):
-            return math.inf
-        return float(fld.dist[rc])
-
-    def _plan_at(self, frame: GridFrame, traversable: NDArray[np.bool_], goal: NDArray[np.bool_],
-                 cell: NDArray[np.int64], f: int) -> _Field:
-        cfg = self.config
-        rows, cols = traversable.shape
-        keep = traversable | goal
-        pts = np.argwhere(goal)
-        occupied = np.argwhere(keep)
-        lo = np.minimum(occupied.min(axis=0), cell) if len(occupied) else cell.copy()
-        hi = np.maximum(occupied.max(axis=0), cell) if len(occupied) else cell.copy()
-        if len(pts):
-            lo, hi = np.minimum(lo, pts.min(axis=0)), np.maximum(hi, pts.max(axis=0))
-        m = int(round(cfg.crop_margin_m / frame.res))
-        r0, c0 = max(0, int(lo[0]) - m), max(0, int(lo[1]) - m)
-        r1, c1 = min(rows, int(hi[0]) + m + 1), min(cols, int(hi[1]) + m + 1)
-        # align the crop to coarse blocks
-        h = ((r1 - r0) + f - 1) // f
-        w = ((c1 - c0) + f - 1) // f
-        pad_t = np.zeros((h * f, w * f), dtype=bool)
-        pad_g = np.zeros((h * f, w * f), dtype=bool)
-        pad_t[: r1 - r0, : c1 - c0] = traversable[r0:r1, c0:c1]
-        pad_g[: r1 - r0, : c1 - c0] = goal[r0:r1, c0:c1]
-        free: NDArray[np.bool_] = np.asarray(pad_t.reshape(h, f, w, f).all(axis=(1, 3)))
-        gl: NDArray[np.bool_] = np.asarray(pad_g.reshape(h, f, w, f).any(axis=(1, 3)))
-        ar, ac = (int(cell[0]) - r0) // f, (int(cell[1]) - c0) // f
-        free[ar, ac] = True
-        free |= gl
-        dist = np.full((h, w), np.inf)
-        lab, _ = ndimage.label(free)  # 4-connected, as fast marching propagates
-        src_labels = np.unique(lab[gl & free])
-        if lab[ar, ac] not in src_labels or not gl.any():
-            return _Field(r0, c0, f, dist, free)
-        region = np.isin(lab, src_labels)
-        phi = np.ma.MaskedArray(np.where(gl, -1.0, 1.0), mask=~region)
-        try:
-            d = skfmm.distance(phi, dx=frame.res * f)
-            dist = np.where(region, np.maximum(np.ma.filled(d, np.inf), 0.0), np.inf)
-        except ValueError:  # no zero contour: the goal fills its component
-            dist = np.where(region, 0.0, np.inf)
-        dist[gl] = 0.0
-        return _Field(r0, c0, f, dist, free)
-
-    def _descend(self, frame: GridFrame, cell: NDArray[np.int64]) -> NDArray[np.float64]:
-        fld = self._field
-        assert fld is not None
-        f = fld.factor
-        cur = np.array([(cell[0] - fld.r0) // f, (cell[1] - fld.c0) // f])
-        h, w = fld.dist.shape
-        steps = [cur.copy()]
-        n = max(2, int(math.ceil(self.config.lookahead_m * 2.0 / (frame.res * f))))
-        for _ in range(n):
-            if fld.dist[cur[0], cur[1]] <= 0.0:
-                break
-            nb = cur[None, :] + _NEIGHBOURS
-            ok = (nb[:, 0] >= 0) & (nb[:, 0] < h) & (nb[:, 1] >= 0) & (nb[:, 1] < w)
-            vals = np.full(len(nb), np.inf)
-            vals[ok] = fld.dist[nb[ok, 0], nb[ok, 1]]
-            slope = (fld.dist[cur[0], cur[1]] - vals) / _STEP_LEN
-            k = int(np.argmax(slope))
-            if not slope[k] > 0:
-                break
-            cur = nb[k]
-            steps.append(cur.copy())
-        coarse = np.array(steps)
-        fine = coarse * f + fld.factor // 2 + np.array([fld.r0, fld.c0])
-        return frame.cell_to_world(fine)
-
     def _move_free(self, frame: GridFrame, navigable: NDArray[np.bool_], pose: Pose2D) -> bool:
-        step = self.config.forward_step
+        step = self.embodiment.forward_step_m
         t = np.linspace(0.0, 1.0, 6)[1:, None]
         d = np.array([math.cos(pose.yaw), math.sin(pose.yaw)])
         pts = pose.xy[None, :] + t * step * d[None, :]

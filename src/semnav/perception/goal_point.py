@@ -26,12 +26,28 @@ from semnav.datatypes import CameraSpec, Pose2D, wrap_angle
 
 @dataclass(frozen=True)
 class GoalPointConfig:
-    """Goal-point extraction and tracking settings.
+    """Goal-point extraction settings (``agent.goal_point.*`` of the ``closest`` extractor).
 
     Attributes:
         erode_px: pixels eroded from the mask edge (scaled for images narrower than 640 px).
         outlier_m: drop mask pixels whose depth is farther than this from the median, metres.
         nearest_quantile: the goal is the point at this quantile of horizontal range (robust minimum).
+    """
+
+    erode_px: int = 3
+    outlier_m: float = 0.6
+    nearest_quantile: float = 0.05
+
+    def __post_init__(self) -> None:
+        if self.erode_px < 0 or not self.outlier_m > 0 or not 0.0 <= self.nearest_quantile <= 1.0:
+            raise ValueError("need erode_px >= 0, outlier_m > 0 and nearest_quantile in [0, 1]")
+
+
+@dataclass(frozen=True)
+class TrackerConfig:
+    """Goal tracking settings (``agent.tracker.*``).
+
+    Attributes:
         associate_m: detections within this distance of the tracked point refine it, metres.
         min_hits: detections needed before the goal is confirmed.
         max_misses: in-view frames without a matching detection before the goal is dropped.
@@ -40,15 +56,40 @@ class GoalPointConfig:
         revive_after: consecutive frames with a detection at a rejected point that bring it back.
     """
 
-    erode_px: int = 3
-    outlier_m: float = 0.6
-    nearest_quantile: float = 0.05
     associate_m: float = 1.0
     min_hits: int = 2
     max_misses: int = 6
     miss_range_m: float = 3.0
     window: int = 8
     revive_after: int = 4
+
+    def __post_init__(self) -> None:
+        if self.min_hits < 1 or self.max_misses < 1 or self.window < 1 or self.revive_after < 1:
+            raise ValueError("min_hits, max_misses, window and revive_after must be >= 1")
+        if not (self.associate_m > 0 and self.miss_range_m > 0):
+            raise ValueError("associate_m and miss_range_m must be > 0 metres")
+
+
+class ClosestPointExtractor:
+    """The goal-point extractor ``closest`` (the paper's rule): the object point nearest the agent.
+
+    Registered in :data:`semnav.perception.GOAL_POINTS`; see :func:`goal_point`.
+    """
+
+    config_cls = GoalPointConfig
+
+    def __init__(self, config: GoalPointConfig = GoalPointConfig()) -> None:
+        self.config = config
+
+    @classmethod
+    def from_config(cls, config: GoalPointConfig) -> ClosestPointExtractor:
+        """Build from its config (the registry's constructor)."""
+        return cls(config)
+
+    def extract(self, mask: NDArray[np.bool_], depth_m: NDArray[np.floating], camera: CameraSpec,
+                pose: Pose2D) -> NDArray[np.float64] | None:
+        """(2,) episode-frame (x, y) metres of the object point nearest the agent, or None."""
+        return goal_point(mask, depth_m, camera, pose, self.config)
 
 
 def goal_point(mask: NDArray[np.bool_], depth_m: NDArray[np.floating], camera: CameraSpec, pose: Pose2D,
@@ -113,7 +154,7 @@ class GoalTracker:
     confirmed one.
     """
 
-    def __init__(self, config: GoalPointConfig = GoalPointConfig()) -> None:
+    def __init__(self, config: TrackerConfig = TrackerConfig()) -> None:
         self.config = config
         self.reset()
 

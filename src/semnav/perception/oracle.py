@@ -54,9 +54,17 @@ def _box(mask: NDArray[np.bool_]) -> tuple[int, int, int, int]:
 class GroundTruthDetector:
     """Detector from simulator labels (see module docstring)."""
 
+    config_cls = GroundTruthDetectorConfig
+    needs_labels = True  # reads Privileged.labels: simulator only
+
     def __init__(self, config: GroundTruthDetectorConfig = GroundTruthDetectorConfig()) -> None:
         self.config = config
         self._rng = np.random.default_rng(config.seed)
+
+    @classmethod
+    def from_config(cls, config: GroundTruthDetectorConfig) -> GroundTruthDetector:
+        """Build from its config (the registry's constructor)."""
+        return cls(config)
 
     def reset(self) -> None:
         """Restart the random stream (call at each episode start for reproducible episodes)."""

@@ -48,8 +48,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from semnav.categories import TARGET_CATEGORIES
-from semnav.errors import ConfigError, DependencyNotInstalled
 from semnav.datatypes import Detection, LabelFrames
+from semnav.errors import ConfigError, DependencyNotInstalled
 
 log = logging.getLogger(__name__)
 
@@ -370,6 +370,14 @@ class UltralyticsDetector:
         DependencyNotInstalled: ultralytics is not installed.
         ConfigError: a weights path is missing or not an existing file.
     """
+
+    config_cls = UltralyticsDetectorConfig
+    needs_labels = False
+
+    @classmethod
+    def from_config(cls, config: UltralyticsDetectorConfig) -> UltralyticsDetector:
+        """Build from its config (the registry's constructor; loads the weights)."""
+        return cls(config)
 
     def __init__(self, config: UltralyticsDetectorConfig, yolo_model: Any = None, sam_model: Any = None) -> None:
         ul = _import_ultralytics()

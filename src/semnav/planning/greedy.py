@@ -33,7 +33,12 @@ class GreedyPlanner:
     ``PlanDecision.values`` are the probabilities.
     """
 
-    config_type: ClassVar[type[Any]] = GreedyConfig
+    config_cls: ClassVar[type[Any]] = GreedyConfig
+
+    @classmethod
+    def from_config(cls, config: GreedyConfig) -> GreedyPlanner:
+        """Build from its config (the registry's constructor)."""
+        return cls(config)
 
     def __init__(self, config: GreedyConfig | None = None) -> None:
         self.config = config or GreedyConfig()

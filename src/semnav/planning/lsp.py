@@ -382,7 +382,12 @@ class LSPPlanner:
     frontier (NaN where the cap left a frontier out); ``ordering`` is the plan actually followed.
     """
 
-    config_type: ClassVar[type[Any]] = LSPConfig
+    config_cls: ClassVar[type[Any]] = LSPConfig
+
+    @classmethod
+    def from_config(cls, config: LSPConfig) -> LSPPlanner:
+        """Build from its config (the registry's constructor)."""
+        return cls(config)
 
     def __init__(self, config: LSPConfig | None = None) -> None:
         self.config = config or LSPConfig()

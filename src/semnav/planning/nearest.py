@@ -33,7 +33,12 @@ class NearestFrontierPlanner:
     ``PlanDecision.values`` are the robot distances in metres.
     """
 
-    config_type: ClassVar[type[Any]] = NearestConfig
+    config_cls: ClassVar[type[Any]] = NearestConfig
+
+    @classmethod
+    def from_config(cls, config: NearestConfig) -> NearestFrontierPlanner:
+        """Build from its config (the registry's constructor)."""
+        return cls(config)
 
     def __init__(self, config: NearestConfig | None = None) -> None:
         self.config = config or NearestConfig()

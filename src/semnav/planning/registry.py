@@ -26,6 +26,6 @@ def make_planner(name: str, config_mapping: Mapping[str, Any] | None = None) -> 
     2.0
     """
     cls = lookup(PLANNERS, name, "planner")
-    config = from_mapping(cls.config_type, dict(config_mapping or {}), where=f"planner.{name}")
+    config = from_mapping(cls.config_cls, dict(config_mapping or {}), where=f"planner.{name}")
     planner: Planner = cls(config)
     return planner

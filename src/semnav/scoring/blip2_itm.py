@@ -21,11 +21,11 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
+from semnav.datatypes import LabelFrames
 from semnav.errors import ConfigError, DependencyNotInstalled, VLMError
 from semnav.scoring.image import check_rgb
 from semnav.scoring.prompt import check_template, format_prompt
 from semnav.scoring.usage import UsageCounter, VLMUsage
-from semnav.datatypes import LabelFrames
 
 log = logging.getLogger(__name__)
 

@@ -7,10 +7,10 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from semnav.datatypes import LabelFrames
 from semnav.errors import ConfigError
 from semnav.scoring.image import check_rgb
 from semnav.scoring.usage import UsageCounter, VLMUsage
-from semnav.datatypes import LabelFrames
 
 
 @dataclass(frozen=True)

@@ -49,6 +49,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from semnav.categories import ALL_CATEGORIES, SEMANTIC_ID
+from semnav.datatypes import LabelFrames
 from semnav.errors import ConfigError
 from semnav.scoring.image import check_rgb
 from semnav.scoring.priors import (
@@ -59,7 +60,6 @@ from semnav.scoring.priors import (
     room_prior_vector,
 )
 from semnav.scoring.usage import UsageCounter, VLMUsage
-from semnav.datatypes import LabelFrames
 
 log = logging.getLogger(__name__)
 
@@ -242,6 +242,8 @@ class SimSemanticScorer:
     """
 
     config_cls = SimSemanticConfig
+
+    needs_labels = True  # reads Privileged.labels: simulator only
 
     def __init__(self, config: SimSemanticConfig | None = None) -> None:
         self.config = config if config is not None else SimSemanticConfig()

@@ -8,10 +8,10 @@ from typing import Any
 
 import numpy as np
 
+from semnav.datatypes import Action
 from semnav.sim.env import ObjectNavEnv, SimConfig
 from semnav.sim.houses import ProceduralHouses
 from semnav.sim.render import bench_render
-from semnav.datatypes import Action
 
 
 def bench_sim(frames: int = 200, sizes: tuple[tuple[int, int], ...] = ((640, 480), (256, 256)), seed: int = 0) -> list[dict[str, Any]]:

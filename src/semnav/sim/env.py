@@ -11,7 +11,10 @@ Observations (habitat-lab ObjectNav HM3D):
   wrapped to [-pi, pi).
 * ``objectgoal``: (1,) int64 HM3D goal id of the target category.
 
-``info`` carries simulator truth for stand-ins, metrics and plots (agents proper must not read it):
+``env.embodiment`` (:class:`~semnav.datatypes.Embodiment`) is what agents are built with.
+
+``info`` carries simulator truth for metrics, plots and, through the runner's
+:class:`~semnav.datatypes.Privileged` view, for the agents that declare a need for it:
 ``pose`` (world :class:`Pose2D`), ``labels`` (:class:`LabelFrames`), ``steps``, ``collisions``,
 ``collided``, ``path_length``, ``distance_to_goal``, ``success``, ``episode``, ``goal``
 (:class:`GoalField`), ``house``.
@@ -28,10 +31,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from semnav.categories import goal_id
+from semnav.datatypes import Action, CameraSpec, Embodiment, LabelFrames, Pose2D, wrap_angle
 from semnav.sim.episodes import EpisodeSpec, HouseTask, SamplerConfig, sample_episodes
 from semnav.sim.houses import HouseSource, ProceduralHouses
 from semnav.sim.occupancy import OccupancyConfig
-from semnav.datatypes import Action, CameraSpec, LabelFrames, Pose2D, wrap_angle
 
 log = logging.getLogger(__name__)
 
@@ -73,14 +76,27 @@ class SimConfig:
             raise ValueError(f"image size must be at least 8x8, got {self.width}x{self.height}")
         if self.max_steps < 1:
             raise ValueError("max_steps must be >= 1")
-        if self.forward_step <= 0 or self.turn_deg <= 0:
-            raise ValueError("forward_step and turn_deg must be positive")
+        for name in ("forward_step", "turn_deg", "camera_height", "grid_resolution", "success_distance", "hfov_deg"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0):
+                raise ValueError(f"{name} must be a positive number, got {v}")
+        if not (math.isfinite(self.agent_radius) and self.agent_radius >= 0):
+            raise ValueError(f"agent_radius must be >= 0 metres, got {self.agent_radius}")
+        if self.turn_deg > 180.0:
+            raise ValueError(f"turn_deg must be at most 180, got {self.turn_deg}")
+        self.camera  # noqa: B018 - validates hfov and the depth range with CameraSpec's messages
 
     @property
     def camera(self) -> CameraSpec:
         """The camera these settings describe."""
         return CameraSpec(self.width, self.height, math.radians(self.hfov_deg), self.camera_height,
                           self.min_depth, self.max_depth)
+
+    @property
+    def embodiment(self) -> Embodiment:
+        """The robot these settings describe (handed to agents)."""
+        return Embodiment(camera=self.camera, forward_step_m=self.forward_step, turn_rad=math.radians(self.turn_deg),
+                          agent_radius_m=self.agent_radius, max_steps=self.max_steps)
 
     @property
     def occupancy(self) -> OccupancyConfig:
@@ -119,6 +135,7 @@ class ObjectNavEnv:
         self.houses: HouseSource = houses if houses is not None else ProceduralHouses()
         self.config = config
         self.camera = config.camera
+        self.embodiment = config.embodiment
         self._renderer = renderer
         self._rendered_house: str | None = None
         self._tasks: dict[str, HouseTask] = {}

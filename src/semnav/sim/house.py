@@ -19,8 +19,8 @@ from numpy.typing import NDArray
 from shapely.geometry import Point, Polygon
 
 from semnav.categories import ALL_CATEGORIES, ROOM_TYPES, TARGET_CATEGORIES
-from semnav.errors import HouseValidationError
 from semnav.datatypes import Pose2D
+from semnav.errors import HouseValidationError
 
 XY = tuple[float, float]
 XYZ = tuple[float, float, float]

@@ -33,10 +33,10 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
+from semnav.datatypes import CameraSpec, LabelFrames, Pose2D
 from semnav.errors import ConfigError, RendererUnavailable
 from semnav.sim.house import House
 from semnav.sim.meshes import DRAW_ORDER, VERTEX_ATTRIBUTES, HouseMesh, build_house_mesh
-from semnav.datatypes import CameraSpec, LabelFrames, Pose2D
 
 if TYPE_CHECKING:
     import moderngl

@@ -12,8 +12,6 @@ converted with the episode's start pose.
 from __future__ import annotations
 
 import logging
-import math
-from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -23,53 +21,50 @@ from matplotlib.figure import Figure
 from matplotlib.transforms import Affine2D
 from numpy.typing import NDArray
 
+from semnav.datatypes import StepRecord
 from semnav.outcomes.failures import classify
 from semnav.outcomes.metrics import EpisodeRecord, spl
 from semnav.sim.geodesic import GoalField
 from semnav.sim.house import House
-from semnav.viz.topdown import apply_affine, episode_to_world_affine, layer_affine
+from semnav.viz.topdown import apply_affine, episode_to_world_affine
 
 log = logging.getLogger(__name__)
 
 
-def _draw_agent_info(ax: Any, fig: Figure, info: Mapping[str, Any], ep_to_world: NDArray[np.float64]) -> None:
-    amap = info.get("map")
-    frame = getattr(amap, "frame", None)
+def _draw_agent_info(ax: Any, fig: Figure, rec: StepRecord, ep_to_world: NDArray[np.float64]) -> None:
+    amap = rec.map
     has_value = False
-    if amap is not None and frame is not None and hasattr(frame, "cell_to_world"):
-        value, conf = getattr(amap, "value", None), getattr(amap, "confidence", None)
-        if value is not None and conf is not None:
-            v = np.ma.masked_where(np.asarray(conf) <= 0, np.asarray(value, dtype=np.float64))
-            r, c = v.shape
-            tr = Affine2D(matrix=ep_to_world @ layer_affine(frame.cell_to_world)) + ax.transData
-            im = ax.imshow(v, origin="lower", extent=(-0.5, c - 0.5, -0.5, r - 0.5), cmap="inferno", vmin=0.0,
-                           vmax=1.0, alpha=0.55, interpolation="nearest", transform=tr, zorder=3.2)
-            fig.colorbar(im, cax=ax.inset_axes((1.02, 0.0, 0.03, 1.0)), label="value map V")
-            has_value = True
-    path = info.get("path")
-    if path is not None and len(path) >= 2:
-        w = apply_affine(ep_to_world, np.asarray(path, dtype=np.float64)[:, :2])
+    if amap is not None:
+        v = np.ma.masked_where(np.asarray(amap.confidence) <= 0, np.asarray(amap.value, dtype=np.float64))
+        r, c = v.shape
+        tr = Affine2D(matrix=ep_to_world @ amap.frame.pixel_affine()) + ax.transData
+        im = ax.imshow(v, origin="lower", extent=(-0.5, c - 0.5, -0.5, r - 0.5), cmap="inferno", vmin=0.0,
+                       vmax=1.0, alpha=0.55, interpolation="nearest", transform=tr, zorder=3.2)
+        fig.colorbar(im, cax=ax.inset_axes((1.02, 0.0, 0.03, 1.0)), label="value map V")
+        has_value = True
+    if len(rec.path) >= 2:
+        w = apply_affine(ep_to_world, np.asarray(rec.path, dtype=np.float64)[:, :2])
         ax.plot(w[:, 0], w[:, 1], color="#00bfe6", lw=1.8, ls="--", zorder=6, label="planned path")
-    fr = [f for f in info.get("frontiers") or () if isinstance(f, Mapping) and f.get("waypoint") is not None]
+    fr = rec.frontiers
     if fr:
-        w = apply_affine(ep_to_world, np.array([f["waypoint"][:2] for f in fr], dtype=np.float64))
-        p = np.array([f.get("p") if f.get("p") is not None else math.nan for f in fr], dtype=np.float64)
+        w = apply_affine(ep_to_world, np.array([f.waypoint[:2] for f in fr], dtype=np.float64))
+        p = np.array([f.p for f in fr], dtype=np.float64)
         sc = ax.scatter(w[:, 0], w[:, 1], c=p, cmap="RdYlGn", vmin=0.0, vmax=1.0, s=70, edgecolor="k", zorder=7,
                         label="frontiers")
         fig.colorbar(sc, cax=ax.inset_axes((1.2 if has_value else 1.02, 0.0, 0.03, 1.0)), label="frontier P_S")
-        chosen = info.get("chosen_frontier")
+        chosen = rec.chosen_frontier
         for f, q in zip(fr, w, strict=True):
-            if chosen is not None and f.get("id") == chosen:
+            if chosen is not None and f.id == chosen:
                 ax.scatter([q[0]], [q[1]], s=320, facecolor="none", edgecolor="k", lw=2.0, zorder=7.5,
                            label="chosen frontier")
-    gp = info.get("goal_point")
+    gp = rec.goal_point
     if gp is not None:
         g = apply_affine(ep_to_world, np.asarray(gp, dtype=np.float64)[:2])
         ax.scatter([g[0]], [g[1]], marker="X", s=160, color="#e600e6", edgecolor="k", zorder=8, label="goal point")
 
 
 def save_topdown(house: House, goal: GoalField | None, record: EpisodeRecord, path: Path,
-                 agent_info: Mapping[str, Any] | None = None,
+                 agent_record: StepRecord | None = None,
                  start: tuple[float, float, float] | None = None) -> Path:
     """Write the top-down PNG of one episode (see the module docstring); returns ``path``.
 
@@ -78,7 +73,7 @@ def save_topdown(house: House, goal: GoalField | None, record: EpisodeRecord, pa
         goal: the goal field of the target (success region), or None.
         record: the finished episode.
         path: PNG path (folders are created).
-        agent_info: the agent's last info dict (optional keys as in the module docstring).
+        agent_record: the agent's last step record (map snapshot, frontiers, path, goal point).
         start: episode start (x, y, yaw) in the world frame; default: the first trajectory pose.
     """
     from semnav.viz.house_plot import plot_house_topdown
@@ -103,8 +98,8 @@ def save_topdown(house: House, goal: GoalField | None, record: EpisodeRecord, pa
     traj = np.asarray(extra.get("trajectory") or [], dtype=np.float64)
     if start is None and len(traj):
         start = (float(traj[0, 0]), float(traj[0, 1]), float(traj[0, 2]))
-    if agent_info and start is not None:
-        _draw_agent_info(ax, fig, agent_info, episode_to_world_affine((start[0], start[1]), start[2]))
+    if agent_record is not None and start is not None:
+        _draw_agent_info(ax, fig, agent_record, episode_to_world_affine((start[0], start[1]), start[2]))
     if len(traj):
         ax.plot(traj[:, 0], traj[:, 1], color="blue", lw=2, zorder=5, label="trajectory")
         ax.scatter(traj[0, 0], traj[0, 1], marker="o", s=80, color="blue", zorder=6, label="start")

@@ -3,12 +3,12 @@
 :class:`TopDownCanvas` draws a house once with :func:`~semnav.viz.house_plot.plot_house_topdown`
 into an RGB image and owns the world -> pixel transform. :class:`EpisodeTopDown` adds, once per
 episode, the success region (green) and the target instances (red outlines), and then draws each
-frame into a copy: the agent's map when its info has one (unexplored area dimmed, value map as a
+frame into a copy: the agent's map when its step record has a snapshot (unexplored area dimmed, value map as a
 heat layer where the confidence is positive, obstacles), the planned path, the frontiers coloured
 by P_S (red 0 -> green 1) with the chosen one ringed, the goal point, the trajectory so far and the
 agent's pose.
 
-Frames: the world frame is the simulator's (x right, y up, metres). The agent's info is in its
+Frames: the world frame is the simulator's (x right, y up, metres). The agent's step record is in its
 episode frame (x forward, y left from the start); ``world = start + R(start_yaw) @ (x, y)``.
 Image pixels: u = column (right), v = row (down), pixel centres at integers (OpenCV's convention).
 """
@@ -16,7 +16,7 @@ Image pixels: u = column (right), v = row (down), pixel centres at integers (Ope
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from functools import lru_cache
 from typing import Any
 
@@ -24,6 +24,7 @@ import cv2
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from semnav.datatypes import StepRecord
 from semnav.sim.geodesic import GoalField
 from semnav.sim.house import House
 
@@ -196,7 +197,7 @@ class EpisodeTopDown:
         frame = getattr(amap, "frame", None)
         if frame is None or not hasattr(frame, "cell_to_world"):
             return
-        m = self.ep_to_world @ layer_affine(frame.cell_to_world)
+        m = self.ep_to_world @ frame.pixel_affine()
         explored = getattr(amap, "explored", None)
         if explored is not None:
             seen = self.canvas.warp(np.asarray(explored), m).astype(bool)
@@ -217,38 +218,34 @@ class EpisodeTopDown:
             ob = self.canvas.warp(np.asarray(obstacles), m).astype(bool)
             _blend(img, ob, (60, 20, 20), 0.55)
 
-    def frame(self, trajectory: ArrayLike, agent_info: Mapping[str, Any] | None = None) -> NDArray[np.uint8]:
+    def frame(self, trajectory: ArrayLike, record: StepRecord | None = None) -> NDArray[np.uint8]:
         """One (H, W, 3) uint8 RGB frame.
 
         Args:
             trajectory: (N, 2) or (N, 3) world poses so far (x, y[, yaw]); the last is the agent.
-            agent_info: the agent's info dict (all keys optional: ``map``, ``path``, ``frontiers``,
-                ``chosen_frontier``, ``goal_point``, ``mode``), episode frame.
+            record: the agent's step record (its map snapshot, path, frontiers, chosen frontier,
+                goal point and mode are drawn; episode frame), or None.
         """
         img = self.base.copy()
-        info = agent_info or {}
         lw = self.line_width
-        if info.get("map") is not None:
-            self._draw_map(img, info["map"])
-        path = info.get("path")
-        if path is not None and len(path) >= 2:
+        rec = record
+        if rec is not None and rec.map is not None:
+            self._draw_map(img, rec.map)
+        path = rec.path if rec is not None else ()
+        if len(path) >= 2:
             pts = np.round(self.episode_to_px(np.asarray(path, dtype=np.float64)[:, :2])).astype(np.int32)
             cv2.polylines(img, [pts], False, (0, 190, 230), lw, cv2.LINE_AA)
-        chosen = info.get("chosen_frontier")
+        chosen = rec.chosen_frontier if rec is not None else None
         r = max(3, int(round(self.canvas.px_per_m * 0.15)))
-        for f in info.get("frontiers") or ():
-            wp = f.get("waypoint") if isinstance(f, Mapping) else None
-            if wp is None:
-                continue
-            u, v = np.round(self.episode_to_px(np.asarray(wp, dtype=np.float64)[:2])).astype(int)
-            p = f.get("p")
-            col = probability_colour(float(p) if p is not None else math.nan)
+        for f in rec.frontiers if rec is not None else ():
+            u, v = np.round(self.episode_to_px(np.asarray(f.waypoint, dtype=np.float64)[:2])).astype(int)
+            col = probability_colour(float(f.p))
             cv2.circle(img, (int(u), int(v)), r, col, -1, cv2.LINE_AA)
             cv2.circle(img, (int(u), int(v)), r, (0, 0, 0), 1, cv2.LINE_AA)
-            if chosen is not None and f.get("id") == chosen:
+            if chosen is not None and f.id == chosen:
                 cv2.circle(img, (int(u), int(v)), r + 4, (255, 255, 255), 2, cv2.LINE_AA)
                 cv2.circle(img, (int(u), int(v)), r + 6, (0, 0, 0), 1, cv2.LINE_AA)
-        gp = info.get("goal_point")
+        gp = rec.goal_point if rec is not None else None
         if gp is not None:
             u, v = np.round(self.episode_to_px(np.asarray(gp, dtype=np.float64)[:2])).astype(int)
             cv2.drawMarker(img, (int(u), int(v)), (230, 0, 230), cv2.MARKER_TILTED_CROSS, 3 * r, lw + 1, cv2.LINE_AA)
@@ -260,8 +257,8 @@ class EpisodeTopDown:
             cv2.circle(img, tuple(int(a) for a in pts[0]), r, (20, 60, 220), -1, cv2.LINE_AA)
             if t.shape[1] >= 3:
                 self._draw_agent(img, t[-1])
-        mode = info.get("mode")
-        if isinstance(mode, str):
+        mode = str(rec.mode) if rec is not None else None
+        if mode:
             cv2.putText(img, mode, (6, img.shape[0] - 8), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (0, 0, 0), 2, cv2.LINE_AA)
             cv2.putText(img, mode, (6, img.shape[0] - 8), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (255, 255, 255), 1, cv2.LINE_AA)
         return img

@@ -10,6 +10,7 @@ falls back to a GIF (frames halved in size, kept in memory until closed).
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import os
 from collections.abc import Mapping
@@ -20,6 +21,7 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
+from semnav.datatypes import StepRecord
 from semnav.viz.topdown import EpisodeTopDown
 
 log = logging.getLogger(__name__)
@@ -132,31 +134,31 @@ class EpisodeVideoRecorder:
         self.target = target
         self.hold_last_s = hold_last_s
         self.trajectory: list[tuple[float, float, float]] = []
-        self.last_agent_info: Mapping[str, Any] = {}
+        self.last_record: StepRecord | None = None
         self.last_map: Any = None
 
-    def __call__(self, obs: dict[str, Any], info: dict[str, Any], action: Any, agent_info: dict[str, Any]) -> None:
+    def __call__(self, obs: dict[str, Any], info: dict[str, Any], action: Any, record: StepRecord | None) -> None:
         pose = info["pose"]
         self.trajectory.append((pose.x, pose.y, pose.yaw))
         final = action is None
-        if agent_info:
-            self.last_agent_info = agent_info
-        if self.last_agent_info.get("map") is not None:
-            self.last_map = self.last_agent_info["map"]
-        frame = self.compose(obs["rgb"], info, action, self.final_agent_info, final)
+        if record is not None:
+            self.last_record = record
+            if record.map is not None:
+                self.last_map = record.map
+        frame = self.compose(obs["rgb"], info, action, self.final_record, final)
         reps = max(1, int(round(self.hold_last_s * self.writer.fps))) if final else 1
         for _ in range(reps):
             self.writer.append(frame)
 
     @property
-    def final_agent_info(self) -> dict[str, Any]:
-        """The latest non-empty agent info, with the latest map if that info carries none."""
-        out = dict(self.last_agent_info)
-        if out.get("map") is None and self.last_map is not None:
-            out["map"] = self.last_map
-        return out
+    def final_record(self) -> StepRecord | None:
+        """The latest step record, with the latest map snapshot if that record carries none."""
+        rec = self.last_record
+        if rec is not None and rec.map is None and self.last_map is not None:
+            rec = dataclasses.replace(rec, map=self.last_map)
+        return rec
 
-    def compose(self, rgb: NDArray[np.uint8], info: Mapping[str, Any], action: Any, agent_info: Mapping[str, Any],
+    def compose(self, rgb: NDArray[np.uint8], info: Mapping[str, Any], action: Any, record: StepRecord | None,
                 final: bool = False) -> NDArray[np.uint8]:
         """One video frame: (panel_height, W, 3) uint8 RGB."""
         ph = self.panel_height
@@ -164,7 +166,7 @@ class EpisodeVideoRecorder:
         ego: NDArray[np.uint8] = np.ascontiguousarray(
             rgb if h == ph else cv2.resize(rgb, (int(round(w * ph / h)), ph),
                                            interpolation=cv2.INTER_NEAREST if h < ph else cv2.INTER_AREA), np.uint8)
-        top = self.topdown.frame(np.asarray(self.trajectory), agent_info)
+        top = self.topdown.frame(np.asarray(self.trajectory), record)
         th = top.shape[0]
         if th < ph:
             top = np.asarray(cv2.copyMakeBorder(top, 0, ph - th, 0, 0, cv2.BORDER_CONSTANT, value=(255, 255, 255)),

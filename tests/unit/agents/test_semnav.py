@@ -11,12 +11,12 @@ from tests.houses import dead_end_house, two_room_house
 
 from semnav.agents import make_agent
 from semnav.agents.semnav import SemNavAgent, SemNavConfig
+from semnav.datatypes import Action, Mode, Observation, Privileged
 from semnav.eval.runner import run_episode
 from semnav.navigation.controller import NavStatus
 from semnav.sim.env import ObjectNavEnv, SimConfig
 from semnav.sim.episodes import EpisodeSpec
 from semnav.sim.houses import HouseList
-from semnav.datatypes import Action
 
 SIM = replace(SimConfig(), width=160, height=120)
 LOWRES = {"map": {"depth_stride": 2}}
@@ -43,15 +43,15 @@ def episode(env, house: str, xy: tuple[float, float], yaw: float, cat: str) -> E
 
 def test_finds_the_bed_through_the_door(env) -> None:
     spec = episode(env, "two-room", (2.0, 0.8), math.pi, "bed")
-    rec = run_episode(env, make_agent("semnav", SIM.camera, LOWRES), spec, "semnav")
+    rec = run_episode(env, make_agent("semnav", SIM.embodiment, LOWRES), spec, "semnav")
     assert rec.success and rec.steps < 200
 
 
 def test_same_episode_same_trajectory(env) -> None:
-    over = {**LOWRES, "sim": {"noise_sigma": 0.1, "seed": 3}, "detector": {"miss_rate": 0.2, "seed": 5}}
+    over = {**LOWRES, "scorer": {"noise_sigma": 0.1, "seed": 3}, "detector": {"miss_rate": 0.2, "seed": 5}}
     spec = episode(env, "two-room", (1.0, 3.0), 0.3, "bed")
-    a = run_episode(env, make_agent("semnav", SIM.camera, over), spec, "semnav")
-    b = run_episode(env, make_agent("semnav", SIM.camera, over), spec, "semnav")
+    a = run_episode(env, make_agent("semnav", SIM.embodiment, over), spec, "semnav")
+    b = run_episode(env, make_agent("semnav", SIM.embodiment, over), spec, "semnav")
     assert a.extra["trajectory"] == b.extra["trajectory"]
     assert a.steps == b.steps and a.success == b.success
 
@@ -59,7 +59,7 @@ def test_same_episode_same_trajectory(env) -> None:
 def test_escapes_a_dead_end(env) -> None:
     # start at the closed end of the hallway, facing its end wall
     spec = episode(env, "dead-end", (0.6, 6.6), math.pi / 2, "sofa")
-    rec = run_episode(env, make_agent("semnav", SIM.camera, LOWRES), spec, "semnav")
+    rec = run_episode(env, make_agent("semnav", SIM.embodiment, LOWRES), spec, "semnav")
     assert rec.success, rec
     ys = [p[1] for p in rec.extra["trajectory"]]
     assert min(ys) < 4.0  # it left the hallway
@@ -70,7 +70,7 @@ def test_does_not_stop_at_an_intermittent_false_positive(env) -> None:
     over = {**LOWRES, "detector": {"false_positive_rate": 0.3, "seed": 1}}
     for yaw in (0.0, math.pi / 2, math.pi):
         spec = episode(env, "two-room", (1.5, 2.0), yaw, "bed")
-        rec = run_episode(env, make_agent("semnav", SIM.camera, over), spec, "semnav")
+        rec = run_episode(env, make_agent("semnav", SIM.embodiment, over), spec, "semnav")
         end = rec.extra["trajectory"][-1]
         assert rec.success, (yaw, rec)
         assert end[0] > 4.0  # stopped in the bedroom, not by the chair in the living room
@@ -79,22 +79,23 @@ def test_does_not_stop_at_an_intermittent_false_positive(env) -> None:
 def test_no_detection_and_no_frontier_left_means_stop(env) -> None:
     over = {**LOWRES, "detector": {"miss_rate": 1.0}}
     spec = episode(env, "two-room", (2.0, 2.0), 0.0, "bed")
-    agent = make_agent("semnav", SIM.camera, over)
+    agent = make_agent("semnav", SIM.embodiment, over)
     obs, info = env.reset(options={"episode": spec})
     agent.reset("bed")
-    last = {}
+    last = None
     for _ in range(500):
-        action, last = agent.act(obs, info)
+        action, last = agent.act(Observation.from_dict(obs), Privileged.select(agent.privileged, info))
         obs, _, term, trunc, info = env.step(action)
         if term or trunc:
             break
     assert action == Action.STOP and info["steps"] < 500
-    assert last["reason"] in ("no frontier left", "no reachable frontier")
+    assert last is not None and last.mode == Mode.STOP
+    assert last.reason in ("no frontier left", "no reachable frontier")
     assert not info["success"]
 
 
 class _AlwaysStuck:
-    """A path follower that never gets anywhere (to exercise the blacklist)."""
+    """A path follower that never gets anywhere (to exercise the blacklist); records every goal handed to it."""
 
     path = np.zeros((0, 2))
 
@@ -107,40 +108,44 @@ class _AlwaysStuck:
     def invalidate(self) -> None:
         pass
 
-    def step(self, frame, traversable, navigable, goal, pose, goal_key):
+    def wants_field(self, goal_key: object) -> bool:
+        return True
+
+    def set_field(self, field: object, goal_key: object) -> None:
         self.goals.append(goal_key)
+
+    def step(self, frame, navigable, pose):
         return None, NavStatus.STUCK
 
 
 def test_unreachable_frontiers_are_blacklisted_not_looped_on(env) -> None:
     cfg = replace(SemNavConfig(), initial_spin=False)
-    agent = SemNavAgent(SIM.camera, cfg)
-    agent.follower = _AlwaysStuck()  # type: ignore[assignment]
+    agent = SemNavAgent(SIM.embodiment, cfg)
     spec = episode(env, "two-room", (2.0, 2.0), 0.0, "bed")
     obs, info = env.reset(options={"episode": spec})
     agent.reset("bed")
-    agent.follower = _AlwaysStuck()  # reset() keeps the instance; make sure it is ours
-    tried: list[object] = []
+    stuck = _AlwaysStuck()
+    agent.follower = stuck  # type: ignore[assignment]
     for _ in range(6):
-        action, ai = agent.act(obs, info)
-        tried += [g for g in agent.follower.goals if g not in tried]
+        action, _rec = agent.act(Observation.from_dict(obs), Privileged.select(agent.privileged, info))
         if action == Action.STOP:
             break
         obs, _, term, trunc, info = env.step(action)
-    ids = [k[1] for k in tried]
-    assert ids, "the agent should have tried at least one frontier"
-    assert len(ids) == len(set(ids))  # each frontier tried once, then blacklisted
+    ids = [k[1] for k in stuck.goals]  # every field handed over, in order, duplicates kept
+    assert len(ids) >= 2, "the agent should have tried several frontiers"
+    assert len(ids) == len(set(ids)), ids  # each frontier tried once, then blacklisted
     assert set(ids) <= agent._blacklist_ids
     assert action == Action.STOP
 
 
 def test_variants_are_registered_and_differ() -> None:
-    cam = SIM.camera
-    assert make_agent("semnav", cam).config.planner == "lsp"
-    assert make_agent("semnav-greedy", cam).config.greedy.hysteresis == 0.0
-    assert make_agent("vlfm", cam).config.greedy.hysteresis > 0.0
+    cam = SIM.embodiment
+    assert make_agent("semnav", cam).config.planner.name == "lsp"
+    g = make_agent("semnav-greedy", cam).config.planner
+    assert g.name == "greedy" and g.config.hysteresis == 0.0
+    assert make_agent("vlfm", cam).config.planner.config.hysteresis > 0.0
     fr = make_agent("frontier", cam)
-    assert fr.config.planner == "nearest" and not fr.config.use_values
+    assert fr.config.planner.name == "nearest" and not fr.config.use_values and fr.config.scorer.name == "constant"
     from semnav.errors import ConfigError
 
     with pytest.raises(ConfigError, match="did you mean 'semnav'"):

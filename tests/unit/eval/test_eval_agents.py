@@ -8,10 +8,10 @@ from typing import Any
 import pytest
 
 from semnav.agents.oracle import OracleAgent, OracleConfig
+from semnav.datatypes import CameraSpec, Embodiment
 from semnav.errors import ConfigError
-from semnav.eval.agents import agent_overrides, build_agent, check_agent_names, run_camera
+from semnav.eval.agents import agent_overrides, build_agent, check_agent_names, run_embodiment
 from semnav.sim.env import SimConfig
-from semnav.datatypes import CameraSpec
 
 
 @dataclass(frozen=True)
@@ -35,9 +35,9 @@ def test_oracle_with_defaults_and_with_overrides() -> None:
         build_agent("oracle", Run(agent={"max_expansion": 3}))
 
 
-def test_camera_and_overrides_helpers() -> None:
-    assert run_camera(Run()) == CameraSpec(64, 48, SimConfig().camera.hfov)
-    assert run_camera(None) == CameraSpec()
+def test_embodiment_and_overrides_helpers() -> None:
+    assert run_embodiment(Run()).camera == CameraSpec(64, 48, SimConfig().camera.hfov)
+    assert run_embodiment(None) == Embodiment()
     assert agent_overrides(Run()) == {"max_expansions": 7} and agent_overrides(object()) == {}
     with pytest.raises(TypeError):
         agent_overrides(Run(agent=3))

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from semnav.datatypes import FrontierInfo, Mode, StepRecord
 from semnav.eval.metrics import EpisodeRecord
 from semnav.mapping.grid import GridFrame
 from semnav.sim.house import House
@@ -88,8 +89,7 @@ def test_episode_frame_overlays(canvas: TopDownCanvas) -> None:
     assert td.base[bed_edge][0] > 180 and td.base[bed_edge][1] < 60
     plain = td.frame(np.zeros((0, 3)), None)
     assert np.array_equal(plain, td.base)
-    info = {"map": fake_map(), "frontiers": [{"id": 7, "waypoint": (1.0, 1.0), "p": 0.9}], "chosen_frontier": 7,
-            "mode": "explore"}
+    info = StepRecord(Mode.EXPLORE, map=fake_map(), frontiers=(FrontierInfo(7, (1.0, 1.0), 0.9),), chosen_frontier=7)
     img = td.frame(np.array([[2.0, 2.0, math.pi / 2], [2.0, 2.5, math.pi / 2]]), info)
     assert tuple(img[px(canvas, (1.0, 3.0))]) == probability_colour(0.9)  # frontier dot, coloured by P_S
     hot = px(canvas, (2.0, 3.0))  # the value-1 cells: inferno's bright end blended in
@@ -146,12 +146,13 @@ def test_recorder_composes_panels(canvas: TopDownCanvas, tmp_path: Path) -> None
     rec = EpisodeVideoRecorder(td, w, panel_height=200, target="bed", hold_last_s=1.0)
     rgb = np.zeros((48, 64, 3), np.uint8)
     info = {"pose": Pose2D(2.0, 2.0, 0.0), "steps": 0}
-    rec({"rgb": rgb}, info, 1, {"mode": "explore"})
-    rec({"rgb": rgb}, dict(info, steps=1, success=True, distance_to_goal=0.0), None, {})
+    step = StepRecord(Mode.EXPLORE)
+    rec({"rgb": rgb}, info, 1, step)
+    rec({"rgb": rgb}, dict(info, steps=1, success=True, distance_to_goal=0.0), None, None)
     assert w.frames == 1 + 4  # the last frame held for 1 s at 4 fps
-    frame = rec.compose(rgb, info, None, {})
+    frame = rec.compose(rgb, info, None, None)
     assert frame.shape == (200, round(64 * 200 / 48) + 4 + 348, 3)  # RGB scaled to 200 rows | gap | top-down
-    assert rec.last_agent_info == {"mode": "explore"}
+    assert rec.last_record is step
     w.close()
 
 
@@ -167,10 +168,10 @@ def test_save_topdown_png(tmp_path: Path) -> None:
     traj = [[2.0 + 0.25 * i, 2.0, 0.0] for i in range(12)]
     rec = EpisodeRecord("e0", house.id, "bed", "a", 3.0, 2.75, 1.2, False, True, 12, 1,
                         {"trajectory": traj, "collision_steps": [5], "target_in_view_step": 2, "saw_target_step": 3})
-    info = {"map": fake_map(), "frontiers": [{"id": 1, "waypoint": (1.0, 1.0), "p": 0.2}], "chosen_frontier": 1,
-            "path": [(0.0, 0.0), (1.0, 1.0)], "goal_point": (2.0, 0.0)}
+    info = StepRecord(Mode.EXPLORE, map=fake_map(), frontiers=(FrontierInfo(1, (1.0, 1.0), 0.2),), chosen_frontier=1,
+                      path=((0.0, 0.0), (1.0, 1.0)), goal_point=(2.0, 0.0))
     for name, ai in (("plain.png", None), ("agent.png", info)):
-        p = save_topdown(house, goal, rec, tmp_path / name, agent_info=ai, start=(2.0, 2.0, 0.0))
+        p = save_topdown(house, goal, rec, tmp_path / name, agent_record=ai, start=(2.0, 2.0, 0.0))
         img = imageio.imread(p)
         assert img.ndim == 3 and img.shape[0] > 300 and img.shape[1] > 400
     # the agent picture carries two colour bars more

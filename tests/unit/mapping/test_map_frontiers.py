@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 from tests.unit.mapping.mapping_helpers import CAMERA, map_of, spin
 
+from semnav.datatypes import Pose2D
 from semnav.mapping import FrontierConfig, FrontierTracker, GridFrame
 from semnav.mapping.frontiers import frontier_mask, order_segment, split_segments
 from semnav.mapping.grid import Window
 from semnav.mapping.synthetic import Box, BoxScene, render_depth
-from semnav.datatypes import Pose2D
 
 RES = 0.05
 SQ2 = math.sqrt(2.0)

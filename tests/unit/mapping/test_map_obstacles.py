@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 from tests.unit.mapping.mapping_helpers import CAMERA, at, cell_centres, map_of
 
+from semnav.datatypes import CameraSpec, Pose2D
 from semnav.mapping import DepthProjector, EpisodeMap, ExploredConfig, MapConfig, ObstacleConfig
 from semnav.mapping.grid import GridFrame
 from semnav.mapping.obstacle import ObstacleMap, disk_kernel
 from semnav.mapping.synthetic import Box, BoxScene, normalize_depth, render_metric_depth
-from semnav.datatypes import CameraSpec, Pose2D
 
 NO_FOOTPRINT = MapConfig(explored=ExploredConfig(mark_footprint=False))
 # A wall 2 m ahead, with a floor. Its face is at 2.01 m so that it falls robustly in the cell
@@ -167,7 +167,7 @@ def test_disk_kernel_and_navigability_by_hand() -> None:
     # Radius 0.18 m on 5 cm cells = 3.6 cells: offsets with dr^2 + dc^2 <= 12.96.
     k = disk_kernel(3.6)
     assert k.shape == (9, 9) and int(k.sum()) == 37
-    om = ObstacleMap(GridFrame(res=0.05, rows=21, cols=21), ObstacleConfig(agent_radius_m=0.18))
+    om = ObstacleMap(GridFrame(res=0.05, rows=21, cols=21), ObstacleConfig(), agent_radius_m=0.18)
     win = om.add_cells(np.array([[10, 10]]))
     assert om.obstacles.sum() == 1 and int((~om.navigable).sum()) == 37
     assert not om.navigable[10, 13] and not om.navigable[13, 11] and not om.navigable[12, 12]

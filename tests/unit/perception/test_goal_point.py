@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from semnav.categories import SEMANTIC_ID
-from semnav.perception.goal_point import GoalPointConfig, GoalTracker, goal_point, in_view
-from semnav.perception.oracle import GroundTruthDetector, GroundTruthDetectorConfig
 from semnav.datatypes import CameraSpec, LabelFrames, Pose2D
+from semnav.perception.goal_point import GoalPointConfig, GoalTracker, TrackerConfig, goal_point, in_view
+from semnav.perception.oracle import GroundTruthDetector, GroundTruthDetectorConfig
 
 CAM = CameraSpec(width=64, height=48)
 
@@ -42,12 +42,12 @@ def test_in_view() -> None:
 def test_tracker_confirms_true_target_and_sheds_intermittent_false_positive() -> None:
     pose = Pose2D(0.0, 0.0, 0.0)
     goal = np.array([1.5, 0.0])
-    t = GoalTracker(GoalPointConfig(min_hits=2, window=8))
+    t = GoalTracker(TrackerConfig(min_hits=2, window=8))
     for _ in range(5):
         t.update([goal.copy()], pose, CAM)
     assert t.confirmed and t.ready_to_stop()
     # a false positive seen in one frame of three, in plain view at close range
-    f = GoalTracker(GoalPointConfig(min_hits=2, window=8))
+    f = GoalTracker(TrackerConfig(min_hits=2, window=8))
     confirmed, stop_ready = [], []
     for i in range(20):
         f.update([goal.copy()] if i % 3 == 0 else [], pose, CAM)
@@ -84,7 +84,7 @@ def test_ground_truth_detector_misses_false_positives_and_range() -> None:
 def test_rejected_goal_comes_back_after_a_steady_streak() -> None:
     pose = Pose2D(0.0, 0.0, 0.0)
     goal = np.array([1.5, 0.0])
-    t = GoalTracker(GoalPointConfig(min_hits=2, revive_after=4))
+    t = GoalTracker(TrackerConfig(min_hits=2, revive_after=4))
     t.update([goal.copy()], pose, CAM)
     t.update([goal.copy()], pose, CAM)
     assert t.confirmed

@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 
 from semnav.categories import ROOM_TYPES, SEMANTIC_ID, TARGET_CATEGORIES
+from semnav.datatypes import LabelFrames
 from semnav.errors import ConfigError
 from semnav.interfaces import FrontierScorer
 from semnav.scoring.priors import OBJECT_PRIOR, ROOM_PRIOR, generic_room_prior, normalize_room_type
 from semnav.scoring.sim_semantic import SimSemanticConfig, SimSemanticScorer, estimate, miscalibrate
-from semnav.datatypes import LabelFrames
 
 H, W = 60, 80
 WALL, FLOOR, DOOR = SEMANTIC_ID["wall"], SEMANTIC_ID["floor"], SEMANTIC_ID["door_frame"]

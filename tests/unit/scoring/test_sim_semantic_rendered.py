@@ -7,8 +7,8 @@ import math
 import pytest
 from tests.houses import two_room_house
 
-from semnav.scoring.sim_semantic import SimSemanticScorer
 from semnav.datatypes import CameraSpec, Pose2D
+from semnav.scoring.sim_semantic import SimSemanticScorer
 
 
 @pytest.fixture(scope="module")

@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 from tests.houses import two_room_house
 
+from semnav.datatypes import Action
 from semnav.sim.env import ObjectNavEnv, SimConfig
 from semnav.sim.episodes import EpisodeSpec
 from semnav.sim.houses import HouseList
-from semnav.datatypes import Action
 
 SMALL = replace(SimConfig(), width=80, height=60)
 

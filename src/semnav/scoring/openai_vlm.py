@@ -6,12 +6,21 @@ paper's prompt (:data:`~semnav.scoring.prompt.DEFAULT_PROMPT_TEMPLATE`) and the 
 data URL, at temperature 0, and parses the answer with
 :func:`~semnav.scoring.parse.parse_likelihood`.
 
-Faults never reach the agent. The ``openai`` client's own retries are switched off; this module
-retries 408, 409, 429, 5xx, timeouts and connection errors itself, at most ``max_retries`` times,
-with exponential backoff and equal jitter (``Retry-After`` honoured up to ``backoff_max``). When
-the attempts run out, or on any other error (4xx, a body that is not a chat completion), the
-call returns ``fallback`` (default 0.5, the neutral prior) and counts a failure; an answer
-without a single likelihood returns ``fallback`` and counts a parse failure.
+Faults never reach the agent. Retries are the ``openai`` client's own, at most ``max_retries``
+after the first request: it retries 408, 409, 429, 5xx (unless the server sends
+``x-should-retry: false``), timeouts and dropped connections, with exponential backoff (0.5 s
+doubling, at most 8 s, minus up to 25 % jitter) or the server's ``Retry-After`` /
+``retry-after-ms`` when that is at most two minutes. Two faults fail fast instead: any other 4xx
+(401 and 403 included) is not retried by the client, and a connection that cannot be opened
+(refused, unresolvable host) is not retried either, because this module's HTTP client turns
+that into an error the ``openai`` client passes through unretried. When the attempts run out,
+or on any error that is not retried (a body that is not a chat completion included), the call
+returns ``fallback`` (default 0.5, the neutral prior) and counts a failure; an answer without a
+single likelihood returns ``fallback`` and counts a parse failure.
+
+Requests and retries are counted by an event hook of that HTTP client on every request it sends
+(a retry is a request whose ``x-stainless-retry-count`` header is above 0), and the concurrency
+limit is held per request, so no slot is held while the client waits to retry.
 
 The API key comes from the ``api_key`` argument or ``OPENAI_API_KEY``. It lives only inside the
 ``openai`` client: it is not part of :class:`OpenAIVLMConfig`, not shown by ``repr``, not logged
@@ -21,37 +30,32 @@ and not written to the cache (whose key is a SHA-256 of endpoint, model, prompt 
 from __future__ import annotations
 
 import dataclasses
-import email.utils
 import logging
 import os
-import random
 import sqlite3
 import threading
-import time
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
+from types import ModuleType
 from typing import Any, Literal
 from urllib.parse import urlsplit, urlunsplit
 
 import numpy as np
 from numpy.typing import NDArray
 
+from semnav.datatypes import LabelFrames
 from semnav.errors import ConfigError, DependencyNotInstalled
 from semnav.scoring.cache import AnswerCache, cache_key
 from semnav.scoring.image import check_rgb, encode_jpeg, jpeg_data_url
 from semnav.scoring.parse import parse_likelihood
 from semnav.scoring.prompt import DEFAULT_PROMPT_TEMPLATE, check_template, format_prompt
 from semnav.scoring.usage import UsageCounter, VLMUsage
-from semnav.datatypes import LabelFrames
 
 log = logging.getLogger(__name__)
 
 OPENAI_ENDPOINT = "https://api.openai.com/v1"
 """Endpoint used when ``base_url`` is None (the ``OPENAI_BASE_URL`` variable is not consulted)."""
-
-RETRYABLE_STATUS = frozenset({408, 409, 429})
-"""HTTP statuses retried besides every 5xx."""
 
 _NO_KEY_PLACEHOLDER = "EMPTY"
 
@@ -64,9 +68,8 @@ class OpenAIVLMConfig:
         model: model name sent to the endpoint.
         base_url: OpenAI-compatible API root, e.g. ``"http://localhost:11434/v1"``; None is OpenAI.
         timeout: per-request timeout in seconds (connect, read and write each).
-        max_retries: retries after the first request, so at most ``1 + max_retries`` requests.
-        backoff_initial: delay scale before the first retry, seconds; doubles per retry.
-        backoff_max: cap on one delay (and on a server's ``Retry-After``), seconds.
+        max_retries: retries after the first request, so at most ``1 + max_retries`` requests
+            (the ``openai`` client's own retries; see the module docstring for what is retried).
         cache_dir: directory of the SQLite answer cache; None disables caching.
         prompt_template: prompt text with a ``{target}`` placeholder.
         max_image_side: the JPEG's longer side in pixels (frames are shrunk, never enlarged).
@@ -81,8 +84,6 @@ class OpenAIVLMConfig:
     base_url: str | None = None
     timeout: float = 20.0
     max_retries: int = 3
-    backoff_initial: float = 0.5
-    backoff_max: float = 8.0
     cache_dir: str | None = None
     prompt_template: str = DEFAULT_PROMPT_TEMPLATE
     max_image_side: int = 512
@@ -99,8 +100,6 @@ class OpenAIVLMConfig:
             raise ConfigError(f"timeout must be > 0 seconds, got {self.timeout}")
         if self.max_retries < 0:
             raise ConfigError(f"max_retries must be >= 0, got {self.max_retries}")
-        if self.backoff_initial < 0.0 or self.backoff_max < 0.0:
-            raise ConfigError("backoff_initial and backoff_max must be >= 0 seconds")
         check_template(self.prompt_template)
         if self.max_image_side < 1:
             raise ConfigError(f"max_image_side must be >= 1 pixel, got {self.max_image_side}")
@@ -128,26 +127,6 @@ def _safe_url(url: str) -> str:
     return urlunsplit((parts.scheme, host, parts.path, "", ""))
 
 
-def _retry_after_s(headers: Any) -> float | None:
-    """Seconds from ``retry-after-ms`` / ``retry-after`` (number or HTTP date), or None."""
-    if headers is None:
-        return None
-    try:
-        ms = headers.get("retry-after-ms")
-        if ms is not None:
-            return max(0.0, float(ms) / 1000.0)
-        ra = headers.get("retry-after")
-        if ra is None:
-            return None
-        try:
-            return max(0.0, float(ra))
-        except ValueError:
-            when = email.utils.parsedate_to_datetime(ra)
-            return max(0.0, when.timestamp() - time.time())
-    except (TypeError, ValueError, OverflowError):
-        return None
-
-
 @dataclass(frozen=True)
 class _Answer:
     text: str
@@ -173,6 +152,74 @@ def _extract(resp: Any) -> _Answer | None:
     return _Answer(text, int(pt) if isinstance(pt, int) else 0, int(ct) if isinstance(ct, int) else 0)
 
 
+def _http_module(openai: ModuleType) -> ModuleType:
+    """The httpx-compatible package the installed ``openai`` client is built on.
+
+    ``openai`` 3.x sends through ``httpx2``; older releases through ``httpx``. Either way its
+    :class:`openai.DefaultHttpxClient` subclasses that package's ``Client``.
+    """
+    try:
+        import httpx2
+
+        if issubclass(openai.DefaultHttpxClient, httpx2.Client):
+            return httpx2
+    except ImportError:
+        pass
+    import httpx
+
+    return httpx
+
+
+def _make_http_client(openai: ModuleType, *, slots: threading.BoundedSemaphore, usage: UsageCounter,
+                      endpoint: str) -> Any:
+    """The HTTP client the ``openai`` client sends through (one per scorer).
+
+    It is ``openai``'s own :class:`openai.DefaultHttpxClient` (its timeouts, connection limits and
+    proxy settings) with three additions:
+
+    * a request event hook counts each request sent, and each retry: ``openai`` numbers its
+      attempts in the ``x-stainless-retry-count`` header (0 for the first);
+    * every request holds one of ``slots`` until its response has been read, which bounds the
+      requests in flight without holding a slot during a retry's backoff;
+    * a connection that cannot be opened (``ConnectError``: refused, unreachable, unresolvable)
+      is raised as :class:`openai.APIConnectionError`. ``openai`` retries the HTTP library's own
+      errors but passes its own exceptions through unretried, so such a call fails at once
+      instead of backing off ``max_retries`` times against a port where nothing listens.
+
+    Args:
+        openai: the imported ``openai`` module.
+        slots: the scorer's concurrency limit.
+        usage: the scorer's counters (``requests`` and ``retries`` are added here).
+        endpoint: the API root, for log messages (already stripped of credentials).
+    """
+    hx = _http_module(openai)
+    connect_error = hx.ConnectError
+    base: type = openai.DefaultHttpxClient
+
+    def count_request(request: Any) -> None:
+        try:
+            retry = int(request.headers.get("x-stainless-retry-count", "0")) > 0
+        except ValueError:
+            retry = False
+        usage.add(requests=1, retries=int(retry))
+
+    def log_response(response: Any) -> None:
+        if response.status_code >= 400:
+            log.info("VLM request to %s answered HTTP %d", endpoint, response.status_code)
+
+    class _ScorerHttpClient(base):
+        def send(self, request: Any, **kwargs: Any) -> Any:
+            with slots:
+                try:
+                    return super().send(request, **kwargs)
+                except connect_error as e:
+                    log.info("cannot connect to %s (%s); not retried", endpoint, type(e).__name__)
+                    raise openai.APIConnectionError(message=f"cannot connect to {endpoint}",
+                                                    request=request) from e
+
+    return _ScorerHttpClient(event_hooks={"request": [count_request], "response": [log_response]})
+
+
 class OpenAIVLMScorer:
     """A :class:`~semnav.interfaces.FrontierScorer` backed by an OpenAI-compatible VLM.
 
@@ -180,8 +227,6 @@ class OpenAIVLMScorer:
         model .. fallback: the fields of :class:`OpenAIVLMConfig` (see there).
         api_key: the key; None reads ``OPENAI_API_KEY``. For a custom ``base_url`` with no key
             anywhere, the placeholder ``"EMPTY"`` is sent (local servers ignore it).
-        sleep: ``sleep(seconds)`` used for backoff (tests inject a recorder).
-        rng: random source of the backoff jitter.
 
     Raises:
         DependencyNotInstalled: if the ``openai`` package is missing (``pip install "semnav[vlm]"``).
@@ -206,21 +251,15 @@ class OpenAIVLMScorer:
         max_concurrency: int = 4,
         fallback: float = 0.5,
         *,
-        backoff_initial: float = 0.5,
-        backoff_max: float = 8.0,
         jpeg_quality: int = 90,
         image_detail: Literal["auto", "low", "high"] | None = None,
         max_tokens: int | None = 32,
-        sleep: Callable[[float], None] = time.sleep,
-        rng: random.Random | None = None,
     ) -> None:
         self.config = OpenAIVLMConfig(
             model=model,
             base_url=base_url,
             timeout=float(timeout),
             max_retries=int(max_retries),
-            backoff_initial=float(backoff_initial),
-            backoff_max=float(backoff_max),
             cache_dir=None if cache_dir is None else os.fspath(cache_dir),
             prompt_template=prompt_template,
             max_image_side=int(max_image_side),
@@ -240,16 +279,24 @@ class OpenAIVLMScorer:
             if base_url is None:
                 raise ConfigError("OpenAIVLMScorer: no API key; pass api_key=... or set OPENAI_API_KEY")
             key = _NO_KEY_PLACEHOLDER
-        self._client = openai.OpenAI(
-            api_key=key, base_url=self.config.endpoint, timeout=self.config.timeout, max_retries=0
-        )
-        del key
-        self._cache = AnswerCache(self.config.cache_dir) if self.config.cache_dir is not None else None
-        self._sleep = sleep
-        self._rng = rng if rng is not None else random.Random()
-        self._rng_lock = threading.Lock()
         self._slots = threading.BoundedSemaphore(self.config.max_concurrency)
         self._usage = UsageCounter()
+        http_client = _make_http_client(
+            openai, slots=self._slots, usage=self._usage, endpoint=_safe_url(self.config.endpoint)
+        )
+        try:
+            self._client = openai.OpenAI(
+                api_key=key,
+                base_url=self.config.endpoint,
+                timeout=self.config.timeout,
+                max_retries=self.config.max_retries,
+                http_client=http_client,
+            )
+        except BaseException:
+            http_client.close()
+            raise
+        del key
+        self._cache = AnswerCache(self.config.cache_dir) if self.config.cache_dir is not None else None
 
     @classmethod
     def from_config(
@@ -257,11 +304,9 @@ class OpenAIVLMScorer:
         config: OpenAIVLMConfig,
         *,
         api_key: str | None = None,
-        sleep: Callable[[float], None] = time.sleep,
-        rng: random.Random | None = None,
     ) -> OpenAIVLMScorer:
         """Build from an :class:`OpenAIVLMConfig` (the key from ``api_key`` or ``OPENAI_API_KEY``)."""
-        return cls(**dataclasses.asdict(config), api_key=api_key, sleep=sleep, rng=rng)
+        return cls(**dataclasses.asdict(config), api_key=api_key)
 
     def __repr__(self) -> str:
         c = self.config
@@ -386,16 +431,6 @@ class OpenAIVLMScorer:
         except sqlite3.Error as e:
             log.warning("answer cache write failed (%s); the answer is not cached", type(e).__name__)
 
-    def _backoff_s(self, retry: int, retry_after: float | None) -> float:
-        """Delay before retry number ``retry`` (1-based): equal jitter on a doubling, capped scale."""
-        c = self.config
-        scale = min(c.backoff_max, c.backoff_initial * 2.0 ** (retry - 1))
-        with self._rng_lock:
-            delay = scale / 2.0 + self._rng.uniform(0.0, scale / 2.0)
-        if retry_after is not None:
-            delay = max(delay, min(retry_after, c.backoff_max))
-        return delay
-
     def _messages(self, prompt: str, jpeg: bytes) -> list[dict[str, Any]]:
         image_url: dict[str, Any] = {"url": jpeg_data_url(jpeg)}
         if self.config.image_detail is not None:
@@ -408,7 +443,7 @@ class OpenAIVLMScorer:
         ]
 
     def _request(self, prompt: str, jpeg: bytes) -> str | None:
-        """Send the request with bounded retries; the answer text, or None after a failure."""
+        """Send the request (the ``openai`` client retries it); the answer text, or None after a failure."""
         c, oa = self.config, self._openai
         kwargs: dict[str, Any] = {
             "model": c.model,
@@ -417,40 +452,21 @@ class OpenAIVLMScorer:
         }
         if c.max_tokens is not None:
             kwargs["max_tokens"] = c.max_tokens
-        attempts = 1 + c.max_retries
-        retry_after: float | None = None
-        for attempt in range(attempts):
-            if attempt > 0:
-                self._usage.add(retries=1)
-                self._sleep(self._backoff_s(attempt, retry_after))
-            retry_after = None
-            with self._slots:
-                self._usage.add(requests=1)
-                try:
-                    resp = self._client.chat.completions.create(**kwargs, timeout=c.timeout)
-                except oa.APIConnectionError as e:  # includes APITimeoutError
-                    why = "timeout" if isinstance(e, oa.APITimeoutError) else "connection error"
-                except oa.APIStatusError as e:
-                    status = int(e.status_code)
-                    if status not in RETRYABLE_STATUS and status < 500:
-                        log.warning("VLM request rejected with HTTP %d (not retried)", status)
-                        return None
-                    why = f"HTTP {status}"
-                    retry_after = _retry_after_s(getattr(e.response, "headers", None))
-                except Exception as e:  # a body that is not a chat completion, and the like
-                    log.warning("VLM response unusable (%s); not retried", type(e).__name__)
-                    return None
-                else:
-                    answer = _extract(resp)
-                    if answer is None:
-                        log.warning(
-                            "VLM response is not a chat completion (%s); not retried", type(resp).__name__
-                        )
-                        return None
-                    self._usage.add(
-                        prompt_tokens=answer.prompt_tokens, completion_tokens=answer.completion_tokens
-                    )
-                    return answer.text
-            log.info("VLM request %d/%d to %s failed: %s", attempt + 1, attempts, _safe_url(c.endpoint), why)
-        log.warning("VLM request failed %d times; returning fallback %.3f", attempts, c.fallback)
+        try:
+            resp = self._client.chat.completions.create(**kwargs)
+        except oa.APITimeoutError:
+            why = "timed out"
+        except oa.APIConnectionError as e:
+            why = str(e) or "connection error"
+        except oa.APIStatusError as e:
+            why = f"HTTP {int(e.status_code)}"
+        except Exception as e:  # a body that is not a chat completion, and the like
+            why = f"unusable response ({type(e).__name__})"
+        else:
+            answer = _extract(resp)
+            if answer is not None:
+                self._usage.add(prompt_tokens=answer.prompt_tokens, completion_tokens=answer.completion_tokens)
+                return answer.text
+            why = f"response is not a chat completion ({type(resp).__name__})"
+        log.warning("VLM request to %s failed: %s; returning fallback %.3f", _safe_url(c.endpoint), why, c.fallback)
         return None

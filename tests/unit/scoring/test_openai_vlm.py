@@ -5,8 +5,10 @@ from __future__ import annotations
 import dataclasses
 import logging
 import pickle
-import random
+import socket
 import sys
+import threading
+import time
 from pathlib import Path
 
 import cv2
@@ -25,22 +27,15 @@ PROMPT_TV = (
 )
 
 
-class SleepRecorder:
-    """Injected in place of time.sleep: records the backoff delays, waits for none."""
-
-    def __init__(self) -> None:
-        self.delays: list[float] = []
-
-    def __call__(self, seconds: float) -> None:
-        self.delays.append(seconds)
-
-
 def small_rgb(seed: int, h: int = 24, w: int = 32) -> np.ndarray:
     return np.random.default_rng(seed).integers(0, 256, size=(h, w, 3), dtype=np.uint8)
 
 
-def make(server: ChatServer, **kw: object) -> tuple[OpenAIVLMScorer, SleepRecorder]:
-    sleep = SleepRecorder()
+FAST_RETRY = {"retry-after-ms": "10"}
+"""Headers that make the client's retry wait 10 ms instead of its 0.5 s doubling backoff."""
+
+
+def make(server: ChatServer, **kw: object) -> OpenAIVLMScorer:
     args: dict[str, object] = {
         "model": "test-vlm",
         "base_url": server.url,
@@ -48,7 +43,7 @@ def make(server: ChatServer, **kw: object) -> tuple[OpenAIVLMScorer, SleepRecord
         "timeout": 2.0,
     }
     args.update(kw)
-    return OpenAIVLMScorer(**args, sleep=sleep, rng=random.Random(0)), sleep  # type: ignore[arg-type]
+    return OpenAIVLMScorer(**args)  # type: ignore[arg-type]
 
 
 # ----------------------------------------------------------------------------- the request itself
@@ -57,7 +52,7 @@ def test_request_carries_model_exact_prompt_and_jpeg_image(chat_server: ChatServ
     rgb = np.zeros((480, 640, 3), np.uint8)
     rgb[:, :320] = (255, 0, 0)  # left half red, right half blue (RGB)
     rgb[:, 320:] = (0, 0, 255)
-    scorer, _ = make(chat_server, max_image_side=320)
+    scorer = make(chat_server, max_image_side=320)
     assert scorer.score(rgb, "tv_monitor") == pytest.approx(0.7)
 
     assert chat_server.count == 1
@@ -86,7 +81,7 @@ def test_request_carries_model_exact_prompt_and_jpeg_image(chat_server: ChatServ
     ("target", "name"), [("sofa", "couch"), ("plant", "potted plant"), ("toilet", "toilet")]
 )
 def test_prompt_uses_natural_names(chat_server: ChatServer, target: str, name: str) -> None:
-    scorer, _ = make(chat_server)
+    scorer = make(chat_server)
     scorer.score(small_rgb(0), target)
     text = chat_server.requests[0].body["messages"][0]["content"][0]["text"]
     assert (
@@ -96,7 +91,7 @@ def test_prompt_uses_natural_names(chat_server: ChatServer, target: str, name: s
 
 
 def test_custom_template_detail_and_token_cap(chat_server: ChatServer) -> None:
-    scorer, _ = make(
+    scorer = make(
         chat_server, prompt_template="How likely is a {target} here?", image_detail="low", max_tokens=5
     )
     scorer.score(small_rgb(0), "bed")
@@ -107,7 +102,7 @@ def test_custom_template_detail_and_token_cap(chat_server: ChatServer) -> None:
 
 
 def test_small_images_are_not_enlarged(chat_server: ChatServer) -> None:
-    scorer, _ = make(chat_server, max_image_side=512)
+    scorer = make(chat_server, max_image_side=512)
     scorer.score(small_rgb(1, 30, 50), "bed")
     decoded = cv2.imdecode(np.frombuffer(chat_server.requests[0].image_bytes(), np.uint8), cv2.IMREAD_COLOR)
     assert decoded.shape == (30, 50, 3)
@@ -131,7 +126,7 @@ def test_small_images_are_not_enlarged(chat_server: ChatServer) -> None:
 )
 def test_answers_parse_through_the_wire(chat_server: ChatServer, answer: str, expected: float) -> None:
     chat_server.default = Reply(content=answer)
-    scorer, _ = make(chat_server)
+    scorer = make(chat_server)
     assert scorer.score(small_rgb(0), "chair") == pytest.approx(expected)
     assert scorer.usage().parse_failures == 0
 
@@ -139,72 +134,96 @@ def test_answers_parse_through_the_wire(chat_server: ChatServer, answer: str, ex
 @pytest.mark.parametrize("answer", ["I cannot tell.", "", "7", "between 0.6 and 0.8", None])
 def test_unparsable_answer_returns_fallback_and_counts(chat_server: ChatServer, answer: str | None) -> None:
     chat_server.default = Reply(content=answer)
-    scorer, _ = make(chat_server, fallback=0.4)
+    scorer = make(chat_server, fallback=0.4)
     assert scorer.score(small_rgb(0), "chair") == 0.4
     u = scorer.usage()
     assert (u.calls, u.requests, u.parse_failures, u.failures, u.retries) == (1, 1, 1, 0, 0)
 
 
 # ----------------------------------------------------------------------------- faults
+# Retries are the openai client's own: real waits (0.5 s doubling) unless the server's
+# retry-after-ms / Retry-After says otherwise, so most tests send FAST_RETRY.
 def test_response_slower_than_timeout_is_retried_then_falls_back(chat_server: ChatServer) -> None:
     chat_server.default = Reply(content="0.9", delay_s=1.0)
-    scorer, sleep = make(chat_server, timeout=0.3, max_retries=1, backoff_initial=0.2)
+    scorer = make(chat_server, timeout=0.3, max_retries=1)
+    t0 = time.monotonic()
     assert scorer.score(small_rgb(0), "bed") == 0.5
+    elapsed = time.monotonic() - t0
     u = scorer.usage()
     assert (u.calls, u.requests, u.retries, u.failures, u.parse_failures) == (1, 2, 1, 1, 0)
     assert chat_server.count == 2
-    assert len(sleep.delays) == 1 and 0.1 <= sleep.delays[0] <= 0.2
+    # two 0.3 s timeouts and the client's first backoff (0.375..0.5 s) between them
+    assert 0.9 <= elapsed < 3.0
 
 
 def test_slow_first_response_then_fast_success(chat_server: ChatServer) -> None:
     chat_server.push(Reply(content="0.9", delay_s=1.2), Reply(content="0.25"))
-    scorer, _ = make(chat_server, timeout=0.5, max_retries=2)
+    scorer = make(chat_server, timeout=0.5, max_retries=2)
     assert scorer.score(small_rgb(0), "bed") == pytest.approx(0.25)
     u = scorer.usage()
     assert (u.requests, u.retries, u.failures) == (2, 1, 0)
 
 
-def test_429_then_success_counts_retries_and_honours_retry_after(chat_server: ChatServer) -> None:
-    chat_server.push(Reply(status=429, headers={"Retry-After": "3"}), Reply(status=429), Reply(content="0.8"))
-    scorer, sleep = make(chat_server, max_retries=3, backoff_initial=0.5, backoff_max=8.0)
+def test_429_with_retry_after_then_success_is_retried_and_counted(chat_server: ChatServer) -> None:
+    chat_server.push(Reply(status=429, headers={"Retry-After": "1"}), Reply(content="0.8"))
+    scorer = make(chat_server, max_retries=3)
+    t0 = time.monotonic()
     assert scorer.score(small_rgb(0), "sofa") == pytest.approx(0.8)
+    elapsed = time.monotonic() - t0
     u = scorer.usage()
-    assert (u.calls, u.requests, u.retries, u.failures) == (1, 3, 2, 0)
-    assert chat_server.count == 3
-    # retry 1: Retry-After 3 s beats the jittered 0.25..0.5 s; retry 2: equal jitter on 1.0 s
-    assert sleep.delays[0] == pytest.approx(3.0)
-    assert 0.5 <= sleep.delays[1] <= 1.0
+    assert (u.calls, u.requests, u.retries, u.failures) == (1, 2, 1, 0)
+    assert chat_server.count == 2
+    # the client numbers its attempts; the retry is what the hook counted as one
+    assert [r.headers.get("x-stainless-retry-count") for r in chat_server.requests] == ["0", "1"]
+    # waited the server's 1 s, not the client's own first backoff (at most 0.5 s)
+    assert 0.95 <= elapsed < 4.0
 
 
-def test_500_until_attempts_run_out(chat_server: ChatServer) -> None:
+@pytest.mark.parametrize("max_retries", [0, 1, 3])
+def test_500_until_attempts_run_out_gives_the_fallback(chat_server: ChatServer, max_retries: int) -> None:
+    chat_server.default = Reply(status=500, headers=FAST_RETRY)
+    scorer = make(chat_server, max_retries=max_retries, fallback=0.35)
+    assert scorer.score(small_rgb(0), "chair") == 0.35
+    u = scorer.usage()
+    assert (u.calls, u.requests, u.retries, u.failures, u.parse_failures) == (1, max_retries + 1, max_retries, 1, 0)
+    assert chat_server.count == max_retries + 1
+
+
+def test_500_without_retry_after_waits_the_client_backoff(chat_server: ChatServer) -> None:
     chat_server.default = Reply(status=500)
-    scorer, sleep = make(chat_server, max_retries=3, backoff_initial=0.5, backoff_max=1.5)
+    scorer = make(chat_server, max_retries=1)
+    t0 = time.monotonic()
     assert scorer.score(small_rgb(0), "chair") == 0.5
-    u = scorer.usage()
-    assert (u.calls, u.requests, u.retries, u.failures, u.parse_failures) == (1, 4, 3, 1, 0)
-    assert chat_server.count == 4
-    # doubling scale 0.5, 1.0, 2.0 -> capped at 1.5; each delay in [scale/2, scale]
-    for d, scale in zip(sleep.delays, (0.5, 1.0, 1.5), strict=True):
-        assert scale / 2 <= d <= scale
+    elapsed = time.monotonic() - t0
+    assert (scorer.usage().requests, chat_server.count) == (2, 2)
+    assert 0.3 <= elapsed < 3.0  # the first backoff is 0.5 s less up to 25 % jitter
 
 
-@pytest.mark.parametrize("status", [502, 503])
-def test_other_5xx_are_retried(chat_server: ChatServer, status: int) -> None:
-    chat_server.push(Reply(status=status))
+@pytest.mark.parametrize("status", [408, 409, 502, 503])
+def test_other_retryable_statuses_are_retried(chat_server: ChatServer, status: int) -> None:
+    chat_server.push(Reply(status=status, headers=FAST_RETRY))
     chat_server.default = Reply(content="0.3")
-    scorer, _ = make(chat_server, max_retries=1)
+    scorer = make(chat_server, max_retries=1)
     assert scorer.score(small_rgb(0), "chair") == pytest.approx(0.3)
-    assert scorer.usage().retries == 1
+    u = scorer.usage()
+    assert (u.requests, u.retries, u.failures) == (2, 1, 0)
 
 
-@pytest.mark.parametrize("status", [400, 401, 404])
-def test_client_errors_are_not_retried(chat_server: ChatServer, status: int) -> None:
-    chat_server.default = Reply(status=status)
-    scorer, sleep = make(chat_server, max_retries=3)
+@pytest.mark.parametrize("status", [400, 401, 403, 404])
+def test_client_errors_are_sent_once(chat_server: ChatServer, status: int) -> None:
+    chat_server.default = Reply(status=status, headers=FAST_RETRY)
+    scorer = make(chat_server, max_retries=5)
     assert scorer.score(small_rgb(0), "chair") == 0.5
     u = scorer.usage()
     assert (u.requests, u.retries, u.failures) == (1, 0, 1)
-    assert sleep.delays == []
+    assert chat_server.count == 1
+
+
+def test_server_can_forbid_a_retry(chat_server: ChatServer) -> None:
+    chat_server.default = Reply(status=503, headers={"x-should-retry": "false"})
+    scorer = make(chat_server, max_retries=3)
+    assert scorer.score(small_rgb(0), "chair") == 0.5
+    assert (scorer.usage().requests, chat_server.count) == (1, 1)
 
 
 @pytest.mark.parametrize(
@@ -219,32 +238,66 @@ def test_client_errors_are_not_retried(chat_server: ChatServer, status: int) -> 
 )
 def test_garbage_body_falls_back_without_retry(chat_server: ChatServer, reply: Reply) -> None:
     chat_server.default = reply
-    scorer, _ = make(chat_server, max_retries=3)
+    scorer = make(chat_server, max_retries=3)
     assert scorer.score(small_rgb(0), "plant") == 0.5
     u = scorer.usage()
     assert (u.requests, u.retries, u.failures, u.parse_failures) == (1, 0, 1, 0)
 
 
-def test_connection_refused_is_retried_then_falls_back(chat_server_factory) -> None:  # type: ignore[no-untyped-def]
-    srv = chat_server_factory()
-    url = srv.url
-    srv.stop()  # nothing listens on that port now
-    scorer = OpenAIVLMScorer(
-        base_url=url, api_key=TEST_KEY, timeout=0.5, max_retries=2, sleep=SleepRecorder()
-    )
-    assert scorer.score(small_rgb(0), "bed") == 0.5
+def _closed_port() -> int:
+    """A port on 127.0.0.1 that was just bound and closed: nothing listens there."""
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def test_refused_connection_fails_fast_without_retries() -> None:
+    url = f"http://127.0.0.1:{_closed_port()}/v1"
+    # default retries (3) and backoff: retrying would wait 0.5 + 1 + 2 s less jitter, over 2.6 s
+    scorer = OpenAIVLMScorer(base_url=url, api_key=TEST_KEY, fallback=0.45)
+    t0 = time.monotonic()
+    assert scorer.score(small_rgb(0), "bed") == 0.45
+    elapsed = time.monotonic() - t0
     u = scorer.usage()
-    assert (u.requests, u.retries, u.failures) == (3, 2, 1)
+    assert (u.calls, u.requests, u.retries, u.failures) == (1, 1, 0, 1)
+    assert elapsed < 2.0
+    # and again, the scorer still answers (the client is not left broken)
+    assert scorer.score(small_rgb(1), "bed") == 0.45
+    assert scorer.usage().requests == 2
+
+
+def test_no_concurrency_slot_is_held_while_waiting_to_retry(chat_server: ChatServer) -> None:
+    chat_server.push(Reply(status=429, headers={"Retry-After": "1"}))  # the first request only
+    chat_server.default = Reply(content="0.6")
+    scorer = make(chat_server, max_concurrency=1)
+    done: dict[str, float] = {}
+
+    def run(name: str, seed: int) -> None:
+        scorer.score(small_rgb(seed), "bed")
+        done[name] = time.monotonic()
+
+    t0 = time.monotonic()
+    first = threading.Thread(target=run, args=("first", 0))
+    first.start()
+    while chat_server.count < 1:  # the 429 has been asked for
+        time.sleep(0.005)
+    second = threading.Thread(target=run, args=("second", 1))
+    second.start()
+    first.join(10)
+    second.join(10)
+    # the second call went through during the first one's 1 s wait, with the only slot free
+    assert done["second"] - t0 < 0.8 <= done["first"] - t0
+    assert scorer.usage().requests == 3
 
 
 # ----------------------------------------------------------------------------- cache
 def test_cache_hit_sends_no_request(chat_server: ChatServer, tmp_path: Path) -> None:
     chat_server.default = hashed_reply
-    a, _ = make(chat_server, cache_dir=tmp_path)
+    a = make(chat_server, cache_dir=tmp_path)
     img = small_rgb(3)
     first = a.score(img, "bed")
     assert chat_server.count == 1
-    b, _ = make(chat_server, cache_dir=tmp_path)  # a fresh scorer, same cache directory
+    b = make(chat_server, cache_dir=tmp_path)  # a fresh scorer, same cache directory
     assert b.score(img, "bed") == first
     assert chat_server.count == 1
     assert b.usage() == VLMUsage(calls=1, cache_hits=1)
@@ -258,9 +311,9 @@ def test_cache_hit_sends_no_request(chat_server: ChatServer, tmp_path: Path) -> 
 def test_model_and_endpoint_are_part_of_the_key(chat_server_factory, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
     s1, s2 = chat_server_factory(), chat_server_factory()
     img = small_rgb(5)
-    make(s1, cache_dir=tmp_path)[0].score(img, "bed")
-    make(s1, cache_dir=tmp_path, model="other-model")[0].score(img, "bed")
-    make(s2, cache_dir=tmp_path)[0].score(img, "bed")
+    make(s1, cache_dir=tmp_path).score(img, "bed")
+    make(s1, cache_dir=tmp_path, model="other-model").score(img, "bed")
+    make(s2, cache_dir=tmp_path).score(img, "bed")
     assert (s1.count, s2.count) == (2, 1)
 
 
@@ -269,7 +322,7 @@ def test_replay_without_network_gives_identical_scores(chat_server_factory, tmp_
     srv.default = hashed_reply
     srv.push(Reply(content="no idea"))  # the first image gets an unparsable answer: cached too
     images = [small_rgb(i) for i in range(5)]
-    live, _ = make(srv, cache_dir=tmp_path)
+    live = make(srv, cache_dir=tmp_path)
     scores = [live.score(im, "tv_monitor") for im in images]
     assert scores[0] == 0.5 and live.usage().parse_failures == 1
     url = srv.url
@@ -285,7 +338,7 @@ def test_replay_without_network_gives_identical_scores(chat_server_factory, tmp_
 def test_failures_are_not_cached(chat_server: ChatServer, tmp_path: Path) -> None:
     chat_server.push(Reply(status=500))
     chat_server.default = Reply(content="0.6")
-    scorer, _ = make(chat_server, cache_dir=tmp_path, max_retries=0)
+    scorer = make(chat_server, cache_dir=tmp_path, max_retries=0)
     img = small_rgb(0)
     assert scorer.score(img, "bed") == 0.5
     assert scorer.score(img, "bed") == pytest.approx(0.6)  # asked again, not served the failure
@@ -306,8 +359,8 @@ def test_key_never_in_logs_repr_config_or_cache_files(
     chat_server.push(
         Reply(content="0.4"),
         Reply(content="garbage answer"),
-        Reply(status=429),
-        Reply(status=500),
+        Reply(status=429, headers=FAST_RETRY),
+        Reply(status=500, headers=FAST_RETRY),
         Reply(content="0.2"),
         Reply(status=401),
         Reply(body=b"<html/>", content_type="text/html"),
@@ -320,7 +373,6 @@ def test_key_never_in_logs_repr_config_or_cache_files(
         cache_dir=cache_dir,
         timeout=0.5,
         max_retries=3,
-        sleep=SleepRecorder(),
     )
     for i in range(6):
         scorer.score(small_rgb(i), "toilet")
@@ -363,7 +415,7 @@ def test_score_batch_keeps_order_and_respects_concurrency(chat_server: ChatServe
 
     chat_server.default = slow_hashed
     images = [small_rgb(i) for i in range(8)]
-    scorer, _ = make(chat_server, max_concurrency=2)
+    scorer = make(chat_server, max_concurrency=2)
     scores = scorer.score_batch(images, "bed")
     expected = [round(hashed_value(jpeg_data_url(encode_jpeg(im, 512, 90))), 2) for im in images]
     assert scores == pytest.approx(expected)
@@ -376,7 +428,7 @@ def test_semaphore_bounds_threads_sharing_one_scorer(chat_server: ChatServer) ->
     from concurrent.futures import ThreadPoolExecutor
 
     chat_server.default = Reply(content="0.5", delay_s=0.1)
-    scorer, _ = make(chat_server, max_concurrency=3)
+    scorer = make(chat_server, max_concurrency=3)
     with ThreadPoolExecutor(8) as pool:
         list(pool.map(lambda i: scorer.score(small_rgb(i), "bed"), range(12)))
     assert chat_server.max_in_flight <= 3
@@ -384,7 +436,7 @@ def test_semaphore_bounds_threads_sharing_one_scorer(chat_server: ChatServer) ->
 
 
 def test_contract_and_malformed_input(chat_server: ChatServer) -> None:
-    scorer, _ = make(chat_server)
+    scorer = make(chat_server)
     assert isinstance(scorer, FrontierScorer)
     with pytest.raises(ValueError, match="uint8"):
         scorer.score(np.zeros((4, 4, 3), np.float32), "bed")  # type: ignore[arg-type]

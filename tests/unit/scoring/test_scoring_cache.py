@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 import hashlib
+import os
 import sqlite3
+import subprocess
+import sys
 import threading
 from pathlib import Path
 
@@ -24,25 +27,50 @@ def test_put_get_round_trip_and_overwrite(tmp_path: Path) -> None:
     assert reopened.get(k) == CachedAnswer("no idea", None)
 
 
-def test_key_is_sha256_of_length_prefixed_fields() -> None:
-    base = cache_key("http://h/v1", "gpt-4o", "prompt", b"\x00\x01")
-    assert len(base) == 64 and int(base, 16) >= 0
+FIELDS = ("http://h/v1", "gpt-4o", "prompt", b"\x00\x01")
+
+
+def test_key_is_equal_for_equal_requests_and_differs_in_every_field() -> None:
+    base = cache_key(*FIELDS)
+    assert len(base) == 64 and set(base) <= set("0123456789abcdef")  # lowercase hex SHA-256
+    # equal requests, however built, give the same key (trailing "/" of the endpoint ignored)
+    assert base == cache_key(*FIELDS)
     assert base == cache_key("http://h/v1/", "gpt-4o", "prompt", b"\x00\x01")
-    others = {
-        cache_key("http://h2/v1", "gpt-4o", "prompt", b"\x00\x01"),
-        cache_key("http://h/v1", "gpt-4o-mini", "prompt", b"\x00\x01"),
-        cache_key("http://h/v1", "gpt-4o", "prompt!", b"\x00\x01"),
-        cache_key("http://h/v1", "gpt-4o", "prompt", b"\x00\x02"),
-        base,
-    }
-    assert len(others) == 5
-    # no ambiguity by concatenation
+    assert base == cache_key("http://h/v1", "gpt-" + "4o", "".join(["pro", "mpt"]), bytearray(b"\x00\x01"))
+    # a change in any one field gives another key
+    changed = [
+        cache_key("http://h2/v1", "gpt-4o", "prompt", b"\x00\x01"),  # endpoint
+        cache_key("http://h/v1", "gpt-4o-mini", "prompt", b"\x00\x01"),  # model
+        cache_key("http://h/v1", "gpt-4o", "prompt!", b"\x00\x01"),  # prompt
+        cache_key("http://h/v1", "gpt-4o", "Prompt", b"\x00\x01"),  # prompt, case only
+        cache_key("http://h/v1", "gpt-4o", "prompt", b"\x00\x02"),  # image, one byte
+        cache_key("http://h/v1", "gpt-4o", "prompt", b"\x00\x01\x00"),  # image, one byte more
+    ]
+    assert base not in changed and len(set(changed)) == len(changed)
+    # no ambiguity by concatenation: moving bytes between fields changes the key
     assert cache_key("e", "ab", "c", b"") != cache_key("e", "a", "bc", b"")
+    assert cache_key("e", "m", "p", b"i") != cache_key("e", "m", "pi", b"")
     # by hand: version tag, then each field as 8-byte little-endian length + bytes
     h = hashlib.sha256(b"semnav-vlm-cache-v1")
     for part in (b"e", b"m", b"p", b"i"):
         h.update(len(part).to_bytes(8, "little") + part)
     assert cache_key("e", "m", "p", b"i") == h.hexdigest()
+
+
+def test_key_is_stable_across_processes() -> None:
+    """Another interpreter (another hash seed) computes the same keys: caches are shareable."""
+    code = (
+        "from semnav.scoring.cache import cache_key\n"
+        f"print(cache_key(*{FIELDS!r}))\n"
+        "print(cache_key('e', 'm', 'p', b'i'))\n"
+    )
+    keys = set()
+    for seed in ("1", "2"):
+        env = {**os.environ, "PYTHONHASHSEED": seed}
+        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, env=env,
+                             check=True).stdout.split()
+        keys.add(tuple(out))
+    assert keys == {(cache_key(*FIELDS), cache_key("e", "m", "p", b"i"))}
 
 
 def test_schema_holds_only_hash_answer_value_and_uses_wal(tmp_path: Path) -> None:

@@ -54,6 +54,18 @@ def px(c: TopDownCanvas, xy: tuple[float, float]) -> tuple[int, int]:
     return int(v), int(u)  # (row, col) for indexing
 
 
+def colour_mask(img: np.ndarray, colour: tuple[int, int, int], tol: int = 12) -> np.ndarray:
+    """(H, W) bool: pixels within ``tol`` of ``colour`` in every channel."""
+    return np.all(np.abs(img[..., :3].astype(int) - np.asarray(colour)) <= tol, axis=-1)
+
+
+def has_colour_near(img: np.ndarray, rc: tuple[int, int], colour: tuple[int, int, int], radius: int = 2,
+                    tol: int = 12) -> bool:
+    """Whether some pixel within ``radius`` of (row, col) ``rc`` has ``colour``."""
+    r, c = rc
+    return bool(colour_mask(img[max(0, r - radius):r + radius + 1, max(0, c - radius):c + radius + 1], colour, tol).any())
+
+
 def test_canvas_extent_transform_and_background(canvas: TopDownCanvas) -> None:
     # two_room_house bounds (-0.05, -0.05, 8.05, 4.05) + 0.3 m margin, at 40 px/m
     assert canvas.bounds == pytest.approx((-0.35, -0.35, 8.35, 4.35))
@@ -103,6 +115,42 @@ def test_episode_frame_overlays(canvas: TopDownCanvas) -> None:
     assert probability_colour(math.nan) == (128, 128, 128)
 
 
+TRAJECTORY_RGB = (20, 60, 220)
+PLANNED_PATH_RGB = (0, 190, 230)
+GOAL_POINT_RGB = (230, 0, 230)
+AGENT_RGB = (255, 200, 0)
+
+
+def test_episode_frame_draws_trajectory_path_and_goal_point_where_they_are(canvas: TopDownCanvas) -> None:
+    from tests.houses import two_room_house
+
+    td = EpisodeTopDown(canvas, two_room_house(), "bed", (2.0, 1.0), math.pi / 2, goal=None)
+    # world: north from (2, 1) to (2, 3.5), then east to (3.5, 3.5), facing east at the end
+    traj = np.array([[2.0, 1.0, math.pi / 2], [2.0, 2.0, math.pi / 2], [2.0, 3.5, math.pi / 2], [3.5, 3.5, 0.0]])
+    # episode frame (x forward = world +y, y left = world -x): path (0.5, 0.5) -> (0.5, -1.5) is world
+    # (1.5, 1.5) -> (3.5, 1.5); the goal point (2.0, -4.0) is world (6, 3)
+    rec = StepRecord(Mode.EXPLORE, path=((0.5, 0.5), (0.5, -1.5)), goal_point=(2.0, -4.0))
+    assert apply_affine(td.ep_to_world, np.array([2.0, -4.0])) == pytest.approx([6.0, 3.0])
+    img = td.frame(traj, rec)
+    plain = td.frame(np.zeros((0, 3)), None)
+    for xy in ((2.0, 1.6), (2.0, 2.3), (2.0, 3.0), (2.6, 3.5), (3.0, 3.5)):  # along both legs
+        assert has_colour_near(img, px(canvas, xy), TRAJECTORY_RGB, radius=1), xy
+    assert not has_colour_near(img, px(canvas, (3.0, 2.5)), TRAJECTORY_RGB, radius=3)  # inside the corner
+    assert has_colour_near(img, px(canvas, (2.6, 1.5)), PLANNED_PATH_RGB, radius=1)
+    assert has_colour_near(img, px(canvas, (6.0, 3.0)), GOAL_POINT_RGB, radius=1)
+    assert has_colour_near(img, px(canvas, (3.6, 3.5)), AGENT_RGB, radius=2)  # the agent at the last pose
+    # where the marks are, and nowhere in a frame without them
+    rows, cols = np.nonzero(colour_mask(img, GOAL_POINT_RGB, tol=0))
+    assert [cols.mean(), rows.mean()] == pytest.approx(canvas.world_to_px(np.array([6.0, 3.0])).tolist(), abs=1.5)
+    for colour in (TRAJECTORY_RGB, PLANNED_PATH_RGB, GOAL_POINT_RGB, AGENT_RGB):
+        assert colour_mask(img, colour).any() and not colour_mask(plain, colour).any(), colour
+    # the trajectory's own pixels follow the two legs (x = 2 or y = 3.5, within the line width)
+    rows, cols = np.nonzero(colour_mask(img, TRAJECTORY_RGB, tol=0))
+    xy = np.c_[(cols + 0.5) / canvas.px_per_m + canvas.bounds[0], canvas.bounds[3] - (rows + 0.5) / canvas.px_per_m]
+    on_leg = (np.abs(xy[:, 0] - 2.0) < 0.2) | (np.abs(xy[:, 1] - 3.5) < 0.2)
+    assert len(xy) > 50 and on_leg.all()
+
+
 def test_video_writer_mp4_and_gif_fallback(tmp_path: Path, monkeypatch) -> None:
     import imageio.v2 as imageio
 
@@ -145,17 +193,58 @@ def test_recorder_composes_panels(canvas: TopDownCanvas, tmp_path: Path) -> None
     w = VideoWriter(tmp_path / "r.mp4", fps=4)
     rec = EpisodeVideoRecorder(td, w, panel_height=200, target="bed", hold_last_s=1.0)
     rgb = np.zeros((48, 64, 3), np.uint8)
+    rgb[:, 32:] = (0, 200, 0)  # the camera image: left half black, right half green
     info = {"pose": Pose2D(2.0, 2.0, 0.0), "steps": 0}
     step = StepRecord(Mode.EXPLORE)
     rec({"rgb": rgb}, info, 1, step)
     rec({"rgb": rgb}, dict(info, steps=1, success=True, distance_to_goal=0.0), None, None)
     assert w.frames == 1 + 4  # the last frame held for 1 s at 4 fps
     frame = rec.compose(rgb, info, None, None)
-    assert frame.shape == (200, round(64 * 200 / 48) + 4 + 348, 3)  # RGB scaled to 200 rows | gap | top-down
+    ego_w = round(64 * 200 / 48)
+    assert frame.shape == (200, ego_w + 4 + 348, 3)  # RGB scaled to 200 rows | gap | top-down
     assert rec.last_record is step
+    # the camera panel is the image scaled (below the caption), the gap white, the top-down the frame
+    assert np.array_equal(frame[60:, ego_w // 2 + 2:ego_w], np.broadcast_to((0, 200, 0), (140, ego_w - ego_w // 2 - 2, 3)))
+    assert not frame[60:, : ego_w // 2 - 2].any()
+    assert np.all(frame[:, ego_w:ego_w + 4] == 255)
+    top = td.frame(np.asarray(rec.trajectory), None)
+    assert np.array_equal(frame[: top.shape[0], ego_w + 4:], top)
+    assert colour_mask(top, TRAJECTORY_RGB).any()  # the recorded start is drawn
     w.close()
 
 
+class PngFrame:
+    """World metres -> pixels of a :func:`save_topdown` PNG of ``two_room_house``, found from its walls.
+
+    The outer walls' outside edges are x in [-0.05, 8.05], y in [-0.05, 4.05]; their pixels
+    (#333333) give the axes' scale and offset in this picture (which bbox_inches="tight" crops).
+    """
+
+    def __init__(self, img: np.ndarray) -> None:
+        wall = colour_mask(img, (0x33, 0x33, 0x33), tol=0)
+        rows = np.nonzero(wall.sum(axis=1) > 100)[0]  # the long north and south walls
+        cols = np.nonzero(wall.sum(axis=0) > 50)[0]  # the west and east walls (and the middle one)
+        self.r0, self.c0 = int(rows.min()), int(cols.min())
+        self.sy = (rows.max() + 1 - rows.min()) / 4.1
+        self.sx = (cols.max() + 1 - cols.min()) / 8.1
+        assert self.sx == pytest.approx(self.sy, rel=0.02)  # equal aspect
+
+    def rc(self, xy: tuple[float, float]) -> tuple[int, int]:
+        x, y = xy
+        return int(round(self.r0 + (4.05 - y) * self.sy - 0.5)), int(round(self.c0 + (x + 0.05) * self.sx - 0.5))
+
+    def inside(self, img: np.ndarray) -> np.ndarray:
+        """The pixels of ``img`` within the house's walls (legend and colour bars excluded)."""
+        r1, c1 = self.rc((8.0, 0.0))
+        r0, c0 = self.rc((0.0, 4.0))
+        return img[r0:r1 + 1, c0:c1 + 1]
+
+
+BLUE, GOLD, CYAN, MAGENTA = (0, 0, 255), (255, 215, 0), (0, 255, 255), (255, 0, 255)
+GOAL_X = (0xE6, 0x00, 0xE6)
+
+
+@pytest.mark.filterwarnings("ignore:No artists with labels found")  # the bare picture has no legend entries
 def test_save_topdown_png(tmp_path: Path) -> None:
     import imageio.v2 as imageio
     from tests.houses import two_room_house
@@ -165,14 +254,70 @@ def test_save_topdown_png(tmp_path: Path) -> None:
 
     house = two_room_house()
     goal = HouseTask(house).goal("bed")
-    traj = [[2.0 + 0.25 * i, 2.0, 0.0] for i in range(12)]
-    rec = EpisodeRecord("e0", house.id, "bed", "a", 3.0, 2.75, 1.2, False, True, 12, 1,
-                        {"trajectory": traj, "collision_steps": [5], "target_in_view_step": 2, "saw_target_step": 3})
+    traj = [[2.0 + 0.25 * i, 2.0, 0.0] for i in range(12)]  # east along y = 2, from x = 2 to 4.75
+    extra = {"trajectory": traj, "collision_steps": [5], "target_in_view_step": 2, "saw_target_step": 3}
+    rec = EpisodeRecord("e0", house.id, "bed", "a", 3.0, 2.75, 1.2, False, True, 12, 1, extra)
+    # episode frame = world shifted by the start (2, 2), yaw 0: the goal point (2, 0) is world (4, 2)
     info = StepRecord(Mode.EXPLORE, map=fake_map(), frontiers=(FrontierInfo(1, (1.0, 1.0), 0.2),), chosen_frontier=1,
                       path=((0.0, 0.0), (1.0, 1.0)), goal_point=(2.0, 0.0))
-    for name, ai in (("plain.png", None), ("agent.png", info)):
-        p = save_topdown(house, goal, rec, tmp_path / name, agent_record=ai, start=(2.0, 2.0, 0.0))
-        img = imageio.imread(p)
-        assert img.ndim == 3 and img.shape[0] > 300 and img.shape[1] > 400
+    bare = EpisodeRecord("e1", house.id, "bed", "a", 3.0, 0.0, 3.0, False, False, 0, 0, {})
+    pics = {}
+    for name, g, r, ai in (("plain", goal, rec, None), ("agent", goal, rec, info), ("no_goal", None, rec, None),
+                           ("bare", goal, bare, None)):
+        p = save_topdown(house, g, r, tmp_path / f"{name}.png", agent_record=ai, start=(2.0, 2.0, 0.0))
+        pics[name] = imageio.imread(p)[..., :3]
+        assert pics[name].ndim == 3 and pics[name].shape[0] > 300 and pics[name].shape[1] > 400
     # the agent picture carries two colour bars more
-    assert imageio.imread(tmp_path / "agent.png").shape[1] > imageio.imread(tmp_path / "plain.png").shape[1]
+    assert pics["agent"].shape[1] > pics["plain"].shape[1]
+
+    for name in ("plain", "agent"):
+        img = pics[name]
+        f = PngFrame(img)
+        # the frame is right: the middle wall, the two room fills
+        assert has_colour_near(img, f.rc((4.0, 3.2)), (0x33, 0x33, 0x33), radius=0, tol=0)
+        assert has_colour_near(img, f.rc((1.0, 3.2)), (0xE5, 0xF5, 0xD0), radius=0, tol=2)
+        assert has_colour_near(img, f.rc((4.5, 0.5)), (0xCF, 0xE3, 0xF7), radius=0, tol=2)
+        # the trajectory line between the marks, the start dot, the end star, the sightings
+        for x in (3.5, 3.7, 4.4):
+            assert has_colour_near(img, f.rc((x, 2.0)), BLUE), (name, x)
+        assert has_colour_near(img, f.rc((2.0, 2.0)), BLUE)
+        assert has_colour_near(img, f.rc((4.75, 2.0)), GOLD)
+        assert has_colour_near(img, f.rc((2.5, 2.0)), CYAN)  # target first in view (step 2)
+        assert has_colour_near(img, f.rc((2.75, 2.0)), MAGENTA)  # agent first saw it (step 3)
+        assert not has_colour_near(img, f.rc((3.0, 3.0)), BLUE, radius=4)  # off the path
+        # the path's blue pixels lie on the line y = 2 between x = 2 and 4.75 (start dot included)
+        rows, cols = np.nonzero(colour_mask(f.inside(img), BLUE))
+        r_line, _ = f.rc((0.0, 2.0))
+        _, c_start = f.rc((2.0, 0.0))
+        _, c_end = f.rc((4.75, 0.0))
+        r_top, c_top = f.rc((0.0, 4.0))
+        assert len(rows) > 100
+        assert np.all(np.abs(rows + r_top - r_line) <= 0.2 * f.sy)
+        assert c_start - 0.2 * f.sx <= (cols + c_top).min() and (cols + c_top).max() <= c_end + 0.2 * f.sx
+    # the goal point: a magenta X at world (4, 2) in the agent picture only
+    fa, fp = PngFrame(pics["agent"]), PngFrame(pics["plain"])
+    assert has_colour_near(pics["agent"], fa.rc((4.0, 2.0)), GOAL_X, radius=3)
+    assert not colour_mask(fp.inside(pics["plain"]), GOAL_X).any()
+    # no trajectory, no marks: nothing blue, gold, cyan or magenta inside the house
+    fb = PngFrame(pics["bare"])
+    for colour in (BLUE, GOLD, CYAN, MAGENTA):
+        assert not colour_mask(fb.inside(pics["bare"]), colour).any(), colour
+    # the success region: the same picture without the goal differs only there, and is green there
+    img, no_goal = pics["plain"], pics["no_goal"]
+    assert img.shape == no_goal.shape
+    diff = np.any(img != no_goal, axis=-1)
+    g = goal.grid
+    rows_s, cols_s = np.nonzero(goal.success)
+    xs = g.origin[0] + (cols_s + 0.5) * g.resolution
+    ys = g.origin[1] + (rows_s + 0.5) * g.resolution
+    (r_hi, c_lo), (r_lo, c_hi) = fp.rc((xs.min(), ys.min())), fp.rc((xs.max(), ys.max()))
+    dr, dc = np.nonzero(diff)
+    assert len(dr) > 1000
+    assert r_lo - 3 <= dr.min() and dr.max() <= r_hi + 3 and c_lo - 3 <= dc.min() and dc.max() <= c_hi + 3
+    greener = 0
+    cells = list(zip(xs[::7], ys[::7], strict=True))
+    for x, y in cells:
+        r, c = fp.rc((float(x), float(y)))
+        a, b = img[r, c].astype(int), no_goal[r, c].astype(int)
+        greener += (a[1] - max(a[0], a[2]) > 30) and (b[1] - max(b[0], b[2]) < 30)
+    assert greener >= 0.8 * len(cells)

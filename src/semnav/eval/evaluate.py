@@ -140,20 +140,29 @@ def config_differences(old: Mapping[str, Any], new: Mapping[str, Any]) -> list[s
             if fo.get(k, "<absent>") != fn.get(k, "<absent>")]
 
 
-def _identity(plan: EvalPlan) -> dict[str, Any]:
-    return {"run": to_dict(plan.run_config), "source": dict(plan.source, seed=plan.seed)}
+def _identity(plan: EvalPlan) -> tuple[dict[str, Any], dict[str, Any]]:
+    """(identity of the run without its agents, the agents' specs by label)."""
+    run = to_dict(plan.run_config)
+    specs = run.pop("agents", None) if isinstance(run, dict) else None
+    return {"run": run, "source": dict(plan.source, seed=plan.seed)}, dict(specs or {})
 
 
 def _prepare_folder(plan: EvalPlan) -> None:
     """Check a resume against ``config.json`` and the saved episodes; write both for this invocation."""
     out = plan.out_dir
     cfg_path = out / CONFIG_JSON
-    ident = _identity(plan)
-    ident = json.loads(json.dumps(ident))  # tuples -> lists, as read back
+    ident, specs = json.loads(json.dumps(_identity(plan)))  # tuples -> lists, as read back
     previous: list[Any] = []
     agents = list(plan.agents)
     if cfg_path.is_file():
         old = json.loads(cfg_path.read_text(encoding="utf-8"))
+        old_specs = dict(old.get("agent_specs") or {})
+        changed = [label for label in specs if label in old_specs and old_specs[label] != specs[label]]
+        if changed and not plan.force:
+            label = changed[0]
+            raise SemNavError(f"{out} holds agent {label!r} with other settings ({old_specs[label]} -> {specs[label]}); "
+                              "give this configuration another label, use another --out, or --force")
+        specs = {**old_specs, **specs}
         old_ident = {"run": old.get("run"), "source": old.get("source")}
         diffs = config_differences(old_ident, ident)
         if diffs:
@@ -176,6 +185,7 @@ def _prepare_folder(plan: EvalPlan) -> None:
     data = {
         **ident,
         "agents": agents,
+        "agent_specs": specs,
         "episodes": len(plan.episodes),
         "workers": plan.workers,
         "save_videos": plan.save_videos,

@@ -16,6 +16,8 @@ The agent sees a typed :class:`~semnav.datatypes.Observation` and, only for the 
 in ``agent.privileged``, a :class:`~semnav.datatypes.Privileged` view of the env's info; nothing else
 of the simulator reaches it.
 * ``vlm_usage``: this episode's scorer usage (see :func:`run_episode`);
+* ``agent_counters``: the integer counters of the agent's last ``StepRecord.extra`` (SemNav: ``plans``,
+  ``defers``, ``blacklists`` of frontiers this episode);
 * ``seed`` (when given), ``agent_ms_per_step`` and ``wall_s`` (timings).
 
 Step numbers count actions taken before the observation: the first observation is step 0.
@@ -97,6 +99,7 @@ class _StepStats:
         self.final_mode: str | None = None
         self.hint: str | None = None
         self.usage: dict[str, int] | None = None
+        self.counters: dict[str, int] = {}
 
     def observe(self, info: Mapping[str, Any]) -> None:
         """Facts from the env info of an observation (before the agent acts on it)."""
@@ -131,6 +134,9 @@ class _StepStats:
         u = _usage(rec.vlm_usage)
         if u is not None:
             self.usage = u
+        counters = {k: int(v) for k, v in rec.extra.items() if isinstance(v, (int, np.integer)) and not isinstance(v, bool)}
+        if counters:
+            self.counters = counters
 
     def extra(self) -> dict[str, Any]:
         out: dict[str, Any] = {
@@ -145,6 +151,8 @@ class _StepStats:
             out["final_mode"] = self.final_mode
         if self.hint is not None:
             out["failure_hint"] = self.hint
+        if self.counters:
+            out["agent_counters"] = self.counters
         return out
 
 

@@ -186,6 +186,7 @@ def sim_explored_map(steps: int = 500, seed: int = 0, n_waypoints: int = 12,
     from dataclasses import replace
 
     from semnav.agents import make_agent
+    from semnav.datatypes import Observation, Privileged
     from semnav.sim.env import ObjectNavEnv, SimConfig
     from semnav.sim.episodes import sample_episodes
     from semnav.sim.houses import ProceduralHouses
@@ -196,12 +197,12 @@ def sim_explored_map(steps: int = 500, seed: int = 0, n_waypoints: int = 12,
     best = None
     for s in range(seed, seed + 5):
         spec = sample_episodes(houses, 1, s)[0]
-        agent = make_agent("frontier", cfg.camera, {"detector": {"miss_rate": 1.0}})
+        agent = make_agent("frontier", cfg.embodiment, {"detector": {"miss_rate": 1.0}})
         with ObjectNavEnv(houses, cfg) as env:
             obs, info = env.reset(options={"episode": spec})
             agent.reset(spec.object_category)
             for _ in range(steps):
-                action, _ = agent.act(obs, info)
+                action, _ = agent.act(Observation.from_dict(obs), Privileged.select(agent.privileged, info))
                 obs, _, term, trunc, info = env.step(action)
                 if term or trunc:
                     break
@@ -228,7 +229,33 @@ def sim_explored_map(steps: int = 500, seed: int = 0, n_waypoints: int = 12,
             "frame_m": [round(m.frame.rows * m.frame.res, 1), round(m.frame.cols * m.frame.res, 1)],
             "explored_m2": round(float(np.asarray(m.explored).sum()) * m.frame.res**2, 1),
             "frontiers_on_map": len(m.frontiers)}
+    info["planning_step_ms"] = bench_planning_step(agent)
     return free, m.frame.res, tuple(int(v) for v in m.agent_cell), np.array(wps, dtype=np.int64), info
+
+
+def bench_planning_step(agent: Any, repeats: int = 5) -> dict[str, Any]:
+    """Milliseconds of one SemNav planning step on the agent's map: its NavGrid and one distance field
+    per frontier (what both the planner and the follower use), for the frontiers on the map."""
+    from semnav.planning.fields import NavGrid, frontier_fields, goal_disk
+
+    m = agent.map
+    frontiers = list(m.frontiers)
+    pose = m.pose
+    cfg = agent.config
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        keep = np.zeros(m.frame.shape, dtype=bool)
+        for f in frontiers:
+            win, mk = m.frame.disk(f.waypoint, cfg.waypoint_tolerance_m)
+            if not win.empty:
+                keep[win.slices] |= mk
+        grid = NavGrid.build(m.frame, agent._explore_traversable(), agent._factor, keep=keep, keep_xy=pose.xy)
+        goals = [goal_disk(grid, f.waypoint, cfg.waypoint_tolerance_m) for f in frontiers]
+        dm, _ = frontier_fields(grid, pose.xy, goals)
+        times.append(1000.0 * (time.perf_counter() - t0))
+    return {"frontiers": len(frontiers), "reachable": int(dm.kept.size), "grid_cells": list(grid.free.shape),
+            "median_ms": round(float(np.median(times)), 2)}
 
 
 def main(argv: list[str] | None = None) -> int:

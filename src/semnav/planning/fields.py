@@ -240,11 +240,20 @@ def frontier_fields(grid: NavGrid, robot_xy: ArrayLike, goals: list[NDArray[np.b
     kept = np.flatnonzero(reachable).astype(np.int64)
     m = kept.shape[0]
     between = np.zeros((m, m))
+    rims = {}
     for b, j in enumerate(kept):
         d = fields[j].dist  # distance to region j ...
         for a, i in enumerate(kept):
-            if a != b:
-                between[a, b] = float(d[goals[i]].min())  # ... from region i
+            if a == b:
+                continue
+            v = float(d[goals[i]].min())  # ... from region i
+            if not math.isfinite(v):
+                # region i lies in unknown cells that only its own field may cross: start from the
+                # traversable cells at its rim (finite, as i and j are both reachable from the robot)
+                if i not in rims:
+                    rims[i] = ndimage.binary_dilation(goals[i], structure=_FOUR)
+                v = float(d[rims[i]].min())
+            between[a, b] = v
     if symmetrize and m:
         between = 0.5 * (between + between.T)
     np.fill_diagonal(between, 0.0)

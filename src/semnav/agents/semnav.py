@@ -85,6 +85,10 @@ class SemNavConfig:
         map: the agent's map.
         use_values: write scores into the value map (False: every frontier has the prior).
         grid_cell_m: planning cell of the navigation grid, metres (a whole multiple of the map cell).
+            0.2 m, the planner's cell before planner and follower shared one grid: at 0.1 m the ANY
+            rule keeps one-cell diagonal free strips diagonal, which 4-connected fast marching cannot
+            cross, and every frontier beyond such a strip looked unreachable (seen on procedural
+            episodes s0-00044 and s0-00052: the agent stopped with "no reachable frontier").
         bridge_cells: explored free space is grown by this many map cells into navigable unknown cells
             for planning (views through doorways at an angle leave thin diagonal strips of free space
             that 4-connected fast marching cannot follow).
@@ -106,7 +110,7 @@ class SemNavConfig:
     tracker: TrackerConfig = field(default_factory=TrackerConfig)
     map: MapConfig = field(default_factory=MapConfig)
     use_values: bool = True
-    grid_cell_m: float = 0.1
+    grid_cell_m: float = 0.2
     bridge_cells: int = 2
     initial_spin: bool = True
     stop_radius_m: float = 0.9
@@ -287,7 +291,8 @@ class SemNavAgent:
         return self._explore(pose)
 
     def _grid(self, traversable: NDArray[np.bool_], keep: NDArray[np.bool_], pose: Pose2D) -> NavGrid:
-        return NavGrid.build(self.map.frame, traversable, self._factor, keep=keep, keep_xy=pose.xy)
+        return NavGrid.build(self.map.frame, traversable, self._factor, keep=keep, keep_xy=pose.xy,
+                             keep_radius_m=self.embodiment.agent_radius_m)
 
     def _approach(self, pose: Pose2D, seen: bool) -> tuple[Action, str] | None:
         cfg = self.config

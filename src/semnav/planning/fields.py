@@ -58,7 +58,7 @@ class NavGrid:
     @staticmethod
     def build(fine: GridFrame, traversable: NDArray[np.bool_], factor: int,
               keep: NDArray[np.bool_] | None = None, keep_xy: ArrayLike | None = None,
-              margin_cells: int = 2) -> NavGrid:
+              margin_cells: int = 2, keep_radius_m: float = 0.0) -> NavGrid:
         """Crop, coarsen (ANY) and force the cells of ``keep_xy`` traversable.
 
         Args:
@@ -69,6 +69,9 @@ class NavGrid:
                 become traversable only in their own field, see :meth:`field`).
             keep_xy: optional (k, 2) metres, points whose cells are traversable (the robot).
             margin_cells: fine cells of margin around the cropped box.
+            keep_radius_m: the cells within this many metres of each ``keep_xy`` point are
+                traversable too (the robot's own footprint: where it stands is passable, even when
+                a new obstacle reading inflates over it).
         """
         trav = np.asarray(traversable, dtype=np.bool_)
         if trav.shape != fine.shape:
@@ -80,6 +83,11 @@ class NavGrid:
             raise ValueError(f"points {pts[~inside].tolist()[:3]} lie outside the map frame")
         must = np.zeros(fine.shape, dtype=np.bool_)
         must[rc[:, 0], rc[:, 1]] = True
+        if keep_radius_m > 0:
+            for p in pts:
+                win, m = fine.disk(p, keep_radius_m)
+                if not win.empty:
+                    must[win.slices] |= m
         anything = trav | must
         if keep is not None:
             anything = anything | np.asarray(keep, dtype=np.bool_)

@@ -52,7 +52,9 @@ def test_two_configurations_of_one_agent_in_one_run(tmp_path: Path, capsys) -> N
     assert rc == 0
     rows = lines(out)
     assert sorted({d["agent"] for d in rows}) == ["blind", "frontier", "greedy", "oracle"]
-    assert all(d["agent"] != "blind" or not d["success"] for d in rows)  # it cannot see the target
+    blind = [d for d in rows if d["agent"] == "blind"]
+    assert blind and all(d["extra"]["saw_target_step"] is None for d in blind)  # its own override: it detects nothing
+    assert any(d["extra"]["saw_target_step"] is not None for d in rows if d["agent"] == "frontier")
     cfg = json.loads((out / "config.json").read_text())
     assert cfg["agent_specs"]["greedy"] == {"variant": "frontier", "set": {"planner": {"name": "greedy"}}}
     summary = json.loads((out / "summary.json").read_text())

@@ -85,10 +85,11 @@ class SemNavConfig:
         map: the agent's map.
         use_values: write scores into the value map (False: every frontier has the prior).
         grid_cell_m: planning cell of the navigation grid, metres (a whole multiple of the map cell).
-            0.2 m, the planner's cell before planner and follower shared one grid: at 0.1 m the ANY
-            rule keeps one-cell diagonal free strips diagonal, which 4-connected fast marching cannot
-            cross, and every frontier beyond such a strip looked unreachable (seen on procedural
-            episodes s0-00044 and s0-00052: the agent stopped with "no reachable frontier").
+            Known limit at 0.1 m: the ANY rule keeps one-cell diagonal free strips diagonal, which
+            4-connected fast marching cannot cross, so frontiers beyond such a strip can look
+            unreachable (procedural episodes s0-00044, s0-00052: "no reachable frontier"); 0.2 m
+            cells avoid that but follow paths worse (paired SPL lower on 45 episodes for every
+            SemNav variant), see docs/results.md.
         bridge_cells: explored free space is grown by this many map cells into navigable unknown cells
             for planning (views through doorways at an angle leave thin diagonal strips of free space
             that 4-connected fast marching cannot follow).
@@ -110,7 +111,7 @@ class SemNavConfig:
     tracker: TrackerConfig = field(default_factory=TrackerConfig)
     map: MapConfig = field(default_factory=MapConfig)
     use_values: bool = True
-    grid_cell_m: float = 0.2
+    grid_cell_m: float = 0.1
     bridge_cells: int = 2
     initial_spin: bool = True
     stop_radius_m: float = 0.9

@@ -148,7 +148,7 @@ def resolve_specs(specs: Sequence[AgentSpec], global_overrides: Mapping[str, Any
         ConfigError: an unknown variant (naming the nearest), a repeated label, or a global
             ``agent.*`` key that no agent of the run accepts.
     """
-    from semnav.agents import AGENTS, agent_keys
+    from semnav.agents import AGENTS
     from semnav.registry import check_name
 
     out: dict[str, dict[str, Any]] = {}
@@ -157,14 +157,21 @@ def resolve_specs(specs: Sequence[AgentSpec], global_overrides: Mapping[str, Any
         if s.label in out:
             raise ConfigError(f"agent label {s.label!r} is given twice")
         out[s.label] = s.as_dict()
+    check_global_keys([s.variant for s in specs], global_overrides)
+    return out
+
+
+def check_global_keys(variants: Sequence[str], global_overrides: Mapping[str, Any]) -> None:
+    """Raise ConfigError (naming the nearest) for a global ``agent.*`` key none of ``variants`` accepts."""
+    from semnav.agents import agent_keys
+
     accepted: set[str] = set()
-    for s in specs:
-        accepted |= agent_keys(s.variant)
+    for v in variants:
+        accepted |= agent_keys(v)
     for key in global_overrides:
         if key not in accepted:
             raise ConfigError(f"unknown config key 'agent.{key}'{suggest(str(key), sorted(accepted))} "
                               "(no agent of this run takes it)")
-    return out
 
 
 def agent_overrides(run_config: Any) -> dict[str, Any]:
@@ -196,13 +203,7 @@ def label_overrides(label: str, run_config: Any) -> tuple[str, dict[str, Any]]:
     own = dict(entry.get("set") or {}) if entry else {}
     glob = agent_overrides(run_config)
     if glob and specs:  # a run of several agents: each takes the global keys it has
-        accepted: set[str] = set()
-        for e in specs.values():
-            accepted |= agent_keys(str(e.get("variant")))
-        for key in glob:
-            if key not in accepted:
-                raise ConfigError(f"unknown config key 'agent.{key}'{suggest(str(key), sorted(accepted))} "
-                                  "(no agent of this run takes it)")
+        check_global_keys([str(e.get("variant")) for e in specs.values()], glob)
         keys = agent_keys(variant)
         glob = {k: v for k, v in glob.items() if k in keys}
     return variant, merge(glob, own)
@@ -236,5 +237,5 @@ def check_agent_names(names: list[str]) -> None:
             lookup(AGENTS, n, "agent")
 
 
-__all__ = ["AgentFactory", "AgentSpec", "agent_overrides", "build_agent", "check_agent_names", "label_overrides",
-           "load_agents_file", "resolve_specs", "run_embodiment"]
+__all__ = ["AgentFactory", "AgentSpec", "agent_overrides", "build_agent", "check_agent_names", "check_global_keys",
+           "label_overrides", "load_agents_file", "resolve_specs", "run_embodiment"]

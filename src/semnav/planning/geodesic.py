@@ -32,6 +32,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy import ndimage
 
 from semnav.errors import NoPathFound
+from semnav.mapping.grid import GridFrame, Window
 
 logger = logging.getLogger(__name__)
 
@@ -131,17 +132,14 @@ def _check_cells(cells: ArrayLike, shape: tuple[int, int], what: str) -> NDArray
 
 
 def _coarsen(free: NDArray[np.bool_], cell_size_m: float, config: GeodesicConfig) -> _Coarse:
-    """Crop ``free`` to its bounding box and block-downsample it with the ANY rule."""
+    """Crop ``free`` to its bounding box and block-downsample it with :meth:`GridFrame.coarsen` (ANY rule)."""
     rows = np.flatnonzero(free.any(axis=1))
     cols = np.flatnonzero(free.any(axis=0))
-    r0, r1, c0, c1 = int(rows[0]), int(rows[-1]) + 1, int(cols[0]), int(cols[-1]) + 1
+    win = Window(int(rows[0]), int(rows[-1]) + 1, int(cols[0]), int(cols[-1]) + 1)
     f = max(1, int(round(config.coarse_cell_m / cell_size_m)))
-    crop = free[r0:r1, c0:c1]
-    h, w = -(-crop.shape[0] // f) * f, -(-crop.shape[1] // f) * f
-    if (h, w) != crop.shape:
-        crop = np.pad(crop, ((0, h - crop.shape[0]), (0, w - crop.shape[1])))
-    coarse: NDArray[np.bool_] = np.asarray(crop.reshape(h // f, f, w // f, f).any(axis=(1, 3)))
-    return _Coarse(coarse, f, (r0, c0), f * cell_size_m)
+    sub = GridFrame(res=cell_size_m, rows=free.shape[0], cols=free.shape[1]).window(win)
+    cframe, coarse = sub.coarsen(free[win.slices], f)
+    return _Coarse(coarse, f, (cframe.row0 * f, cframe.col0 * f), cframe.res)
 
 
 def _prepare(

@@ -248,19 +248,20 @@ def frontier_fields(grid: NavGrid, robot_xy: ArrayLike, goals: list[NDArray[np.b
     kept = np.flatnonzero(reachable).astype(np.int64)
     m = kept.shape[0]
     between = np.zeros((m, m))
-    rims = {}
+    cells = {int(i): np.flatnonzero(goals[i]) for i in kept}  # flat indices of each kept region
+    rims: dict[int, NDArray[np.intp]] = {}
     for b, j in enumerate(kept):
-        d = fields[j].dist  # distance to region j ...
+        d = fields[j].dist.reshape(-1)  # distance to region j ...
         for a, i in enumerate(kept):
             if a == b:
                 continue
-            v = float(d[goals[i]].min())  # ... from region i
+            v = float(d[cells[int(i)]].min())  # ... from region i
             if not math.isfinite(v):
                 # region i lies in unknown cells that only its own field may cross: start from the
                 # traversable cells at its rim (finite, as i and j are both reachable from the robot)
-                if i not in rims:
-                    rims[i] = ndimage.binary_dilation(goals[i], structure=_FOUR)
-                v = float(d[rims[i]].min())
+                if int(i) not in rims:
+                    rims[int(i)] = np.flatnonzero(ndimage.binary_dilation(goals[i], structure=_FOUR))
+                v = float(d[rims[int(i)]].min())
             between[a, b] = v
     if symmetrize and m:
         between = 0.5 * (between + between.T)

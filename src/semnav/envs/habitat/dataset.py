@@ -1,0 +1,341 @@
+"""Episodes of our worlds as a habitat ObjectNav-v1 dataset, and habitat episodes as our EpisodeSpecs.
+
+Imports no habitat: the files are plain JSON that habitat-lab's ``ObjectNavDatasetV1`` reads.
+
+:func:`export_dataset` writes, under ``out``:
+
+* ``scenes/<house>.semnav.json``: one small *scene file* per house, which the ``Semnav-v0`` simulator
+  (:mod:`semnav.envs.habitat.simulator`) opens as habitat-sim would open a ``.glb``: where the house comes
+  from (procedural, or a ProcTHOR file with its asset sizes) and the settings its view points were
+  computed with (grid resolution, agent radius, camera height, success distance);
+* ``objectnav/<split>/<split>.json.gz``: the episodes, habitat's ObjectNav-v1 format: start positions
+  and rotations in habitat's frame (:mod:`semnav.envs.habitat.frames`), ``goals_by_category`` with every
+  target instance of the episode's category and its **view points** (the cells of its success region,
+  as :mod:`semnav.sim.geodesic` defines them, each a navigable position facing the object), HM3D's goal
+  ids in ``category_to_task_category_id``; our episode id and geodesic distance in ``info``;
+* ``objectnav_semnav.yaml``: a habitat config that runs habitat's own ObjectNav task, sensors and
+  measures on these episodes with ``simulator.type: Semnav-v0`` and the embodiment of the export.
+
+Start positions are rounded to float32 (habitat's GPS sensor holds the start as float32; a start it holds
+exactly gives a GPS equal to ours). :func:`episode_specs` reads the episodes back as
+:class:`~semnav.sim.episodes.EpisodeSpec` (with those rounded starts), for our own runner.
+
+**Success.** Our success region is the set of view points itself, and the simulator's
+``geodesic_distance`` to the episode's view points is our goal field (0 on a view point cell, half a cell
+or more off it). The exported config therefore sets habitat's ``success_distance`` to
+:data:`SUCCESS_EPSILON_M`, under half a cell, so that habitat's Success is exactly ours; habitat's
+default 0.1 m would also accept the two cells around every region.
+"""
+
+from __future__ import annotations
+
+import gzip
+import json
+import logging
+import math
+import re
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from semnav.categories import GOAL_ID, SEMANTIC_ID
+from semnav.errors import SemNavError
+from semnav.envs.habitat.frames import float32_exact, habitat_position, habitat_rotation, world_xy, world_yaw
+from semnav.sim.env import SimConfig
+from semnav.sim.episodes import EpisodeSpec, HouseTask
+from semnav.sim.geodesic import success_region
+from semnav.sim.houses import HouseSource
+
+log = logging.getLogger(__name__)
+
+SCENE_FORMAT = "semnav-scene"
+SCENE_VERSION = 1
+SCENE_SUFFIX = ".semnav.json"
+SCENES_DIR = "scenes"
+CONFIG_NAME = "objectnav_semnav.yaml"
+SUCCESS_EPSILON_M = 0.01
+"""habitat ``success_distance`` of exported configs, metres: under half a grid cell (see the module docstring)."""
+_SAFE = re.compile(r"[^A-Za-z0-9_.-]+")
+
+
+@dataclass(frozen=True)
+class SceneFile:
+    """What a ``<house>.semnav.json`` scene file says.
+
+    Attributes:
+        house_id: the house in its source.
+        houses: ``"procedural"`` or the absolute path of a ProcTHOR file or folder.
+        asset_sizes: the ProcTHOR asset sizes JSON (None for procedural houses).
+        grid_resolution: metres per cell of the ground-truth grid the view points lie on.
+        agent_radius: metres, the radius the navigable cells were computed with.
+        camera_height: metres, the height view points were tested from.
+        success_distance: metres from the object within which view points lie.
+    """
+
+    house_id: str
+    houses: str
+    asset_sizes: str | None
+    grid_resolution: float
+    agent_radius: float
+    camera_height: float
+    success_distance: float
+
+    def to_json(self) -> dict[str, Any]:
+        return {"format": SCENE_FORMAT, "version": SCENE_VERSION, "house_id": self.house_id, "houses": self.houses,
+                "asset_sizes": self.asset_sizes, "grid_resolution": self.grid_resolution,
+                "agent_radius": self.agent_radius, "camera_height": self.camera_height,
+                "success_distance": self.success_distance}
+
+    @staticmethod
+    def read(path: str | Path) -> SceneFile:
+        """Read a scene file.
+
+        Raises:
+            SemNavError: the file is missing or is not a semnav scene file.
+        """
+        p = Path(path)
+        if not p.is_file():
+            raise SemNavError(f"scene {str(p)!r} is not on disk (check habitat.dataset.scenes_dir and the episodes' "
+                              "scene_id)")
+        try:
+            d = json.loads(p.read_text(encoding="utf-8"))
+        except (OSError, ValueError) as e:
+            raise SemNavError(f"scene {str(p)!r}: not a semnav scene file ({e})") from None
+        if not isinstance(d, dict) or d.get("format") != SCENE_FORMAT:
+            raise SemNavError(f"scene {str(p)!r}: not a semnav scene file (Semnav-v0 opens the "
+                              f"*{SCENE_SUFFIX} files of `semnav export-habitat-dataset`; for .glb scenes use "
+                              "habitat-sim's Sim-v0)")
+        if int(d.get("version", 0)) > SCENE_VERSION:
+            raise SemNavError(f"scene {str(p)!r}: format version {d.get('version')} is newer than this semnav's "
+                              f"({SCENE_VERSION}); upgrade semnav")
+        return SceneFile(str(d["house_id"]), str(d["houses"]), d.get("asset_sizes"), float(d["grid_resolution"]),
+                         float(d["agent_radius"]), float(d["camera_height"]), float(d["success_distance"]))
+
+
+def scene_filename(house_id: str) -> str:
+    """The scene file name of a house (characters other than letters, digits, ``_ . -`` become ``_``)."""
+    return _SAFE.sub("_", house_id) + SCENE_SUFFIX
+
+
+def _view_points(task: HouseTask, category: str) -> list[dict[str, Any]]:
+    """habitat ObjectGoal dicts of the instances of ``category`` that have view points."""
+    goals = []
+    grid = task.grid
+    for ob in task.house.targets(category):
+        region = success_region(grid, ob, task.success_distance, task.scene)
+        cells = np.argwhere(region)
+        if len(cells) == 0:
+            continue
+        xy = grid.to_world(cells)
+        cx, cy = float(ob.center[0]), float(ob.center[1])
+        vps = [{"agent_state": {"position": habitat_position(p).tolist(),
+                                "rotation": habitat_rotation(math.atan2(cy - p[1], cx - p[0]))},
+                "iou": None} for p in xy]
+        goals.append({
+            "position": habitat_position((cx, cy), float(ob.center[2])).tolist(),
+            "radius": None,
+            "object_id": str(ob.instance_id),
+            "object_name": ob.name or f"{category}_{ob.instance_id}",
+            "object_name_id": None,
+            "object_category": category,
+            "room_id": ob.room_id,
+            "room_name": None,
+            "view_points": vps,
+        })
+    return goals
+
+
+def export_dataset(houses: HouseSource, identity: Mapping[str, Any], episodes: Sequence[EpisodeSpec], out: str | Path,
+                   sim: SimConfig = SimConfig(), split: str = "val") -> Path:
+    """Write ``episodes`` of ``houses`` as a habitat ObjectNav-v1 dataset under ``out`` (see the module docstring).
+
+    Args:
+        houses: the house source the episodes refer to.
+        identity: its identity from :func:`semnav.eval.sources.house_source` (``houses``, ``asset_sizes``).
+        episodes: the episodes (our world frame).
+        out: the dataset folder (created).
+        sim: the simulator settings (grid, radius, camera, image size, steps) the dataset is made for.
+        split: the split name (``{split}`` in habitat's ``data_path``).
+
+    Returns:
+        The path of the habitat config written (``out/objectnav_semnav.yaml``).
+
+    Raises:
+        SemNavError: no episodes, or an episode whose category has no view point.
+    """
+    if not episodes:
+        raise SemNavError("export-habitat-dataset: no episodes to export")
+    if not re.fullmatch(r"[A-Za-z0-9_.-]+", split):
+        raise SemNavError(f"split {split!r}: use letters, digits and _ . -")
+    out = Path(out).resolve()
+    (out / SCENES_DIR).mkdir(parents=True, exist_ok=True)
+    tasks: dict[str, HouseTask] = {}
+    goals_by_category: dict[str, list[dict[str, Any]]] = {}
+    rows = []
+    for spec in episodes:
+        if spec.house_id not in tasks:
+            task = HouseTask(houses.get(spec.house_id), sim.occupancy, sim.camera_height, sim.success_distance)
+            tasks[spec.house_id] = task
+            scene = SceneFile(spec.house_id, str(identity.get("houses", "procedural")), identity.get("asset_sizes"),
+                              sim.grid_resolution, sim.agent_radius, sim.camera_height, sim.success_distance)
+            _write_json(out / SCENES_DIR / scene_filename(spec.house_id), scene.to_json())
+        task = tasks[spec.house_id]
+        scene_id = scene_filename(spec.house_id)
+        key = f"{scene_id}_{spec.object_category}"
+        if key not in goals_by_category:
+            g = _view_points(task, spec.object_category)
+            if not g:
+                raise SemNavError(f"episode {spec.episode_id}: no {spec.object_category} in house {spec.house_id} has a "
+                                  "view point")
+            goals_by_category[key] = g
+        start = float32_exact(habitat_position(spec.start_position))
+        rows.append({
+            "episode_id": spec.episode_id,
+            "scene_id": scene_id,
+            "scene_dataset_config": "default",
+            "start_position": start,
+            "start_rotation": habitat_rotation(spec.start_yaw),
+            "object_category": spec.object_category,
+            "goals": [],
+            "start_room": None,
+            "shortest_paths": None,
+            "info": {"geodesic_distance": spec.geodesic_distance, "semnav_episode_id": spec.episode_id,
+                     "house_id": spec.house_id},
+        })
+    cats = sorted({s.object_category for s in episodes} | set(GOAL_ID), key=lambda c: GOAL_ID.get(c, 99))
+    data = {
+        "episodes": rows,
+        "category_to_task_category_id": {c: GOAL_ID[c] for c in cats if c in GOAL_ID},
+        "category_to_scene_annotation_category_id": {c: SEMANTIC_ID[c] for c in cats if c in GOAL_ID},
+        "goals_by_category": goals_by_category,
+    }
+    path = out / "objectnav" / split / f"{split}.json.gz"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    with gzip.open(tmp, "wt", encoding="utf-8") as f:
+        json.dump(data, f)
+    tmp.replace(path)
+    cfg = out / CONFIG_NAME
+    cfg.write_text(habitat_config_yaml(out, sim, split), encoding="utf-8")
+    log.info("wrote %d episodes in %d houses to %s", len(rows), len(tasks), out)
+    return cfg
+
+
+def habitat_config_yaml(out: Path, sim: SimConfig, split: str) -> str:
+    """The text of ``objectnav_semnav.yaml``: habitat's HM3D ObjectNav benchmark on ``Semnav-v0``."""
+    return f"""# @package _global_
+# habitat-lab config written by `semnav export-habitat-dataset`: habitat's own ObjectNav task,
+# sensors and measures on semnav worlds, simulated by the Semnav-v0 simulator (semnav.envs.habitat).
+# Load it with habitat.get_config("{out / CONFIG_NAME}") after `import semnav.envs.habitat`.
+
+defaults:
+  - /benchmark/nav/objectnav: objectnav_hm3d
+  - _self_
+
+habitat:
+  environment:
+    max_episode_steps: {sim.max_steps}
+  simulator:
+    type: Semnav-v0
+    forward_step_size: {sim.forward_step}
+    turn_angle: {_num(sim.turn_deg)}
+    agents:
+      main_agent:
+        height: {sim.camera_height}
+        radius: {sim.agent_radius}
+        sim_sensors:
+          rgb_sensor:
+            width: {sim.width}
+            height: {sim.height}
+            hfov: {_num(sim.hfov_deg)}
+            position: [0, {sim.camera_height}, 0]
+          depth_sensor:
+            width: {sim.width}
+            height: {sim.height}
+            hfov: {_num(sim.hfov_deg)}
+            min_depth: {sim.min_depth}
+            max_depth: {sim.max_depth}
+            position: [0, {sim.camera_height}, 0]
+  task:
+    measurements:
+      success:
+        # our view points are the success region itself: under half a grid cell, habitat's Success is ours
+        success_distance: {SUCCESS_EPSILON_M}
+  dataset:
+    type: ObjectNav-v1
+    split: {split}
+    data_path: {out}/objectnav/{{split}}/{{split}}.json.gz
+    scenes_dir: {out / SCENES_DIR}
+"""
+
+
+def _num(v: float) -> str:
+    return str(int(v)) if float(v).is_integer() else repr(float(v))
+
+
+def _write_json(path: Path, data: Any) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(data, indent=1), encoding="utf-8")
+    tmp.replace(path)
+
+
+def read_dataset(path: str | Path) -> dict[str, Any]:
+    """The JSON of a habitat ObjectNav-v1 episode file (gzip or plain).
+
+    Raises:
+        SemNavError: a missing file or one that is not an ObjectNav-v1 dataset.
+    """
+    p = Path(path)
+    if not p.is_file():
+        raise SemNavError(f"habitat dataset {str(p)!r} is not on disk")
+    opener: Any = gzip.open if p.suffix == ".gz" else open
+    try:
+        with opener(p, "rt", encoding="utf-8") as f:
+            data = json.load(f)
+    except (OSError, ValueError) as e:
+        raise SemNavError(f"habitat dataset {str(p)!r}: cannot be read ({e})") from None
+    if not isinstance(data, dict) or "episodes" not in data:
+        raise SemNavError(f"habitat dataset {str(p)!r}: no 'episodes' list")
+    return data
+
+
+def spec_of_episode(ep: Mapping[str, Any], index: int | None = None) -> EpisodeSpec:
+    """Our :class:`EpisodeSpec` of one habitat episode dict (or attrs episode's ``__dict__``).
+
+    The episode id is ``info["semnav_episode_id"]`` for episodes we exported, else
+    ``<scene stem>-<episode_id>`` (habitat numbers the episodes of each file from 0). The house id
+    is ``info["house_id"]`` or the scene path.
+    """
+    info = dict(ep.get("info") or {})
+    scene = str(ep["scene_id"])
+    ep_id = info.get("semnav_episode_id")
+    if ep_id is None:
+        stem = Path(scene).name.split(".")[0]
+        ep_id = f"{stem}-{ep.get('episode_id', index)}"
+    start = ep["start_position"]
+    rot = ep["start_rotation"]
+    geo = info.get("geodesic_distance")
+    return EpisodeSpec(episode_id=str(ep_id), house_id=str(info.get("house_id", scene)),
+                       start_position=world_xy(start), start_yaw=world_yaw(rot),
+                       object_category=str(ep.get("object_category") or ""),
+                       geodesic_distance=float(geo) if geo is not None else math.nan)
+
+
+def episode_specs(path: str | Path) -> list[EpisodeSpec]:
+    """The episodes of a habitat ObjectNav-v1 file as our EpisodeSpecs (see :func:`spec_of_episode`)."""
+    data = read_dataset(path)
+    return [spec_of_episode(ep, i) for i, ep in enumerate(data["episodes"])]
+
+
+def iter_view_points(data: Mapping[str, Any], key: str) -> Iterable[list[float]]:
+    """The habitat positions of the view points of ``goals_by_category[key]``."""
+    for g in data.get("goals_by_category", {}).get(key, []):
+        for vp in g.get("view_points") or []:
+            yield vp["agent_state"]["position"]
+
+
+__all__ = ["CONFIG_NAME", "SCENES_DIR", "SCENE_SUFFIX", "SUCCESS_EPSILON_M", "SceneFile", "episode_specs",
+           "export_dataset", "habitat_config_yaml", "read_dataset", "scene_filename", "spec_of_episode"]

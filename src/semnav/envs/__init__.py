@@ -1,0 +1,1 @@
+"""Adapters that expose semnav's ObjectNav task through other frameworks' environment APIs."""

@@ -29,10 +29,15 @@ from typing import Any, TypeVar, cast
 
 import yaml
 
+from semnav._compat import type_hints
 from semnav.errors import ConfigError
 from semnav.redact import redact_url
 
 T = TypeVar("T")
+
+_UNIONS: tuple[Any, ...] = tuple(u for u in (typing.Union, getattr(types, "UnionType", None)) if u is not None)
+"""The origins of a union: ``typing.Union`` (what :func:`~semnav._compat.type_hints` gives, on every
+Python) and, on 3.10+, ``types.UnionType`` (an ``int | None`` object handed to :func:`_coerce` as such)."""
 
 
 @dataclass(frozen=True)
@@ -168,7 +173,7 @@ def _coerce(value: Any, tp: Any, where: str) -> Any:
         if not isinstance(value, Mapping):
             raise ConfigError(f"{where}: expected a mapping, got {value!r}")
         return from_mapping(tp, value, where)
-    if origin in (typing.Union, types.UnionType):
+    if origin in _UNIONS:
         args = typing.get_args(tp)
         if value is None and type(None) in args:
             return None
@@ -199,7 +204,7 @@ def _coerce(value: Any, tp: Any, where: str) -> Any:
             return tuple(_coerce(v, args[0], f"{where}[{i}]") for i, v in enumerate(value))
         if len(args) != len(value):
             raise ConfigError(f"{where}: expected {len(args)} values, got {len(value)}")
-        return tuple(_coerce(v, a, f"{where}[{i}]") for i, (v, a) in enumerate(zip(value, args, strict=True)))
+        return tuple(_coerce(v, a, f"{where}[{i}]") for i, (v, a) in enumerate(zip(value, args)))
     if origin in (dict, Mapping) or tp is dict:
         if not isinstance(value, Mapping):
             raise ConfigError(f"{where}: expected a mapping, got {value!r}")
@@ -261,7 +266,7 @@ def from_mapping(cls: type[T], data: Mapping[str, Any], where: str = "") -> T:
         raise TypeError(f"{cls!r} is not a dataclass type")
     if not isinstance(data, Mapping):
         raise ConfigError(f"{where or cls.__name__}: expected a mapping of settings, got {data!r}")
-    hints = typing.get_type_hints(cls)
+    hints = type_hints(cls)  # not typing.get_type_hints: on Python 3.9 it cannot evaluate "int | None"
     fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
     kwargs: dict[str, Any] = {}
     for key, value in data.items():

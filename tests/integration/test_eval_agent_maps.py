@@ -11,6 +11,7 @@ import pytest
 from tests.integration.eval_agents import factory
 from tests.integration.eval_helpers import SMALL, lines, plan, six_episodes
 
+from semnav._compat import strict_zip
 from semnav.cli import RunConfig
 from semnav.datatypes import Mode, StepRecord
 from semnav.eval.evaluate import run_eval
@@ -31,8 +32,8 @@ def same_cells(snap_layer: np.ndarray, row0: int, col0: int, frame, full: np.nda
     """Whether a cropped snapshot layer holds exactly the set cells of a full map layer (global lattice)."""
     r, c = np.nonzero(snap_layer)
     fr, fc = np.nonzero(full)
-    return (set(zip((r + row0).tolist(), (c + col0).tolist(), strict=True))
-            == set(zip((fr + frame.row0).tolist(), (fc + frame.col0).tolist(), strict=True)))
+    return (set(strict_zip((r + row0).tolist(), (c + col0).tolist()))
+            == set(strict_zip((fr + frame.row0).tolist(), (fc + frame.col0).tolist())))
 
 
 def test_runner_keeps_the_agents_maps_and_they_survive_the_record_file(tmp_path: Path, eval_episodes) -> None:

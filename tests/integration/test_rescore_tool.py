@@ -10,6 +10,8 @@ from pathlib import Path
 
 import pytest
 
+from semnav._compat import strict_zip
+
 ROOT = Path(__file__).resolve().parents[2]
 
 
@@ -28,7 +30,7 @@ def test_rescoring_a_fresh_run_changes_no_record(tmp_path: Path) -> None:
     before = [json.loads(x) for x in (out / "episodes.jsonl").read_text().splitlines() if x.strip()]
     after = [json.loads(x) for x in dst.read_text().splitlines() if x.strip()]
     assert len(after) == len(before) == 4
-    for a, b in zip(before, after, strict=True):
+    for a, b in strict_zip(before, after):
         assert (a["agent"], a["episode_id"], a["success"]) == (b["agent"], b["episode_id"], b["success"])
         assert b["geodesic_distance"] == pytest.approx(a["geodesic_distance"])
         assert b["distance_to_goal"] == pytest.approx(a["distance_to_goal"], abs=1e-6)

@@ -13,7 +13,6 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-import types
 import typing
 from pathlib import Path
 from typing import Any
@@ -22,6 +21,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from semnav._compat import type_hints
 from semnav.agents.oracle import OracleConfig
 from semnav.agents.semnav import SemNavConfig
 from semnav.cli import RunConfig, main
@@ -48,7 +48,7 @@ def _config_classes() -> list[tuple[type, str]]:
             return
         seen.add(cls)
         out.append((cls, where))
-        hints = typing.get_type_hints(cls)
+        hints = type_hints(cls)
         for f in dataclasses.fields(cls):
             spec = f.metadata.get("choice")
             if spec is not None:
@@ -68,10 +68,10 @@ CLASSES = _config_classes()
 def _numeric_fields() -> list[tuple[type, str, str, Any]]:
     rows = []
     for cls, where in CLASSES:
-        hints = typing.get_type_hints(cls)
+        hints = type_hints(cls)
         for f in dataclasses.fields(cls):
             tp = hints[f.name]
-            args = typing.get_args(tp) if typing.get_origin(tp) in (typing.Union, types.UnionType) else (tp,)
+            args = typing.get_args(tp) if typing.get_origin(tp) is typing.Union else (tp,)
             if any(a in (int, float) for a in args):
                 rows.append((cls, where, f.name, tp))
     return rows

@@ -30,6 +30,7 @@ from typing import Any
 
 import numpy as np
 
+from semnav._compat import strict_zip
 from semnav.errors import SemNavError
 from semnav.eval.failures import FAILURE_MODES, FailureConfig, classify_row, stop_cause
 from semnav.eval.metrics import EpisodeRecord, soft_spl, spl
@@ -148,7 +149,7 @@ def _agent_summary(rows: Sequence[Mapping[str, Any]], boot: BootstrapConfig, fai
          "distance_to_goal": None if is_error(d) or d.get("distance_to_goal") is None
          else round(float(d["distance_to_goal"]), 3),
          "steps": None if is_error(d) else int(d.get("steps", 0))}
-        for d, m in zip(rows, modes, strict=True) if m != "success"]
+        for d, m in strict_zip(rows, modes) if m != "success"]
     usage = _vlm_usage(recs)
     if usage is not None:
         out["vlm_usage"] = usage

@@ -268,7 +268,7 @@ class FrontierTracker:
             key = seg_of_cell[hit].astype(np.int64) * (self._next_id + 1) + prev[hit]
             uk, counts = np.unique(key, return_counts=True)
             segs, ids = np.divmod(uk, self._next_id + 1)
-            pairs = sorted(zip((-counts).tolist(), segs.tolist(), ids.tolist(), strict=True))
+            pairs = sorted(zip((-counts).tolist(), segs.tolist(), ids.tolist()))
         assigned: dict[int, int] = {}
         claimed: set[int] = set()
         identical: set[int] = set()

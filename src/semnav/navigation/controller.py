@@ -200,7 +200,7 @@ class PathFollower:
         yaws = pose.yaw + turn * ks
         best_k, best_v = None, math.inf
         step = emb.forward_step_m
-        for k, yaw in zip(ks, yaws, strict=True):
+        for k, yaw in zip(ks, yaws):
             q = Pose2D(pose.x + step * math.cos(yaw), pose.y + step * math.sin(yaw), yaw)
             if not self._move_free(frame, navigable, Pose2D(pose.x, pose.y, float(yaw))):
                 continue

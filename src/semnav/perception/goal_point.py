@@ -279,7 +279,7 @@ class GoalTracker:
         hs = list(heights) if heights is not None else [None] * len(points)
         if len(hs) != len(points):
             raise ValueError(f"{len(points)} points but {len(hs)} height ranges")
-        pairs = self._filter_rejected(list(zip(points, hs, strict=True)))
+        pairs = self._filter_rejected(list(zip(points, hs)))
         matched: set[int] = set()
         for p, hr in sorted(pairs, key=lambda q: float(np.hypot(q[0][0] - pose.x, q[0][1] - pose.y))):
             near = [(float(np.linalg.norm(p - t.point)), i) for i, t in enumerate(self._tracks)

@@ -336,7 +336,7 @@ def to_detections(
         raise ValueError(f"need one mask and score per box, got {len(boxes)} boxes, {len(conf)} scores, {len(masks)} masks")
     shape = (int(masks.shape[1]), int(masks.shape[2])) if len(masks) else (0, 0)
     out: list[Detection] = []
-    for b, s, m in zip(boxes, conf, masks, strict=True):
+    for b, s, m in zip(boxes, conf, masks):
         box = pixel_box(b, shape)
         if box[2] <= box[0] or box[3] <= box[1] or not m.any():
             log.debug("dropping %s detection with an empty box or mask: %s", target, box)

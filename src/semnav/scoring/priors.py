@@ -20,16 +20,17 @@ import re
 import numpy as np
 from numpy.typing import NDArray
 
+from semnav._compat import strict_zip
 from semnav.categories import ALL_CATEGORIES, ROOM_TYPES, SEMANTIC_ID
 
 ROOM_PRIOR: dict[str, dict[str, float]] = {
     #           bedroom bathroom kitchen living dining office hallway
-    "toilet": dict(zip(ROOM_TYPES, (0.05, 0.95, 0.02, 0.02, 0.02, 0.02, 0.03), strict=True)),
-    "bed": dict(zip(ROOM_TYPES, (0.95, 0.02, 0.02, 0.08, 0.02, 0.10, 0.02), strict=True)),
-    "tv_monitor": dict(zip(ROOM_TYPES, (0.35, 0.02, 0.10, 0.80, 0.10, 0.60, 0.05), strict=True)),
-    "sofa": dict(zip(ROOM_TYPES, (0.15, 0.01, 0.05, 0.90, 0.10, 0.25, 0.05), strict=True)),
-    "chair": dict(zip(ROOM_TYPES, (0.40, 0.05, 0.60, 0.55, 0.90, 0.85, 0.15), strict=True)),
-    "plant": dict(zip(ROOM_TYPES, (0.30, 0.20, 0.35, 0.55, 0.40, 0.35, 0.30), strict=True)),
+    "toilet": dict(strict_zip(ROOM_TYPES, (0.05, 0.95, 0.02, 0.02, 0.02, 0.02, 0.03))),
+    "bed": dict(strict_zip(ROOM_TYPES, (0.95, 0.02, 0.02, 0.08, 0.02, 0.10, 0.02))),
+    "tv_monitor": dict(strict_zip(ROOM_TYPES, (0.35, 0.02, 0.10, 0.80, 0.10, 0.60, 0.05))),
+    "sofa": dict(strict_zip(ROOM_TYPES, (0.15, 0.01, 0.05, 0.90, 0.10, 0.25, 0.05))),
+    "chair": dict(strict_zip(ROOM_TYPES, (0.40, 0.05, 0.60, 0.55, 0.90, 0.85, 0.15))),
+    "plant": dict(strict_zip(ROOM_TYPES, (0.30, 0.20, 0.35, 0.55, 0.40, 0.35, 0.30))),
 }
 
 OBJECT_PRIOR: dict[str, dict[str, float]] = {

@@ -876,7 +876,7 @@ def _side_intervals(rooms: _RoomIndex, wall: Wall, s0: float, s1: float, offset:
                     cuts.add(s)
     ss = sorted(cuts)
     out: list[tuple[float, float, int]] = []
-    for sa, sb in zip(ss[:-1], ss[1:], strict=True):
+    for sa, sb in zip(ss[:-1], ss[1:]):
         if sb - sa < 1e-5:
             continue
         mid = start + u * ((sa + sb) / 2) + v * offset
@@ -929,7 +929,7 @@ def _add_wall(builder: MeshBuilder, rooms: _RoomIndex, wall: Wall) -> None:
         # end faces, split at the heights where an opening next to them starts or stops
         for s, sign in ((s0, -1.0), (s1, 1.0)):
             cuts = sorted({z0, z1} | {z for o in wall.openings for z in (o.bottom, o.top) if z0 < z < z1})
-            for za, zb in zip(cuts[:-1], cuts[1:], strict=True):
+            for za, zb in zip(cuts[:-1], cuts[1:]):
                 lab, color, pattern = trim(_opening_kind(wall, s + sign * eps, (za + zb) / 2), s, 0.0)
                 corners = np.array([P(s, -t, za), P(s, t, za), P(s, t, zb), P(s, -t, zb)])
                 builder.add_quad(corners, u3 * sign, color, pattern, lab)

@@ -75,6 +75,7 @@ from scipy.sparse import coo_array, csgraph
 from shapely.geometry import LineString, Point, Polygon
 from shapely.ops import unary_union
 
+from semnav._compat import strict_zip
 from semnav.datatypes import Pose2D, wrap_angle
 from semnav.errors import ConfigError, HouseValidationError, ProcTHORFormatError
 from semnav.sim.house import FLOOR_TOLERANCE_M, House, HouseObject, Opening, Room, Wall
@@ -964,6 +965,6 @@ def connected_components(graph: Mapping[str, set[str]]) -> list[set[str]]:
     adj = coo_array((np.ones(len(edges), dtype=np.int8), (edges[:, 0], edges[:, 1])), shape=(len(names), len(names)))
     _, labels = csgraph.connected_components(adj, directed=False)
     comps: dict[int, set[str]] = {}
-    for n, lab in zip(names, labels.tolist(), strict=True):
+    for n, lab in strict_zip(names, labels.tolist()):
         comps.setdefault(lab, set()).add(n)
     return sorted(comps.values(), key=lambda c: (-len(c), sorted(c)))

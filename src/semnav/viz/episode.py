@@ -36,6 +36,7 @@ from matplotlib.patches import Patch
 from matplotlib.transforms import Affine2D
 from numpy.typing import NDArray
 
+from semnav._compat import strict_zip
 from semnav.datatypes import Mode, StepRecord
 from semnav.mapping.grid import GridFrame
 from semnav.outcomes.agent_map import AgentMapSnapshot, agent_maps
@@ -169,7 +170,7 @@ def _draw_agent_info(ax: Any, fig: Figure, rec: StepRecord, ep_to_world: NDArray
                         label="frontiers")
         fig.colorbar(sc, cax=ax.inset_axes((1.2 if has_value else 1.02, 0.0, 0.03, 1.0)), label="frontier P_S")
         chosen = rec.chosen_frontier
-        for f, q in zip(fr, w, strict=True):
+        for f, q in strict_zip(fr, w):
             if chosen is not None and f.id == chosen:
                 ax.scatter([q[0]], [q[1]], s=320, facecolor="none", edgecolor="k", lw=2.0, zorder=7.5,
                            label="chosen frontier")
@@ -297,7 +298,7 @@ def save_topdown(house: House, goal: GoalField | None, record: EpisodeRecord, pa
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.07), ncol=4, fontsize=7, framealpha=0.85)
     box = ax.get_position()  # the subplot box; the equal aspect fits the house inside it
     px_per_m = fig.dpi * min(fig.get_figwidth() * box.width / (x1 - x0), fig.get_figheight() * box.height / (y1 - y0))
-    for axi, (when, snap) in zip(axes[1:], snaps.items(), strict=True):
+    for axi, (when, snap) in strict_zip(axes[1:], snaps.items()):
         assert ep_to_world is not None
         _draw_agent_panel(axi, fig, house, goal, record, when, snap, ep_to_world, traj, px_per_m)
     for axi in axes:

@@ -15,6 +15,7 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from semnav._compat import strict_zip
 from semnav.outcomes.failures import FAILURE_MODES
 
 MODE_COLOURS: dict[str, str] = {
@@ -74,7 +75,7 @@ def save_report_plots(summary: Mapping[str, Any], out_dir: Path) -> list[Path]:
     cats = sorted({c for a in names for c in agents[a]["per_category"]})
     if cats:
         fig, axes = _figure(3.0 + 1.2 * len(cats), 4.0, ncols=2)
-        for ax, (k, lab) in zip(axes, (("success_rate", "SR"), ("spl", "SPL")), strict=True):
+        for ax, (k, lab) in strict_zip(axes, (("success_rate", "SR"), ("spl", "SPL"))):
             nan = {"mean": None, "lo": None, "hi": None}
             _bars(ax, cats, [(a, [agents[a]["per_category"].get(c, {}).get(k, nan) for c in cats]) for a in names])
             ax.set_title(f"{lab} per category")

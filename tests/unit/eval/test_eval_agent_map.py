@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from semnav._compat import strict_zip
 from semnav.datatypes import FrontierInfo, Mode, StepRecord
 from semnav.eval.metrics import EpisodeRecord
 from semnav.eval.records import RecordFile
@@ -55,7 +56,7 @@ def house_like_map(frame: GridFrame, seed: int = 0) -> Snap:
 
 def global_cells(frame_row0: int, frame_col0: int, layer: np.ndarray) -> set[tuple[int, int]]:
     r, c = np.nonzero(layer)
-    return set(zip((r + frame_row0).tolist(), (c + frame_col0).tolist(), strict=True))
+    return set(strict_zip((r + frame_row0).tolist(), (c + frame_col0).tolist()))
 
 
 @pytest.mark.parametrize("shape", [(1, 1), (3, 5), (7, 9), (64, 64), (101, 37)])

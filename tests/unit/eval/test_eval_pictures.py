@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from semnav._compat import strict_zip
 from semnav.datatypes import FrontierInfo, Mode, StepRecord
 from semnav.eval.metrics import EpisodeRecord
 from semnav.mapping.grid import GridFrame
@@ -315,7 +316,7 @@ def test_save_topdown_png(tmp_path: Path) -> None:
     assert len(dr) > 1000
     assert r_lo - 3 <= dr.min() and dr.max() <= r_hi + 3 and c_lo - 3 <= dc.min() and dc.max() <= c_hi + 3
     greener = 0
-    cells = list(zip(xs[::7], ys[::7], strict=True))
+    cells = list(strict_zip(xs[::7], ys[::7]))
     for x, y in cells:
         r, c = fp.rc((float(x), float(y)))
         a, b = img[r, c].astype(int), no_goal[r, c].astype(int)

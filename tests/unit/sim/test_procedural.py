@@ -17,6 +17,7 @@ from scipy import ndimage
 from shapely.geometry import LineString, Point, Polygon
 from shapely.ops import unary_union
 
+from semnav._compat import strict_zip
 from semnav.categories import ROOM_TYPES, TARGET_CATEGORIES
 from semnav.errors import ConfigError
 from semnav.sim.house import House, HouseObject, Wall
@@ -267,7 +268,7 @@ def test_no_footprint_overlaps_except_stacked(houses: list[House]) -> None:
     for h in houses:
         fps = [_fp(o) for o in h.objects]
         tree = shapely.STRtree(fps)
-        for i, j in zip(*tree.query(fps, predicate="intersects"), strict=True):
+        for i, j in strict_zip(*tree.query(fps, predicate="intersects")):
             if i >= j:
                 continue
             if fps[i].intersection(fps[j]).area < 1e-6:

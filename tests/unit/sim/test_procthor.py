@@ -21,6 +21,7 @@ import pytest
 from shapely.geometry import LineString, Point
 
 import semnav.sim.procthor as procthor
+from semnav._compat import strict_zip
 from semnav.categories import ALL_CATEGORIES
 from semnav.errors import ConfigError
 from semnav.sim.house import House, HouseObject
@@ -326,7 +327,7 @@ def shared() -> dict[str, tuple[LoadResult, list[dict[str, Any]]]]:
 
 
 def _houses(shared) -> list[tuple[House, dict[str, Any]]]:
-    return [(h, r) for res, raw in shared.values() for h, r in zip(res.houses, raw, strict=True)]
+    return [(h, r) for res, raw in shared.values() for h, r in strict_zip(res.houses, raw)]
 
 
 @needs_data
@@ -398,7 +399,7 @@ def test_not_mirrored_and_rotation_sense(shared) -> None:
     """
     for h, raw in _houses(shared):
         rooms = {r.id: r for r in h.rooms}
-        for r, rr in zip(h.rooms, raw["rooms"], strict=True):
+        for r, rr in strict_zip(h.rooms, raw["rooms"]):
             assert r.polygon == tuple((q["x"], q["z"]) for q in rr["floorPolygon"])
         for o in h.objects:
             nums = [p for p in o.name.split("/")[0].split("|") if p.isdigit()]

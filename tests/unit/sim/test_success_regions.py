@@ -17,6 +17,7 @@ import pytest
 from tests.houses import two_room_house
 
 import semnav.sim.episodes as episodes
+from semnav._compat import strict_zip
 from semnav.sim.episodes import HouseTask, SamplerConfig, format_region_gaps, region_census, sample_episodes
 from semnav.sim.geodesic import candidate_cells, footprint_success_region, goal_field, success_region
 from semnav.sim.house import House, HouseObject, Room, Wall
@@ -272,7 +273,7 @@ def test_sampler_keeps_the_footprint_rule_draws_and_measures_to_view_points() ->
     assert [e.object_category for e in eps] == [r[0] for r in ref]
     assert [e.start_yaw for e in eps] == [r[2] for r in ref]
     kept = redrawn = 0
-    for e, (_, cell, _) in zip(eps, ref, strict=True):
+    for e, (_, cell, _) in strict_zip(eps, ref):
         g = task.goal(e.object_category)
         start = np.array(e.start_position)
         assert g.distance_at(start) == pytest.approx(e.geodesic_distance)

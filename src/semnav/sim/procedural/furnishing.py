@@ -29,7 +29,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Literal
+from typing import Literal, Union
 
 import numpy as np
 
@@ -211,7 +211,7 @@ class ExtraClutter:
         groups.extra_clutter(r, self.items)
 
 
-Action = AtWall | InCorner | Plant | Table | Desk | KitchenRun | Group | ExtraClutter
+Action = Union[AtWall, InCorner, Plant, Table, Desk, KitchenRun, Group, ExtraClutter]  # not "|": Python 3.9
 """What a :class:`Step` places."""
 
 

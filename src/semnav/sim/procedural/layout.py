@@ -24,6 +24,7 @@ from typing import Literal
 
 import numpy as np
 
+from semnav._compat import strict_zip
 from semnav.errors import ConfigError
 from semnav.sim.procedural.config import ProceduralConfig
 from semnav.sim.procedural.geometry import UNIT, IRect, units
@@ -77,7 +78,7 @@ def _plan_three(rng: np.random.Generator, types: list[str], cfg: ProceduralConfi
     d_total = sum(depths)
     out: Plan = [("living_room", (0, 0, a, d_total))]
     y = 0
-    for t, d in zip(stack, depths, strict=True):
+    for t, d in zip(stack, depths):
         out.append((t, (a, y, a + w, y + d)))
         y += d
     return out
@@ -140,7 +141,7 @@ def _plan_hall(rng: np.random.Generator, types: list[str], cfg: ProceduralConfig
         ws = _stretch([x[1] for x in s], [x[0] for x in s], length)
         y0, y1 = (0, depth[0]) if k == 0 else (depth[0] + hw, d_total)
         x = a
-        for (t, _), w in zip(s, ws, strict=True):
+        for (t, _), w in strict_zip(s, ws):
             out.append((t, (x, y0, x + w, y1)))
             x += w
     if end_b:
@@ -211,7 +212,7 @@ def segments(rects: list[IRect]) -> list[Seg]:
             es = edges[c]
             bps = sorted({v for e in es for v in e[:2]})
             line: list[Seg] = []
-            for a, b in zip(bps[:-1], bps[1:], strict=True):
+            for a, b in zip(bps[:-1], bps[1:]):
                 lo = next((e[2] for e in es if e[3] == "lo" and e[0] <= a and e[1] >= b), None)
                 hi = next((e[2] for e in es if e[3] == "hi" and e[0] <= a and e[1] >= b), None)
                 if lo is None and hi is None:

@@ -114,7 +114,7 @@ class NavGrid:
             free = dist >= clear
             labels, _ = ndimage.label(free)
             ids = [int(labels[a]) for a in self.approach]
-            for a, i in zip(self.approach, ids, strict=True):
+            for a, i in zip(self.approach, ids):
                 if i == 0:
                     bad[max(a[0] - 4, 0) : a[0] + 5, max(a[1] - 4, 0) : a[1] + 5] = True
             good = [i for i in ids if i > 0]

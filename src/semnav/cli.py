@@ -190,14 +190,21 @@ def cmd_eval(args: argparse.Namespace) -> int:
 
     out = Path(args.out)
     check_out_dir(out)
-    cfg, agents = _with_agents(_run_config(args.set), args.agent, args.agents, DEFAULT_AGENT)
     _check_counts(args)
-    houses, ident = house_source(args.houses, args.asset_sizes)
-    episodes = sample_episodes(houses, args.episodes, args.seed, cfg.sampler, cfg.sim.occupancy, cfg.sim.camera_height)
+    env_factory = None
+    if args.env == "habitat":
+        cfg, agents, houses, ident, episodes, env_factory = _habitat_plan(args)
+    else:
+        if args.habitat_config or args.habitat_set:
+            raise SemNavError("--habitat-config and --habitat-set go with --env habitat")
+        cfg, agents = _with_agents(_run_config(args.set), args.agent, args.agents, DEFAULT_AGENT)
+        houses, ident = house_source(args.houses, args.asset_sizes)
+        episodes = sample_episodes(houses, args.episodes or 10, args.seed, cfg.sampler, cfg.sim.occupancy,
+                                   cfg.sim.camera_height)
     plan = EvalPlan(agents=tuple(agents), episodes=tuple(episodes), out_dir=out, run_config=cfg, houses=houses,
                     source=ident, seed=args.seed, workers=args.workers, save_videos=args.save_videos,
                     force=args.force, retry_errors=args.retry_errors, progress=not args.quiet,
-                    agent_factory=build_agent)
+                    agent_factory=build_agent, env_factory=env_factory)
     summary = run_eval(plan)
     print((out / SUMMARY_MD).read_text(encoding="utf-8"))
     print(f"results in {out.resolve()}", file=sys.stderr)
@@ -205,6 +212,52 @@ def cmd_eval(args: argparse.Namespace) -> int:
     for line in lines:
         print(line, file=sys.stderr)
     return status
+
+
+def _habitat_plan(args: argparse.Namespace) -> tuple[Any, list[str], Any, dict[str, Any], list[Any], Any]:
+    """Run config, agents, houses, source identity, episodes and env factory of ``eval --env habitat``."""
+    from dataclasses import replace
+
+    if not args.habitat_config:
+        raise SemNavError("--env habitat needs --habitat-config CONFIG (a habitat-lab YAML; see docs/habitat.md)")
+    if any(s.split("=", 1)[0].strip().startswith("sim.") for s in args.set):
+        raise SemNavError("with --env habitat the robot and camera come from the habitat config: change them with "
+                          "--habitat-set habitat.simulator...=VALUE, not --set sim.*")
+    if args.houses != "procedural" or args.asset_sizes:
+        raise SemNavError("with --env habitat the scenes come from the habitat dataset, not --houses")
+    from semnav.envs.habitat.embodiment import sim_config_from_habitat
+    from semnav.envs.habitat.env import HabitatEnvFactory, habitat_config, load_episodes
+
+    hcfg = habitat_config(args.habitat_config, args.habitat_set)
+    sim = sim_config_from_habitat(hcfg)
+    cfg, agents = _with_agents(_run_config(args.set), args.agent, args.agents, DEFAULT_AGENT)
+    cfg = replace(cfg, sim=sim)
+    _, episodes = load_episodes(hcfg)
+    if args.episodes:
+        episodes = episodes[: args.episodes]
+    path = Path(args.habitat_config)
+    where = str(path.resolve()) if path.exists() else str(args.habitat_config)
+    ident = {"env": "habitat", "habitat_config": where, "habitat_set": list(args.habitat_set)}
+    factory = HabitatEnvFactory(where, tuple(args.habitat_set))
+    return cfg, agents, None, ident, episodes, factory
+
+
+def cmd_export_habitat(args: argparse.Namespace) -> int:
+    from semnav.envs.habitat.dataset import export_dataset
+    from semnav.eval.sources import house_source
+    from semnav.sim.episodes import sample_episodes
+
+    _check_counts(args)
+    cfg = _run_config(args.set)
+    if cfg.agent:
+        raise SemNavError("export-habitat-dataset takes sim.* and sampler.* settings, not agent.*")
+    houses, ident = house_source(args.houses, args.asset_sizes)
+    episodes = sample_episodes(houses, args.episodes, args.seed, cfg.sampler, cfg.sim.occupancy, cfg.sim.camera_height)
+    path = export_dataset(houses, ident, episodes, args.out, cfg.sim, args.split)
+    print(path)
+    print(f"{len(episodes)} episodes; run them with: semnav eval --env habitat --habitat-config {path} --out DIR",
+          file=sys.stderr)
+    return 0
 
 
 def cmd_report(args: argparse.Namespace) -> int:
@@ -410,7 +463,14 @@ def build_parser() -> argparse.ArgumentParser:
                         f"(repeatable: all run on the same episodes); default {DEFAULT_AGENT}")
     e.add_argument("--agents", default=None, metavar="FILE",
                    help="YAML file of agents: label -> {variant, set: {key: value}} (with or instead of --agent)")
-    e.add_argument("--episodes", type=int, default=10, help="number of episodes (default 10)")
+    e.add_argument("--episodes", type=int, default=None,
+                   help="number of episodes (default 10; with --env habitat: all of the dataset's, else its first N)")
+    e.add_argument("--env", choices=["embedded", "habitat"], default="embedded",
+                   help="embedded simulator (default) or habitat-lab's habitat.Env (needs semnav[habitat])")
+    e.add_argument("--habitat-config", default=None, metavar="CONFIG",
+                   help="habitat-lab config YAML (with --env habitat), e.g. one written by export-habitat-dataset")
+    e.add_argument("--habitat-set", action="append", default=[], metavar="KEY=VALUE",
+                   help="habitat config override, e.g. habitat.dataset.split=val (repeatable)")
     e.add_argument("--seed", type=int, default=0, help="episode sampling seed (default 0)")
     e.add_argument("--houses", default="procedural", help="'procedural' or a ProcTHOR .jsonl.gz / .json file")
     e.add_argument("--asset-sizes", default=None, help="ProcTHOR asset sizes JSON (with --houses PATH)")
@@ -440,6 +500,18 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--force", action="store_true",
                    help="replace a folder that holds another run's records (an eval's); a demo folder is always replaced")
     d.set_defaults(func=cmd_demo)
+
+    x = sub.add_parser("export-habitat-dataset",
+                       help="write sampled episodes as a habitat ObjectNav-v1 dataset + config for the Semnav-v0 simulator")
+    x.add_argument("--out", required=True, help="dataset folder (scenes/, objectnav/SPLIT/SPLIT.json.gz, a config)")
+    x.add_argument("--episodes", type=int, default=10, help="number of episodes (default 10)")
+    x.add_argument("--seed", type=int, default=0, help="episode sampling seed (default 0)")
+    x.add_argument("--houses", default="procedural", help="'procedural' or a ProcTHOR .jsonl.gz / .json file or folder")
+    x.add_argument("--asset-sizes", default=None, help="ProcTHOR asset sizes JSON (with --houses PATH)")
+    x.add_argument("--split", default="val", help="split name (default val)")
+    x.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="sim.* / sampler.* override, e.g. sim.width=160 (the config written carries them)")
+    x.set_defaults(func=cmd_export_habitat)
 
     b = sub.add_parser("bench", help="print benchmark figures as JSON lines")
     b.add_argument("what", choices=["sim", "planner", "mapping", "scoring"], help="what to benchmark")

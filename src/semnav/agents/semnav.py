@@ -215,9 +215,16 @@ class SemNavAgent:
 
     # ------------------------------------------------------------------ contract
     def reset(self, target: str) -> None:
-        """Forget the episode; look for ``target`` next."""
+        """Forget the episode; look for ``target`` next.
+
+        ``target`` is a category name: one of the six ObjectNav targets, or any other (MP3D's 21
+        categories, a robot's own): the scorer is asked about it by its natural name and the detector
+        finds it if it knows the name.
+        """
+        if not isinstance(target, str) or not target.strip():
+            raise ValueError(f"target must be a category name, got {target!r}")
         if target not in TARGET_CATEGORIES:
-            raise ValueError(f"unknown target {target!r}; expected one of {TARGET_CATEGORIES}")
+            log.info("target %r is not one of the six ObjectNav targets %s", target, TARGET_CATEGORIES)
         self.target = target
         self.map.reset()
         getattr(self.follower, "start_episode", self.follower.reset)()

@@ -42,7 +42,7 @@ import json
 import logging
 import multiprocessing
 import os
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -83,6 +83,8 @@ class EvalPlan:
         progress: show a tqdm progress bar (stderr).
         agent_factory: ``(name, run_config) -> Agent``, picklable.
         video_height: minimum video panel height in pixels.
+        env_factory: a picklable ``() -> env`` the workers run instead of an embedded env of ``houses``
+            (``semnav eval --env habitat``: :class:`~semnav.envs.habitat.env.HabitatEnvFactory`).
         command: the command that writes the folder (``"eval"`` or ``"demo"``), kept in ``config.json``;
             a folder written by another command is refused unless ``force``.
     """
@@ -102,6 +104,7 @@ class EvalPlan:
     agent_factory: AgentFactory = build_agent
     video_height: int = 360
     command: str = "eval"
+    env_factory: Callable[[], Any] | None = None
 
     def __post_init__(self) -> None:
         if not self.agents:
@@ -480,7 +483,8 @@ def run_eval(plan: EvalPlan) -> dict[str, Any]:
             bar.set_postfix_str(running.postfix())
 
         setup = WorkerSetup(houses=plan.houses, run_config=plan.run_config, agent_factory=plan.agent_factory,
-                            run_seed=plan.seed, media_dir=out / VIDEOS_DIR, video_height=plan.video_height)
+                            run_seed=plan.seed, media_dir=out / VIDEOS_DIR, video_height=plan.video_height,
+                            env_factory=plan.env_factory)
         try:
             if jobs:
                 if plan.workers == 1 or len(jobs) == 1:

@@ -23,6 +23,9 @@ of the simulator reaches it.
 * ``vlm_usage``: this episode's scorer usage (see :func:`run_episode`);
 * ``agent_counters``: the integer counters of the agent's last ``StepRecord.extra`` (SemNav: ``plans``,
   ``defers``, ``blacklists`` of frontiers this episode);
+* ``habitat``: habitat-lab's own measures at the end (``success``, ``spl``, ``soft_spl``,
+  ``distance_to_goal``, ...) when the env runs habitat's task (``info["habitat_measures"]``;
+  :mod:`semnav.envs.habitat.env`);
 * ``seed`` (when given), ``agent_ms_per_step`` and ``wall_s`` (timings).
 
 Step numbers count actions taken before the observation: the first observation is step 0.
@@ -210,7 +213,7 @@ class _StepStats:
         return out
 
 
-def run_episode(env: ObjectNavEnv, agent: Agent, spec: EpisodeSpec, agent_name: str,
+def run_episode(env: ObjectNavEnv | Any, agent: Agent, spec: EpisodeSpec, agent_name: str,
                 on_step: StepHook | None = None, seed: int | None = None) -> EpisodeRecord:
     """Run one episode to the end and return its record.
 
@@ -276,6 +279,8 @@ def run_episode(env: ObjectNavEnv, agent: Agent, spec: EpisodeSpec, agent_name: 
         extra["vlm_usage"] = stats.usage
     if seed is not None:
         extra["seed"] = seed
+    if isinstance(info.get("habitat_measures"), Mapping):  # an env behind habitat-lab: its own measures, beside ours
+        extra["habitat"] = {k: info["habitat_measures"][k] for k in sorted(info["habitat_measures"])}
     extra["trajectory"] = [[round(x, 3), round(y, 3), round(t, 4)] for x, y, t in env.trajectory]
     extra["agent_ms_per_step"] = round(1000.0 * agent_time / max(1, steps), 3)
     extra["wall_s"] = round(time.perf_counter() - t_start, 3)

@@ -21,6 +21,7 @@ import signal
 import sys
 import threading
 import traceback
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -50,6 +51,8 @@ class WorkerSetup:
         media_dir: where videos and top-down PNGs go (``<media_dir>/<agent>/<episode_id>.mp4|.png``).
         video_fps: frames per second of the videos.
         video_height: minimum panel height in pixels of the videos.
+        env_factory: a picklable ``() -> env`` used instead of an :class:`~semnav.sim.env.ObjectNavEnv` of
+            ``houses`` (e.g. :class:`semnav.envs.habitat.env.HabitatEnvFactory`).
     """
 
     houses: Any
@@ -59,6 +62,7 @@ class WorkerSetup:
     media_dir: Path | None = None
     video_fps: int = 8
     video_height: int = 360
+    env_factory: Callable[[], Any] | None = None
 
 
 @dataclass(frozen=True)
@@ -96,7 +100,8 @@ class Worker:
         from semnav.sim.env import ObjectNavEnv
 
         self.setup = setup
-        self.env = ObjectNavEnv(setup.houses, setup.run_config.sim)
+        self.env: Any = (setup.env_factory() if setup.env_factory is not None
+                         else ObjectNavEnv(setup.houses, setup.run_config.sim))
         self.agents: dict[str, Agent] = {}
 
     def close(self) -> None:

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from semnav.categories import SEMANTIC_ID, TARGET_CATEGORIES
+from semnav.categories import SEMANTIC_ID
 from semnav.datatypes import Detection, LabelFrames
 
 _NON_OBJECT = {SEMANTIC_ID[c] for c in ("wall", "floor", "ceiling", "door_frame", "window")}
@@ -74,8 +74,8 @@ class GroundTruthDetector:
         """Detections of ``target`` in this frame; ``labels`` are required (simulator only)."""
         if labels is None:
             raise ValueError("GroundTruthDetector needs the simulator's label frames (info['labels'])")
-        if target not in TARGET_CATEGORIES:
-            raise ValueError(f"unknown target {target!r}")
+        if target not in SEMANTIC_ID:  # a category our worlds never hold: nothing to see
+            return []
         cfg = self.config
         sem, inst = labels.semantic, labels.instance
         min_px = cfg.min_area_frac * sem.size

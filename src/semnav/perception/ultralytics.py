@@ -390,12 +390,33 @@ class UltralyticsDetector:
             sam_model = ul.SAM(str(sam_path))
         self.yolo = yolo_model
         self.sam = sam_model
-        self._class_ids: dict[str, int] = {}
+        self._class_ids: dict[str, int | None] = {}
 
-    def class_id(self, target: str) -> int:
-        """The YOLO class id of ``target`` (see :func:`coco_class_id`), cached."""
+    def class_id(self, target: str) -> int | None:
+        """The YOLO class id of ``target``, cached; None when the model cannot detect it.
+
+        The six ObjectNav targets go through :func:`coco_class_id`. Any other category (MP3D's
+        ``sink``, ``tv_monitor``'s cousins, ...) is looked up by its natural name
+        (:func:`~semnav.scoring.prompt.natural_name`) among the model's class names; a category the
+        model has no class for is never detected (the agent finds it by the VLM's scores alone).
+        """
         if target not in self._class_ids:
-            self._class_ids[target] = coco_class_id(target, getattr(self.yolo, "names", None))
+            if target in COCO_CLASS_NAME:
+                self._class_ids[target] = coco_class_id(target, getattr(self.yolo, "names", None))
+            else:
+                from semnav.scoring.prompt import natural_name
+
+                names = getattr(self.yolo, "names", None)
+                table = {} if names is None else (
+                    {int(k): str(v) for k, v in names.items()} if isinstance(names, Mapping)
+                    else dict(enumerate(map(str, names))))
+                if not table:
+                    table = {v: k for k, v in COCO80_CLASS_ID.items()}
+                want = {natural_name(target), target, target.replace("_", " ")}
+                found = [cid for cid in sorted(table) if table[cid] in want]
+                self._class_ids[target] = found[0] if found else None
+                if not found:
+                    log.warning("the YOLO model has no class for %r: it will not be detected", target)
         return self._class_ids[target]
 
     def detect(self, rgb: NDArray[np.uint8], target: str, labels: LabelFrames | None = None) -> list[Detection]:
@@ -405,13 +426,15 @@ class UltralyticsDetector:
             Detections, best score first, each with an (H, W) bool mask and a pixel box.
 
         Raises:
-            ValueError: ``rgb`` is not (H, W, 3) uint8, or ``target`` is unknown.
-            ConfigError: the YOLO model has no class for ``target``.
+            ValueError: ``rgb`` is not (H, W, 3) uint8.
+            ConfigError: the YOLO model has no class for one of the six ObjectNav targets.
         """
         img = np.asarray(rgb)
         if img.ndim != 3 or img.shape[2] != 3 or img.dtype != np.uint8:
             raise ValueError(f"rgb must be (H, W, 3) uint8, got {img.shape} {img.dtype}")
         cid = self.class_id(target)
+        if cid is None:
+            return []
         thr = self.config.threshold(target)
         shape = (img.shape[0], img.shape[1])
         bgr = np.ascontiguousarray(img[..., ::-1])  # ultralytics reads numpy sources as BGR

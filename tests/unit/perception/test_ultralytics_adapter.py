@@ -322,8 +322,11 @@ def test_detect_nothing_skips_sam_and_validates_input(fake_ultralytics: None) ->
     assert sam.calls == []
     with pytest.raises(ValueError, match="uint8"):
         det.detect(_frame().astype(np.float32), "toilet")
-    with pytest.raises(ValueError, match="unknown target"):
-        det.detect(_frame(), "sink")
+    calls = len(yolo.calls)
+    assert det.detect(_frame(), "fireplace") == []  # no model class of that name: never detected, YOLO not run
+    assert len(yolo.calls) == calls
+    assert det.class_id("fireplace") is None
+    assert det.class_id("sink") == 71  # a non-ObjectNav category by its COCO name (MP3D's sink)
 
 
 def test_adapter_refuses_weight_names_that_are_not_files(fake_ultralytics: None, tmp_path: Path,

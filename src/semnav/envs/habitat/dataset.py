@@ -42,8 +42,8 @@ from typing import Any
 import numpy as np
 
 from semnav.categories import GOAL_ID, SEMANTIC_ID
-from semnav.errors import SemNavError
 from semnav.envs.habitat.frames import float32_exact, habitat_position, habitat_rotation, world_xy, world_yaw
+from semnav.errors import SemNavError
 from semnav.sim.env import SimConfig
 from semnav.sim.episodes import EpisodeSpec, HouseTask
 from semnav.sim.geodesic import success_region

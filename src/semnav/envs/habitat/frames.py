@@ -63,7 +63,7 @@ def world_yaw(rotation: Any) -> float:
     return (yaw + math.pi) % (2.0 * math.pi) - math.pi
 
 
-def float32_exact(values: Sequence[float]) -> list[float]:
+def float32_exact(values: Sequence[float] | NDArray[np.floating[Any]]) -> list[float]:
     """``values`` rounded to the nearest float32 (as Python floats).
 
     habitat's GPS sensor stores the episode's start position as float32; a start that float32 holds

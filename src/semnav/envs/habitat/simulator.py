@@ -178,7 +178,8 @@ class SemnavSim(Simulator):
             start = env.houses.get(scene.house_id).agent_start
             if start is None:  # habitat sets the episode's start at reset; until then any navigable cell
                 probe = env.task_for(EpisodeSpec("", scene.house_id, (0.0, 0.0), 0.0, "chair", math.nan)).grid
-                start = Pose2D(*probe.to_world(np.argwhere(probe.navigable)[0]), 0.0)
+                p0 = probe.to_world(np.argwhere(probe.navigable)[0])
+                start = Pose2D(float(p0[0]), float(p0[1]), 0.0)
             xy, yaw = (start.x, start.y), start.yaw
         category = getattr(ep_info, "object_category", None) if ep_info is not None else None
         task = env.task_for(EpisodeSpec("", scene.house_id, xy, yaw, "chair", math.nan))

@@ -1,0 +1,279 @@
+"""habitat.Env episodes for our runner: ``semnav eval --env habitat`` (imports habitat).
+
+:class:`HabitatObjectNavEnv` puts a ``habitat.Env`` behind the interface our runner drives
+(:class:`~semnav.sim.env.ObjectNavEnv`'s ``reset(options={"episode": spec})`` / ``step`` / ``trajectory`` /
+``camera``), so habitat episodes get our records, resume, workers, summaries and pictures. Each step's
+``info`` carries habitat's own measures under ``habitat_measures`` (``success``, ``spl``, ``soft_spl``,
+``distance_to_goal``, ...), which the runner keeps in the record's ``extra["habitat"]``, beside ours:
+
+* on ``Semnav-v0`` ours come from the simulator's truth (success region, geodesic field), exactly as
+  in our own runner, and the agents that need truth get it (labels, goal, world pose);
+* on habitat-sim, ours are habitat's (success, distance to goal) and our path length and SPL formula;
+  agents that need truth are refused (see :class:`~semnav.envs.habitat.agent.HabitatAgent`).
+
+World poses of the trajectory are habitat positions in our world frame (:mod:`semnav.envs.habitat.frames`).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from semnav.envs.habitat._require import require_habitat
+
+habitat = require_habitat()
+
+import semnav.envs.habitat.simulator as _semnav_sim  # noqa: E402,F401  (registers Semnav-v0)
+from semnav.datatypes import Action, Pose2D  # noqa: E402
+from semnav.envs.habitat.dataset import spec_of_episode  # noqa: E402
+from semnav.envs.habitat.embodiment import action_names, habitat_node, sim_config_from_habitat  # noqa: E402
+from semnav.envs.habitat.frames import world_xy, world_yaw  # noqa: E402
+from semnav.errors import SemNavError  # noqa: E402
+from semnav.sim.env import SimConfig  # noqa: E402
+from semnav.sim.episodes import EpisodeSpec  # noqa: E402
+
+log = logging.getLogger(__name__)
+
+HABITAT_MEASURES = ("success", "spl", "soft_spl", "distance_to_goal")
+"""habitat measures every record keeps (others the config adds are kept too)."""
+_GPU_WORDS = ("EGL", "CUDA", "GL::Context", "WindowlessContext", "gpu_device_id", "Platform::WindowlessEglApplication")
+
+
+def _one_line(e: BaseException) -> str:
+    text = str(e).strip().splitlines()
+    return f"{type(e).__name__}: {text[0]}" if text else type(e).__name__
+
+
+def habitat_config(path: str | Path, overrides: Sequence[str] = ()) -> Any:
+    """Load a habitat config (a file, or a path under habitat-lab's own configs) with ``key=value`` overrides.
+
+    Raises:
+        SemNavError: the file is missing or habitat/hydra cannot compose it (one line).
+    """
+    p = Path(path)
+    target = str(p.resolve()) if p.exists() else str(path)
+    if not p.exists() and not str(path).startswith(("benchmark/", "habitat/", "test/")):
+        raise SemNavError(f"--habitat-config {str(path)!r}: no such file (give a YAML file, or a config of "
+                          "habitat-lab's such as benchmark/nav/objectnav/objectnav_hm3d.yaml)")
+    try:
+        return habitat.get_config(target, overrides=list(overrides))
+    except Exception as e:  # noqa: BLE001 - hydra raises many kinds; the user needs one line
+        raise SemNavError(f"habitat config {str(path)!r}: {_one_line(e)}") from None
+
+
+def _dataset_path(cfg: Any) -> Path:
+    d = habitat_node(cfg).dataset
+    return Path(str(d.data_path).format(split=d.split))
+
+
+def load_episodes(cfg: Any) -> tuple[Any, list[EpisodeSpec]]:
+    """The habitat dataset of a config and its episodes as our :class:`EpisodeSpec` (same order).
+
+    Raises:
+        SemNavError: the episode file is missing, empty, or its episodes' scenes are not on disk (with a
+            hint when HM3D v1 episodes meet v0.2 scenes or the other way round).
+    """
+    h = habitat_node(cfg)
+    path = _dataset_path(cfg)
+    if not path.is_file():
+        raise SemNavError(f"habitat dataset {str(path)!r} (habitat.dataset.data_path, split {h.dataset.split!r}) is "
+                          "not on disk; see docs/habitat.md for where the episodes go")
+    try:
+        dataset = habitat.make_dataset(id_dataset=h.dataset.type, config=h.dataset)
+    except Exception as e:  # noqa: BLE001
+        raise SemNavError(f"habitat dataset {str(path)!r}: {_one_line(e)}") from None
+    if not dataset.episodes:
+        raise SemNavError(f"habitat dataset {str(path)!r} holds no episode (habitat.dataset.content_scenes?)")
+    check_scenes(dataset.episodes, str(h.dataset.scenes_dir))
+    specs = [spec_of_episode(vars(ep)) for ep in dataset.episodes]
+    seen: dict[str, int] = {}
+    for s in specs:
+        seen[s.episode_id] = seen.get(s.episode_id, 0) + 1
+    dup = [k for k, v in seen.items() if v > 1]
+    if dup:
+        raise SemNavError(f"habitat dataset {str(path)!r}: episode ids {dup[:3]} repeat within a scene")
+    return dataset, specs
+
+
+def check_scenes(episodes: Sequence[Any], scenes_dir: str) -> None:
+    """Refuse episodes whose scene files are not on disk, naming the first and the likely cause."""
+    missing = sorted({str(ep.scene_id) for ep in episodes if not Path(str(ep.scene_id)).is_file()})
+    if not missing:
+        return
+    first = missing[0]
+    hint = ""
+    if "hm3d" in first.lower():
+        hint = (" HM3D v1 episodes (objectnav/hm3d/v1) refer to the hm3d v0.1 scenes and v2 episodes "
+                "(objectnav/hm3d/v2) to hm3d_v0.2: check that the episode version matches your scenes.")
+    raise SemNavError(f"{len(missing)} scene(s) of the dataset are not on disk, e.g. {first!r} "
+                      f"(habitat.dataset.scenes_dir={scenes_dir!r}).{hint}")
+
+
+def _make_env(cfg: Any, dataset: Any = None) -> Any:
+    try:
+        return habitat.Env(cfg, dataset)
+    except SemNavError:
+        raise
+    except Exception as e:  # noqa: BLE001
+        msg = str(e)
+        if any(w in msg for w in _GPU_WORDS):
+            h = habitat_node(cfg)
+            gpu = getattr(getattr(h.simulator, "habitat_sim_v0", None), "gpu_device_id", "?")
+            raise SemNavError(f"habitat-sim found no EGL/GPU device to render with (gpu_device_id={gpu}): "
+                              f"{_one_line(e)}; run on a machine with an NVIDIA driver and EGL, or set "
+                              "habitat.simulator.habitat_sim_v0.gpu_device_id") from None
+        raise SemNavError(f"habitat.Env could not start: {_one_line(e)}") from None
+
+
+class HabitatObjectNavEnv:
+    """A ``habitat.Env`` behind our runner's env interface (see the module docstring).
+
+    Args:
+        config: a habitat config.
+        dataset: its dataset, if already loaded (else habitat loads it).
+    """
+
+    def __init__(self, config: Any, dataset: Any = None) -> None:
+        self.config = config
+        self.sim_config: SimConfig = sim_config_from_habitat(config)
+        self.camera = self.sim_config.camera
+        self.embodiment = self.sim_config.embodiment
+        self.actions = action_names(config)
+        self.env = _make_env(config, dataset)
+        self._by_id = {spec_of_episode(vars(ep)).episode_id: ep for ep in self.env.episodes}
+        self._spec: EpisodeSpec | None = None
+        self._trajectory: list[tuple[float, float, float]] = []
+        self._steps = 0
+        self._collisions = 0
+        self._path = 0.0
+        self._stopped = False
+        self._done = False
+
+    @property
+    def on_semnav(self) -> bool:
+        """Whether the simulator is ``Semnav-v0`` (simulator truth available)."""
+        return hasattr(self.env.sim, "semnav_info")
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[dict[str, Any], dict[str, Any]]:
+        """Start the episode ``options["episode"]`` (an EpisodeSpec of this dataset)."""
+        spec = (options or {}).get("episode")
+        if not isinstance(spec, EpisodeSpec):
+            raise TypeError("HabitatObjectNavEnv.reset needs options={'episode': EpisodeSpec}")
+        if spec.episode_id not in self._by_id:
+            raise SemNavError(f"episode {spec.episode_id!r} is not in the habitat dataset")
+        self.env.current_episode = self._by_id[spec.episode_id]
+        obs = self.env.reset()
+        self._spec = spec
+        self._steps, self._collisions, self._path = 0, 0, 0.0
+        self._stopped = self._done = False
+        pose = self._pose()
+        self._trajectory = [(pose.x, pose.y, pose.yaw)]
+        return self._obs(obs), self._info(pose, collided=False)
+
+    def step(self, action: Action | int) -> tuple[dict[str, Any], float, bool, bool, dict[str, Any]]:
+        """Apply one action through habitat's task; return (observation, reward, terminated, truncated, info)."""
+        if self._spec is None:
+            raise RuntimeError("call reset() before step()")
+        if self._done:
+            raise RuntimeError("episode is over; call reset()")
+        a = Action(int(action))
+        before = self._trajectory[-1]
+        obs = self.env.step({"action": self.actions[a.name]})
+        self._steps += 1
+        collided = a == Action.MOVE_FORWARD and bool(self.env.sim.previous_step_collided)
+        self._collisions += int(collided)
+        pose = self._pose()
+        self._path += math.hypot(pose.x - before[0], pose.y - before[1])
+        self._trajectory.append((pose.x, pose.y, pose.yaw))
+        self._stopped = a == Action.STOP
+        self._done = bool(self.env.episode_over) or self._stopped
+        truncated = self._done and not self._stopped
+        return self._obs(obs), 0.0, self._stopped, truncated, self._info(pose, collided)
+
+    @property
+    def trajectory(self) -> list[tuple[float, float, float]]:
+        """World poses (x, y, yaw) of this episode, the start included."""
+        return list(self._trajectory)
+
+    def task_for(self, spec: EpisodeSpec) -> Any:
+        """Our ground truth of the episode's house (pictures): on Semnav-v0 only."""
+        if not self.on_semnav:
+            raise SemNavError("videos and top-down pictures need our own houses: on habitat-sim scenes use "
+                              "--save-videos 0 (the records, summaries and agent-map pictures still work)")
+        return self.env.sim.semnav_env.task_for(spec)
+
+    def close(self) -> None:
+        """Close habitat's env (and its simulator)."""
+        self.env.close()
+
+    def __enter__(self) -> HabitatObjectNavEnv:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    # ------------------------------------------------------------------ helpers
+    def _pose(self) -> Pose2D:
+        st = self.env.sim.get_agent_state()
+        x, y = world_xy(st.position)
+        return Pose2D(x, y, world_yaw(st.rotation))
+
+    @staticmethod
+    def _obs(obs: Any) -> dict[str, Any]:
+        return {k: obs[k] for k in ("rgb", "depth", "gps", "compass", "objectgoal")}
+
+    def _info(self, pose: Pose2D, collided: bool) -> dict[str, Any]:
+        metrics = {k: _plain(v) for k, v in self.env.get_metrics().items()}
+        info: dict[str, Any] = {
+            "pose": pose,
+            "steps": self._steps,
+            "collisions": self._collisions,
+            "collided": collided,
+            "path_length": self._path,
+            "stopped": self._stopped,
+            "done": self._done,
+            "episode": self._spec,
+            "habitat_measures": {k: v for k, v in metrics.items() if isinstance(v, (int, float, bool))},
+        }
+        if self.on_semnav:
+            truth = self.env.sim.semnav_info
+            goal = truth["goal"]
+            info.update(labels=truth.get("labels"), goal=goal, house=truth.get("house"),
+                        distance_to_goal=goal.distance_at(pose.xy),
+                        success=bool(self._stopped and goal.is_success(pose.xy)))
+        else:
+            info.update(labels=None, goal=None, distance_to_goal=float(metrics.get("distance_to_goal", math.inf)),
+                        success=bool(self._stopped and float(metrics.get("success", 0.0)) > 0.5))
+        return info
+
+
+def _plain(v: Any) -> Any:
+    if isinstance(v, (np.floating, np.integer, np.bool_)):
+        return v.item()
+    return v
+
+
+@dataclass(frozen=True)
+class HabitatEnvFactory:
+    """A picklable ``() -> HabitatObjectNavEnv`` for evaluation workers.
+
+    Attributes:
+        config_path: the habitat config file.
+        overrides: its ``key=value`` overrides (``--habitat-set``).
+    """
+
+    config_path: str
+    overrides: tuple[str, ...] = field(default_factory=tuple)
+
+    def __call__(self) -> HabitatObjectNavEnv:
+        return HabitatObjectNavEnv(habitat_config(self.config_path, self.overrides))
+
+
+__all__ = ["HABITAT_MEASURES", "HabitatEnvFactory", "HabitatObjectNavEnv", "check_scenes", "habitat_config",
+           "load_episodes"]

@@ -394,7 +394,6 @@ def test_export_refuses_no_episodes_and_bad_splits(exported: dict[str, Any], tmp
         assert not out.exists()  # refused before anything is written
 
 
-@pytest.mark.xfail(strict=True, raises=pytest.fail.Exception, reason="export_dataset lets two house ids share one sanitised scene file")
 def test_export_refuses_house_ids_that_share_a_scene_file(tmp_path: Path) -> None:
     from tests.houses import two_room_house
 
@@ -603,7 +602,6 @@ def test_minor_versions() -> None:
     assert _require.minor("0") == (0,)
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason="minor() joins every digit of a part: '10rc1' -> 101 (_require.py minor)")
 def test_minor_of_a_prerelease_keeps_the_leading_number() -> None:
     assert _require.minor("1.10rc1") == (1, 10)
     assert _require.minor("0.3a1") == (0, 3)

@@ -68,7 +68,8 @@ def test_the_old_caption_fails_the_check() -> None:
     img = np.zeros((80, 420, 3), np.uint8)
     old_label(img, "step 5  find sofa", (8, 40), 0.46)
     errs = registration_errors(img)
-    assert any("on the right" in e for e in errs) and any("farther" in e for e in errs), errs
+    # the drift shows as outline pixels far from the text; which side it lands on varies with OpenCV's version
+    assert any("farther" in e for e in errs), errs
 
 
 def test_wider_outline_and_clipping_at_the_edge() -> None:

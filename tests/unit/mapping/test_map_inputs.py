@@ -149,7 +149,7 @@ SMALL = CameraSpec(width=32, height=24)
 _DEPTH_VALUES = st.one_of(
     st.floats(0.0, 1.0, width=32),
     st.floats(allow_nan=True, allow_infinity=True, width=32),
-    st.sampled_from([0.0, 1.0, math.nan, math.inf, -math.inf, -1.0, 2.5, 1e30]),
+    st.sampled_from([0.0, 1.0, math.nan, math.inf, -math.inf, -1.0, 2.5, float(np.float32(1e30))])  # values float32 holds exactly,
 )
 
 

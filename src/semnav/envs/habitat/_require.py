@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import importlib
 import importlib.metadata
+import re
 from typing import Any
 
 from semnav.errors import DependencyNotInstalled, SemNavError
@@ -44,8 +45,8 @@ def minor(version: str) -> tuple[int, ...]:
     """
     parts = []
     for p in version.split(".")[:2]:
-        digits = "".join(ch for ch in p if ch.isdigit())
-        parts.append(int(digits or 0))
+        m = re.match(r"\d+", p)
+        parts.append(int(m.group()) if m else 0)
     return tuple(parts)
 
 

@@ -173,10 +173,14 @@ def export_dataset(houses: HouseSource, identity: Mapping[str, Any], episodes: S
     out = Path(out).resolve()
     (out / SCENES_DIR).mkdir(parents=True, exist_ok=True)
     tasks: dict[str, HouseTask] = {}
+    owners: dict[str, str] = {}
     goals_by_category: dict[str, list[dict[str, Any]]] = {}
     rows = []
     for spec in episodes:
         if spec.house_id not in tasks:
+            name = scene_filename(spec.house_id)
+            if owners.setdefault(name, spec.house_id) != spec.house_id:
+                raise SemNavError(f"houses {owners[name]!r} and {spec.house_id!r} both map to scene file {name!r}")
             task = HouseTask(houses.get(spec.house_id), sim.occupancy, sim.camera_height, sim.success_distance)
             tasks[spec.house_id] = task
             scene = SceneFile(spec.house_id, str(identity.get("houses", "procedural")), identity.get("asset_sizes"),

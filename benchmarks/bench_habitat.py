@@ -37,7 +37,6 @@ def main(argv: Sequence[str] | None = None) -> int:
 
         install()
     import habitat
-
     from semnav.agents import make_agent
     from semnav.cli import _run_config
     from semnav.envs.habitat.agent import HabitatAgent

@@ -7,7 +7,6 @@ trajectory equals the one our own runner produces on the same episode.
 
 from __future__ import annotations
 
-import gzip
 import json
 import math
 import shutil
@@ -55,7 +54,6 @@ def procthor_set(tmp_path_factory: pytest.TempPathFactory) -> Path:
 def _run_habitat(cfg_path: Path, agent_name: str = "semnav") -> dict[str, dict[str, Any]]:
     """Every episode of the dataset through habitat.Env + HabitatAgent: gps, compass, world trajectory, measures."""
     import habitat
-
     from semnav.envs.habitat.agent import HabitatAgent
     from semnav.envs.habitat.env import habitat_config
     from semnav.envs.habitat.frames import world_xy, world_yaw
@@ -109,9 +107,11 @@ def _run_ours(cfg_path: Path, agent_name: str = "semnav") -> dict[str, dict[str,
     out: dict[str, dict[str, Any]] = {}
     with ObjectNavEnv(houses, sim) as env:
         for spec in specs:
-            gps, compass = [], []
+            gps: list[np.ndarray] = []
+            compass: list[np.ndarray] = []
 
-            def hook(obs: dict[str, Any], info: Any, action: Any, rec: Any) -> None:
+            def hook(obs: dict[str, Any], info: Any, action: Any, rec: Any,
+                     gps: list[np.ndarray] = gps, compass: list[np.ndarray] = compass) -> None:
                 gps.append(np.array(obs["gps"]))
                 compass.append(np.array(obs["compass"]))
 
@@ -160,7 +160,6 @@ def test_habitat_env_on_semnav_worlds_equals_our_runner(procedural_set: Path, pr
 
 def test_habitat_reset_distance_is_our_geodesic_distance(procedural_set: Path) -> None:
     import habitat
-
     from semnav.envs.habitat.dataset import spec_of_episode
     from semnav.envs.habitat.env import habitat_config
 

@@ -271,3 +271,20 @@ def test_habitat_agent_maps_mp3d_goals_and_refuses_truth_it_cannot_get() -> None
     a = agent.act(obs)
     assert a["action"] in {"stop", "move_forward", "turn_left", "turn_right"}
     assert agent.agent.target == "fireplace"
+
+
+def test_habitat_benchmark_evaluates_a_habitat_agent(procedural_set: Path) -> None:
+    """habitat's own evaluation loop (``Benchmark.evaluate``) drives HabitatAgent on Semnav-v0."""
+    import habitat
+
+    import semnav.envs.habitat.simulator  # noqa: F401  (registers Semnav-v0)
+    from semnav.envs.habitat.agent import HabitatAgent
+
+    bench = habitat.Benchmark(str(procedural_set))
+    env = bench._env
+    agent = HabitatAgent("semnav", config=habitat.get_config(str(procedural_set)), categories=env._dataset,
+                         privileged=lambda: env.sim.semnav_info)
+    metrics = bench.evaluate(agent, num_episodes=3)
+    assert set(metrics) >= {"success", "spl", "soft_spl", "distance_to_goal"}
+    assert 0.0 <= metrics["spl"] <= metrics["success"] <= 1.0
+    assert metrics["success"] > 0.0  # the oracle-perception agent finds most of these targets

@@ -168,6 +168,8 @@ class HabitatObjectNavEnv:
         if spec.episode_id not in self._by_id:
             raise SemNavError(f"episode {spec.episode_id!r} is not in the habitat dataset")
         self.env.current_episode = self._by_id[spec.episode_id]
+        if self.on_semnav:
+            self.env.sim.category_hint = spec.object_category  # habitat-lab 0.2.x reconfigures without the episode
         obs = self.env.reset()
         self._spec = spec
         self._steps, self._collisions, self._path = 0, 0, 0.0

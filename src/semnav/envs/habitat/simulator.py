@@ -144,6 +144,9 @@ class SemnavSim(Simulator):
         self._fields: dict[bytes, Any] = {}
         self._last_targets: tuple[Any, bytes] | None = None
         self._seed = 0
+        self.category_hint: str | None = None
+        """The next episode's target when habitat does not pass the episode to ``reconfigure`` (habitat-lab
+        0.2.x): :class:`~semnav.envs.habitat.env.HabitatObjectNavEnv` sets it before each reset."""
         self.reconfigure(config)
 
     # ---------------------------------------------------------------- habitat API
@@ -181,7 +184,7 @@ class SemnavSim(Simulator):
                 p0 = probe.to_world(np.argwhere(probe.navigable)[0])
                 start = Pose2D(float(p0[0]), float(p0[1]), 0.0)
             xy, yaw = (start.x, start.y), start.yaw
-        category = getattr(ep_info, "object_category", None) if ep_info is not None else None
+        category = getattr(ep_info, "object_category", None) if ep_info is not None else self.category_hint
         task = env.task_for(EpisodeSpec("", scene.house_id, xy, yaw, "chair", math.nan))
         if not category:
             cats = [c for c in task.house.target_categories() if task.regions(c).instance_ids]

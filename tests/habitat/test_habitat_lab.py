@@ -200,6 +200,8 @@ def test_eval_env_habitat_writes_records_with_habitat_measures_and_resumes(proce
     assert cfg["source"]["env"] == "habitat" and cfg["run"]["sim"]["width"] == 128
     assert main(argv) == 0  # resume: nothing left to run
     assert len((out / RECORDS_FILENAME).read_text().splitlines()) == 3
+    assert main(["report", str(out), "--topdown", "1"]) == 0  # pictures rebuilt from the scene files
+    assert any((out / "topdown").rglob("*.png"))
 
 
 def test_eval_env_habitat_refuses_sim_settings_and_missing_config(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -231,6 +233,13 @@ def test_missing_scenes_and_wrong_embodiment_are_one_line_errors(procedural_set:
         HabitatObjectNavEnv(habitat_config(procedural_set, ["habitat.simulator.agents.main_agent.radius=0.3"]))
     with pytest.raises(SemNavError, match="data_path|not on disk"):
         load_episodes(habitat_config(procedural_set, ["habitat.dataset.split=test"]))
+    env = HabitatObjectNavEnv(habitat_config(procedural_set))
+    try:
+        env.env.reset()
+        with pytest.raises(SemNavError, match="level camera"):  # look_up is in habitat's action list; we refuse it
+            env.env.step("look_up")
+    finally:
+        env.close()
 
 
 def test_embodiment_comes_from_the_habitat_config() -> None:
@@ -288,3 +297,27 @@ def test_habitat_benchmark_evaluates_a_habitat_agent(procedural_set: Path) -> No
     assert set(metrics) >= {"success", "spl", "soft_spl", "distance_to_goal"}
     assert 0.0 <= metrics["spl"] <= metrics["success"] <= 1.0
     assert metrics["success"] > 0.0  # the oracle-perception agent finds most of these targets
+
+
+def test_eval_env_habitat_with_workers_matches_one_process(procedural_set: Path, tmp_path: Path,
+                                                           monkeypatch: pytest.MonkeyPatch) -> None:
+    """Worker processes build their own habitat.Env (HabitatEnvFactory is picklable); results do not depend on it."""
+    from tests.conftest import REPO
+
+    from semnav.cli import main
+    from semnav.eval.records import RECORDS_FILENAME
+
+    site = tmp_path / "site"
+    site.mkdir()
+    # spawned workers are fresh interpreters: give them the stand-ins too (real habitat-sim needs none of this)
+    (site / "sitecustomize.py").write_text("from tests.habitat.standins import install\ninstall()\n")
+    monkeypatch.setenv("PYTHONPATH", f"{site}:{REPO}")
+
+    def run(workers: int) -> dict[str, Any]:
+        out = tmp_path / f"w{workers}"
+        assert main(["eval", "--env", "habitat", "--habitat-config", str(procedural_set), "--episodes", "4",
+                     "--workers", str(workers), "--out", str(out), "--quiet"]) == 0
+        rows = [json.loads(x) for x in (out / RECORDS_FILENAME).read_text().splitlines() if x.strip()]
+        return {d["episode_id"]: (d["extra"]["trajectory"], d["extra"]["habitat"]) for d in rows}
+
+    assert run(2) == run(1)

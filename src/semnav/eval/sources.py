@@ -59,7 +59,23 @@ def house_source(houses: str, asset_sizes: str | None = None) -> tuple[HouseSour
 
 
 def house_source_from_identity(ident: dict[str, Any]) -> HouseSource:
-    """Rebuild a source from the identity :func:`house_source` returned."""
+    """Rebuild a source from the identity :func:`house_source` returned.
+
+    A ``semnav eval --env habitat`` run (``{"env": "habitat", "habitat_config": ...}``) on a dataset of
+    ``semnav export-habitat-dataset`` is rebuilt from the scene files beside its config.
+
+    Raises:
+        SemNavError: a habitat run on scenes that are not ours (HM3D, MP3D: semnav cannot draw them).
+    """
+    if ident.get("env") == "habitat":
+        from semnav.envs.habitat.dataset import SCENE_SUFFIX, SCENES_DIR, SceneFile
+
+        scenes = sorted((Path(str(ident.get("habitat_config", ""))).parent / SCENES_DIR).glob(f"*{SCENE_SUFFIX}"))
+        if not scenes:
+            raise SemNavError("this habitat run's scenes are not semnav houses (no scenes/*.semnav.json beside "
+                              f"{ident.get('habitat_config')}): semnav draws top-down pictures of its own houses only")
+        scene = SceneFile.read(scenes[0])
+        return house_source(scene.houses, scene.asset_sizes)[0]
     return house_source(str(ident.get("houses", "procedural")), ident.get("asset_sizes"))[0]
 
 

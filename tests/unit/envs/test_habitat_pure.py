@@ -694,3 +694,14 @@ def test_habitat_names_need_habitat() -> None:
         with pytest.raises(DependencyNotInstalled, match=r"semnav\[habitat\]"):
             getattr(hab, name)
     assert "habitat" not in sys.modules
+
+
+@pytest.mark.skipif(importlib.util.find_spec("habitat") is not None, reason="habitat-lab is installed here")
+def test_eval_env_habitat_without_habitat_lab_says_what_to_install(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from semnav.cli import main
+
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text("habitat: {}\n")
+    assert main(["eval", "--env", "habitat", "--habitat-config", str(cfg), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert 'pip install "semnav[habitat]"' in err and "\n" == err[-1] and err.count("\n") == 1

@@ -285,7 +285,6 @@ def test_habitat_agent_maps_mp3d_goals_and_refuses_truth_it_cannot_get() -> None
 def test_habitat_benchmark_evaluates_a_habitat_agent(procedural_set: Path) -> None:
     """habitat's own evaluation loop (``Benchmark.evaluate``) drives HabitatAgent on Semnav-v0."""
     import habitat
-
     import semnav.envs.habitat.simulator  # noqa: F401  (registers Semnav-v0)
     from semnav.envs.habitat.agent import HabitatAgent
 

@@ -320,3 +320,17 @@ def test_eval_env_habitat_with_workers_matches_one_process(procedural_set: Path,
         return {d["episode_id"]: (d["extra"]["trajectory"], d["extra"]["habitat"]) for d in rows}
 
     assert run(2) == run(1)
+
+
+def test_no_egl_device_is_a_one_line_error(procedural_set: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    import semnav.envs.habitat.env as henv
+    from semnav.errors import SemNavError
+
+    def no_gpu(*args: Any, **kwargs: Any) -> None:
+        raise RuntimeError("Platform::WindowlessEglApplication::tryCreateContext(): unable to find CUDA device 0 "
+                           "among 0 EGL devices in total\nmore lines")
+
+    monkeypatch.setattr(henv.habitat, "Env", no_gpu)
+    with pytest.raises(SemNavError, match="no EGL/GPU device") as e:
+        henv.HabitatObjectNavEnv(henv.habitat_config(procedural_set))
+    assert "\n" not in str(e.value) and "gpu_device_id" in str(e.value)

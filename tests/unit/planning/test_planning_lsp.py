@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import itertools
 
 import numpy as np
@@ -179,3 +180,164 @@ def test_too_many_frontiers_without_cap_is_refused():
     n = MAX_EXACT_FRONTIERS + 1
     with pytest.raises(ValueError, match="set cap"):
         lsp_plan(np.ones(n), np.ones((n, n)), np.full(n, 0.5), cap=None)
+
+
+# --- Brute force over every ordering, for several (R_S, R_E), distance families and the capped DP ---------
+
+#: (R_S, R_E) pairs: the paper's 3 / 6, the authors' public code's 1 / 1, no costs at all, and R_S > R_E.
+COST_PAIRS = [(3.0, 6.0), (1.0, 1.0), (0.0, 0.0), (10.0, 2.0)]
+DISTANCE_KINDS = ["plane", "random_symmetric", "random_asymmetric"]
+
+
+@functools.cache
+def _perms(n):
+    return np.array(list(itertools.permutations(range(n))), dtype=np.int64).reshape(-1, n)
+
+
+def _ordering_costs(robot, between, prob, rs, re):
+    """E(sigma) for every permutation sigma of range(n), vectorised; returns (perms, costs)."""
+    robot, between, prob = (np.asarray(a, dtype=np.float64) for a in (robot, between, prob))
+    perms = _perms(len(robot))
+    travel = np.concatenate([robot[perms[:, :1]], between[perms[:, :-1], perms[:, 1:]]], axis=1)
+    step = prob * rs + (1.0 - prob) * re
+    fail = 1.0 - prob[perms]
+    survive = np.concatenate([np.ones((len(perms), 1)), np.cumprod(fail[:, :-1], axis=1)], axis=1)
+    return perms, (survive * (travel + step[perms])).sum(axis=1)
+
+
+def _best_by_first(perms, costs, n):
+    """The minimum expected cost over orderings that start with each frontier, (n,)."""
+    best = np.full(n, np.inf)
+    np.minimum.at(best, perms[:, 0], costs)
+    return best
+
+
+def _instance(rng, n, kind="plane", extremes=True):
+    """Random frontiers: distances from points in a 20 m square (metric) or non-metric random numbers.
+
+    With ``extremes`` about a third of the probabilities are exactly 0 or 1 (the clamp must act).
+    """
+    if kind == "plane":
+        pts = rng.uniform(0.0, 20.0, size=(n + 1, 2))
+        dist = np.linalg.norm(pts[:, None] - pts[None], axis=-1)
+        robot, between = dist[0, 1:], dist[1:, 1:].copy()
+    else:  # heavy-tailed independent entries: the triangle inequality fails often
+        robot = rng.exponential(10.0, size=n)
+        between = rng.exponential(10.0, size=(n, n))
+        if kind == "random_symmetric":
+            between = np.triu(between, 1) + np.triu(between, 1).T
+        np.fill_diagonal(between, rng.uniform(-5.0, 5.0, size=n))  # ignored by the planner
+    prob = rng.uniform(0.0, 1.0, size=n)
+    if extremes:
+        u = rng.uniform(size=n)
+        prob[u < 1 / 6] = 0.0
+        prob[u > 5 / 6] = 1.0
+    return robot, between, prob
+
+
+def _check_against_brute_force(plan, robot, between, prob, rs, re, eps, kept):
+    """The plan over ``kept`` (indices into the inputs) is optimal among the orderings of ``kept``."""
+    kept = np.asarray(kept, dtype=np.int64)
+    sub = np.ix_(kept, kept)
+    clamped = np.clip(prob, eps, 1.0 - eps)  # what the DP optimises
+    perms, costs = _ordering_costs(robot[kept], between[sub], clamped[kept], rs, re)
+    want = costs.min()
+    want_first = _best_by_first(perms, costs, len(kept))
+    # The reported cost is the brute-force minimum, and the chosen first frontier attains it (by cost:
+    # several firsts can tie).
+    assert plan.expected_cost == pytest.approx(want, abs=1e-9)
+    assert plan.first in set(kept.tolist())
+    local_first = int(np.searchsorted(kept, plan.first))
+    assert want_first[local_first] == pytest.approx(want, abs=1e-9)
+    np.testing.assert_allclose(plan.first_costs[kept], want_first, rtol=0, atol=1e-9)
+    left_out = np.setdiff1d(np.arange(len(robot)), kept)
+    assert np.all(np.isnan(plan.first_costs[left_out]))
+    # The ordering is a permutation of the kept frontiers that attains the optimum under the formula.
+    assert sorted(plan.ordering) == kept.tolist() and plan.ordering[0] == plan.first
+    got = expected_cost(plan.ordering, robot, between, clamped, rs, re)
+    assert got == pytest.approx(want, abs=1e-9)
+
+
+@pytest.mark.parametrize("kind", DISTANCE_KINDS)
+@pytest.mark.parametrize(("rs", "re"), COST_PAIRS)
+def test_dp_equals_brute_force_for_each_cost_pair(rs, re, kind):
+    seed = 100 + 10 * COST_PAIRS.index((rs, re)) + DISTANCE_KINDS.index(kind)
+    rng = np.random.default_rng(seed)
+    for n in range(1, 8):
+        for trial in range(10 if n < 7 else 3):
+            eps = (1e-3, 0.05)[trial % 2]
+            robot, between, prob = _instance(rng, n, kind)
+            plan = lsp_plan(robot, between, prob, rs, re, eps, cap=None)
+            _check_against_brute_force(plan, robot, between, prob, rs, re, eps, range(n))
+            assert plan.considered == tuple(range(n))
+            # Below the cap the default cap changes nothing.
+            capped = lsp_plan(robot, between, prob, rs, re, eps)
+            assert capped.ordering == plan.ordering and capped.expected_cost == plan.expected_cost
+
+
+@pytest.mark.parametrize(("rs", "re"), COST_PAIRS)
+def test_capped_dp_equals_brute_force_over_the_kept_frontiers(rs, re):
+    rng = np.random.default_rng(200 + COST_PAIRS.index((rs, re)))
+    for n in (8, 9, 10):
+        for cap in (3, 5, 7):
+            for trial in range(6):
+                kind = DISTANCE_KINDS[trial % len(DISTANCE_KINDS)]
+                robot, between, prob = _instance(rng, n, kind)
+                plan = lsp_plan(robot, between, prob, rs, re, cap=cap)
+                kept = plan.considered
+                assert len(kept) == cap and list(kept) == sorted(set(kept))
+                assert all(0 <= i < n for i in kept)
+                _check_against_brute_force(plan, robot, between, prob, rs, re, 1e-3, kept)
+
+
+def test_how_often_the_cap_changes_the_first_frontier():
+    """Report (not a quality bar) how often the capped first frontier differs from the exact one.
+
+    200 instances per (n, cap): points uniform in a 20 m square, p ~ U[0, 1], the paper's R_S = 3,
+    R_E = 6, default eps; seed 300 + 10 n + cap. "Worse" counts capped firsts whose best exact plan is
+    costlier than the exact optimum by more than 1e-9 m; regret is that excess (metres).
+    """
+    lines = []
+    for n in (8, 9, 10):
+        for cap in (3, 5, 7):
+            rng = np.random.default_rng(300 + 10 * n + cap)
+            differs = worse = 0
+            regret = []
+            for _ in range(200):
+                robot, between, prob = _instance(rng, n, "plane", extremes=False)
+                exact = lsp_plan(robot, between, prob, cap=None)
+                capped = lsp_plan(robot, between, prob, cap=cap)
+                assert capped.first in capped.considered and len(capped.considered) == cap
+                # The capped choice can never beat the exact optimum.
+                excess = exact.first_costs[capped.first] - exact.expected_cost
+                assert excess >= -1e-9
+                differs += capped.first != exact.first
+                worse += excess > 1e-9
+                regret.append(max(excess, 0.0) / exact.expected_cost)
+            lines.append(
+                f"n={n} cap={cap}: first differs {differs / 200:.3f}, worse {worse / 200:.3f}, "
+                f"mean relative regret {np.mean(regret):.4f}, max {np.max(regret):.4f}"
+            )
+    print("\ncap vs exact first frontier (R_S=3, R_E=6, 200 instances each):\n" + "\n".join(lines))
+
+
+def test_public_code_costs_choose_differently_from_the_papers():
+    """R_S = R_E = 1 vs R_S = 3, R_E = 6 must change the first frontier on some, not all, instances.
+
+    500 instances, n = 6, points uniform in a 20 m square, p ~ U[0, 1], seed 400.
+    """
+    rng = np.random.default_rng(400)
+    total, differs, worse = 500, 0, 0
+    for _ in range(total):
+        robot, between, prob = _instance(rng, 6, "plane", extremes=False)
+        paper = lsp_plan(robot, between, prob, 3.0, 6.0)
+        public = lsp_plan(robot, between, prob, 1.0, 1.0)
+        differs += public.first != paper.first
+        # By cost, so that a tie under the paper's costs does not count as a different choice.
+        worse += paper.first_costs[public.first] > paper.expected_cost + 1e-9
+    print(
+        f"\nR_S=R_E=1 vs R_S=3,R_E=6, n=6, {total} instances: first differs {differs / total:.3f}, "
+        f"(1, 1) choice suboptimal under (3, 6) {worse / total:.3f}"
+    )
+    assert 0 < worse < total
+    assert 0 < differs < total

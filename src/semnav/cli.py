@@ -1,4 +1,4 @@
-"""Command line: ``semnav demo | eval | report | bench``.
+"""Command line: ``semnav demo | eval | sweep | report | bench``.
 
 Every error a user can cause (bad option, bad setting, bad file, an output folder that is read-only,
 full, a file or another run's, a missing optional package, no EGL) ends in one clear line on stderr
@@ -209,6 +209,39 @@ def cmd_eval(args: argparse.Namespace) -> int:
     print((out / SUMMARY_MD).read_text(encoding="utf-8"))
     print(f"results in {out.resolve()}", file=sys.stderr)
     status, lines = error_status(summary, agents)
+    for line in lines:
+        print(line, file=sys.stderr)
+    return status
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    """``semnav sweep``: the agents over a grid of ``agent.*`` settings in one evaluation (:mod:`semnav.eval.sweep`)."""
+    from semnav.eval.agents import build_agent
+    from semnav.eval.evaluate import EvalPlan, check_out_dir
+    from semnav.eval.sources import house_source
+    from semnav.eval.sweep import SWEEP_MD, expand, parse_grids, run_sweep
+    from semnav.sim.episodes import sample_episodes
+
+    out = Path(args.out)
+    check_out_dir(out)
+    _check_counts(args)
+    with _config_errors():
+        axes = parse_grids(args.grid)
+    cfg, agents = _with_agents(_run_config(args.set), args.agent, args.agents, DEFAULT_AGENT)
+    with _config_errors():
+        cfg, sweep = expand(cfg, agents, axes)
+    labels = list(sweep.labels)
+    houses, ident = house_source(args.houses, args.asset_sizes)
+    episodes = sample_episodes(houses, args.episodes or 10, args.seed, cfg.sampler, cfg.sim.occupancy,
+                               cfg.sim.camera_height)
+    plan = EvalPlan(agents=tuple(labels), episodes=tuple(episodes), out_dir=out, run_config=cfg, houses=houses,
+                    source=ident, seed=args.seed, workers=args.workers, save_videos=args.save_videos,
+                    force=args.force, retry_errors=args.retry_errors, progress=not args.quiet,
+                    agent_factory=build_agent, command="sweep")
+    summary = run_sweep(plan, sweep)
+    print((out / SWEEP_MD).read_text(encoding="utf-8"))
+    print(f"results in {out.resolve()} (sweep.md, sweep.png; summary.md has every label's details)", file=sys.stderr)
+    status, lines = error_status(summary, labels)
     for line in lines:
         print(line, file=sys.stderr)
     return status
@@ -484,6 +517,31 @@ def build_parser() -> argparse.ArgumentParser:
                    help="run episodes with error records again (by default errors are final)")
     e.add_argument("--quiet", action="store_true", help="no progress bar")
     e.set_defaults(func=cmd_eval)
+
+    w = sub.add_parser("sweep", help="run agents over a grid of agent.* settings on the same episodes; writes an "
+                       "eval folder plus sweep.json, sweep.md (SR, SPL per agent x setting) and sweep.png")
+    w.add_argument("--grid", action="append", required=True, metavar="KEY=V1,V2,...",
+                   help="agent.* setting and its values, e.g. agent.scorer.noise_sigma=0,0.1,0.2 (repeatable: the "
+                        "cartesian product; values parsed like --set values)")
+    w.add_argument("--agent", action="append", default=None, metavar="SPEC",
+                   help=f"VARIANT[@LABEL][:KEY=VALUE,...] (repeatable); each runs at every setting; default {DEFAULT_AGENT}")
+    w.add_argument("--agents", default=None, metavar="FILE",
+                   help="YAML file of agents: label -> {variant, set: {key: value}} (with or instead of --agent)")
+    w.add_argument("--episodes", type=int, default=None, help="number of episodes (default 10)")
+    w.add_argument("--seed", type=int, default=0, help="episode sampling seed (default 0)")
+    w.add_argument("--houses", default="procedural", help="'procedural' or a ProcTHOR .jsonl.gz / .json file")
+    w.add_argument("--asset-sizes", default=None, help="ProcTHOR asset sizes JSON (with --houses PATH)")
+    w.add_argument("--workers", type=int, default=1, help="worker processes (default 1); results do not depend on it")
+    w.add_argument("--out", required=True, help="output folder; re-running the same command resumes it")
+    w.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="config override for every setting, e.g. sim.width=160")
+    w.add_argument("--save-videos", type=int, default=0, metavar="K",
+                   help="video + top-down PNG of the first K episodes of each agent x setting (default 0)")
+    w.add_argument("--force", action="store_true", help="resume into a folder whose config or grid differs")
+    w.add_argument("--retry-errors", action="store_true",
+                   help="run episodes with error records again (by default errors are final)")
+    w.add_argument("--quiet", action="store_true", help="no progress bar")
+    w.set_defaults(func=cmd_sweep)
 
     r = sub.add_parser("report", help="rebuild summary.json, summary.md and plots of a run folder from episodes.jsonl")
     r.add_argument("dir", help="run folder (written by semnav eval)")

@@ -15,6 +15,8 @@ from semnav.datatypes import Embodiment
 
 AGENTS: dict[str, str] = {
     "semnav": "semnav.agents.semnav:make_semnav",
+    "semnav-paper": "semnav.agents.semnav:make_semnav_paper",
+    "semnav-authors": "semnav.agents.semnav:make_semnav_authors",
     "semnav-greedy": "semnav.agents.semnav:make_semnav_greedy",
     "vlfm": "semnav.agents.semnav:make_vlfm",
     "frontier": "semnav.agents.semnav:make_frontier",
@@ -23,6 +25,8 @@ AGENTS: dict[str, str] = {
 
 AGENT_CONFIGS: dict[str, str] = {
     "semnav": "semnav.agents.semnav:SemNavConfig",
+    "semnav-paper": "semnav.agents.semnav:SemNavConfig",
+    "semnav-authors": "semnav.agents.semnav:SemNavConfig",
     "semnav-greedy": "semnav.agents.semnav:SemNavConfig",
     "vlfm": "semnav.agents.semnav:SemNavConfig",
     "frontier": "semnav.agents.semnav:SemNavConfig",

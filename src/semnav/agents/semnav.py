@@ -61,6 +61,7 @@ from semnav.navigation.controller import NavStatus
 from semnav.perception.goal_point import GoalTracker, TrackerConfig, in_view, min_view_distance
 from semnav.planning.base import FrontierCandidates, Planner
 from semnav.planning.fields import NavGrid, frontier_fields, goal_disk
+from semnav.planning.selection import FrontierSelector, SelectionConfig, ranking
 from semnav.registry import check_name, load_attr, lookup
 
 log = logging.getLogger(__name__)
@@ -70,6 +71,9 @@ PLANNER_TABLE = "semnav.planning.registry:PLANNERS"
 DETECTOR_TABLE = "semnav.perception:DETECTORS"
 GOAL_POINT_TABLE = "semnav.perception:GOAL_POINTS"
 CONTROLLER_TABLE = "semnav.navigation:CONTROLLERS"
+
+
+STOP_RULES = ("confirmed", "distance")
 
 
 @dataclass(frozen=True)
@@ -108,6 +112,13 @@ class SemNavConfig:
             wide row at radius + 0.1 m; they shut a doorway barely wider than the robot). Off: the
             follower only remembers the failed move (``PathFollower.note_collision``).
         initial_spin: start with a full turn in place.
+        selection: how the planner's decision becomes the pursued frontier: the planner's own
+            hysteresis (ours) or VLFM's value stickiness + acyclic enforcer
+            (:mod:`semnav.planning.selection`; VLFM and the authors' code).
+        stop_rule: ``"confirmed"`` (ours): STOP within ``stop_radius_m`` of the goal point only with the
+            goal in view, re-detected in this frame and in most of the last close views;
+            ``"distance"`` (the paper, VLFM, the authors): STOP as soon as the goal point is within
+            ``stop_radius_m``.
         stop_radius_m: STOP when the goal point is this close (VLFM's point-nav stop: 0.9 m).
         plan_every: re-run the planner at least every this many steps while exploring.
         waypoint_tolerance_m: a frontier waypoint counts as reached within this distance.
@@ -134,6 +145,8 @@ class SemNavConfig:
     frontier_failures: int = 2
     mark_collisions: bool = False
     initial_spin: bool = True
+    selection: SelectionConfig = field(default_factory=SelectionConfig)
+    stop_rule: str = "confirmed"
     stop_radius_m: float = 0.9
     plan_every: int = 4
     waypoint_tolerance_m: float = 0.4
@@ -151,21 +164,52 @@ class SemNavConfig:
             raise ValueError(f"need last_looks >= 0 and frontier_failures >= 1, got {self.last_looks}, {self.frontier_failures}")
         if self.bridge_cells < 0 or self.unreachable_retry_steps < 0 or self.approach_open_radius_m < 0:
             raise ValueError("bridge_cells, unreachable_retry_steps and approach_open_radius_m must be >= 0")
+        if self.stop_rule not in STOP_RULES:
+            raise ValueError(f"stop_rule must be one of {STOP_RULES}, got {self.stop_rule!r}")
         if not (self.margin_cost >= 1.0 and self.comfort_m >= 0):
             raise ValueError(f"need margin_cost >= 1 and comfort_m >= 0, got {self.margin_cost}, {self.comfort_m}")
 
 
+_VLFM_VALUE_MAP = {"confidence_floor": 0.25, "decision_threshold": 0.35}
+_PLAIN_STOP = {"stop_rule": "distance", "tracker": {"min_hits": 1}}
+
 VARIANTS: dict[str, dict[str, Any]] = {
     "semnav": {"planner": {"name": "lsp"}},
+    "semnav-paper": {
+        "planner": {"name": "lsp", "success_cost": 3.0, "exploration_cost": 6.0, "cap": 16, "hysteresis_m": 0.0},
+        "plan_every": 1, "score_every": 1, "map": {"value": {"read_radius_m": 0.0}}, **_PLAIN_STOP,
+    },
+    "semnav-authors": {
+        "planner": {"name": "lsp", "success_cost": 1.0, "exploration_cost": 1.0, "cap": 16, "hysteresis_m": 0.0},
+        "plan_every": 1, "selection": {"rule": "vlfm", "acyclic": True},
+        "map": {"value": {**_VLFM_VALUE_MAP, "read": "median_nonzero", "unscored_prior": 0.0}}, **_PLAIN_STOP,
+    },
     "semnav-greedy": {"planner": {"name": "greedy", "hysteresis": 0.0}},
-    "vlfm": {"planner": {"name": "greedy", "hysteresis": 0.05}},
+    "vlfm": {
+        "planner": {"name": "greedy", "hysteresis": 0.0}, "plan_every": 1,
+        "selection": {"rule": "vlfm", "acyclic": True}, "map": {"value": dict(_VLFM_VALUE_MAP)}, **_PLAIN_STOP,
+    },
     "frontier": {"planner": {"name": "nearest"}, "use_values": False, "scorer": {"name": "constant"}},
 }
-"""Named compositions (see the README): overrides applied to :class:`SemNavConfig` defaults.
+"""Named compositions (see the README and ``docs/fidelity.md``): overrides applied to :class:`SemNavConfig` defaults.
 
-* ``semnav``: LSP over the value map (the paper's method).
-* ``semnav-greedy``: highest P_S on the same value map, no stickiness (the paper's ablation).
-* ``vlfm``: VLFM's rule: highest value, kept unless another beats it by 0.05 (its stickiness).
+* ``semnav``: our best default: LSP over the value map (R_S 3 m, R_E 6 m). It differs from
+  ``semnav-paper`` in what the paper does not state: at most 14 frontiers in the exact planner (the
+  best by Smith's ratio), the current target kept unless another plan is 0.5 m cheaper, a re-plan
+  every 4 steps (and when the target goes), P_S the maximum V within 0.5 m of the waypoint, and a
+  confirmed stop (goal in view and re-detected, not only within 0.9 m).
+* ``semnav-paper``: everything the paper states and nothing it does not: LSP with R_S 3 / R_E 6 over all
+  frontiers up to 16 (the exact DP's 100 ms step budget, ``benchmarks/bench_planner.py``; beyond 16 the
+  16 best by Smith's ratio), re-planned every step with no stickiness, every frame scored, P_S read at the
+  frontier's waypoint cell, STOP when the goal point is within 0.9 m.
+* ``semnav-authors``: the authors' public code (arnabGMU/vlfm_LSP): LSP with R_S = R_E = 1 (its
+  defaults), VLFM's confidence floor 0.25 and 0.35 decision threshold, P_S the median of the non-zero V,
+  VLFM's value stickiness (+0.01) and acyclic enforcer over the LSP ordering, re-planned every step,
+  STOP within 0.9 m.
+* ``semnav-greedy``: highest P_S on ``semnav``'s value map, no stickiness (the paper's ablation).
+* ``vlfm``: VLFM's rule (bdaiinstitute/vlfm ``itm_policy.py``): the highest value, kept while its value
+  + 0.01 exceeds its value when chosen, the acyclic enforcer, VLFM's confidence floor and threshold,
+  re-planned every step, STOP within 0.9 m (with our scorer and detector, not BLIP-2 and YOLO).
 * ``frontier``: nearest frontier, no semantics (classical frontier exploration).
 """
 
@@ -203,6 +247,7 @@ class SemNavAgent:
         self.follower = build_part(CONTROLLER_TABLE, "controller", cfg.controller, embodiment)
         self.map = EpisodeMap(self.camera, cfg.map, agent_radius_m=embodiment.agent_radius_m)
         self.tracker = GoalTracker(cfg.tracker)
+        self.selector = FrontierSelector(cfg.selection)
         needs = any(getattr(p, "needs_labels", False) for p in (self.scorer, self.detector))
         self.privileged: frozenset[str] = frozenset({"labels"}) if needs else frozenset()
         factor = cfg.grid_cell_m / cfg.map.resolution_m
@@ -250,6 +295,9 @@ class SemNavAgent:
         self._collisions = 0
         self._mode = Mode.SPIN
         self._stats = {"plans": 0, "defers": 0, "blacklists": 0}
+        if self.config.selection.rule == "vlfm":
+            self._stats["cyclic_skips"] = 0
+        self.selector.reset()
 
     def act(self, observation: Observation, privileged: Privileged | None = None) -> tuple[Action, StepRecord]:
         """One step: update the map, detect, decide. See the module docstring."""
@@ -353,6 +401,9 @@ class SemNavAgent:
         dist = float(np.hypot(goal[0] - pose.x, goal[1] - pose.y))
         bearing = wrap_angle(math.atan2(goal[1] - pose.y, goal[0] - pose.x) - pose.yaw)
         heights = self.tracker.heights
+        if dist <= cfg.stop_radius_m and cfg.stop_rule == "distance":  # the paper's and VLFM's stop
+            self._mode = Mode.STOP
+            return Action.STOP, "goal within stop radius"
         if dist <= cfg.stop_radius_m:
             if in_view(goal, pose, self.camera, margin=0.0, heights=heights):
                 if seen and self.tracker.ready_to_stop():
@@ -498,16 +549,25 @@ class SemNavAgent:
         ids = np.array([f.id for f in frontiers])
         probs = np.array([self.map.frontier_probability(f) for f in frontiers])
         cands = FrontierCandidates.from_reachable(ids, probs, dm)
+        vlfm_rule = cfg.selection.rule == "vlfm"
         try:
-            decision = self.planner.choose(cands, self._target_id)
+            decision = self.planner.choose(cands, None if vlfm_rule else self._target_id)
         except NoFrontiers:
             self._target_id = None
             return
-        if decision.frontier_id != self._target_id:
+        chosen = decision.frontier_id
+        if vlfm_rule:
+            wps = np.array([frontiers[int(i)].waypoint for i in dm.kept], dtype=np.float64).reshape(-1, 2)
+            straight = np.hypot(wps[:, 0] - pose.x, wps[:, 1] - pose.y)
+            sel = self.selector.select(ranking(decision.values, decision.lower_is_better), cands.ids,
+                                       cands.probabilities, wps, straight, (pose.x, pose.y))
+            chosen = sel.frontier_id
+            self._stats["cyclic_skips"] += sel.skipped
+        if chosen != self._target_id:
             self.follower.reset()
-        self._target_id = decision.frontier_id
-        k = int(np.flatnonzero(ids[dm.kept] == decision.frontier_id)[0])
-        self.follower.set_field(fields[k], ("frontier", decision.frontier_id))
+        self._target_id = chosen
+        k = int(np.flatnonzero(ids[dm.kept] == chosen)[0])
+        self.follower.set_field(fields[k], ("frontier", chosen))
 
     def _explore(self, pose: Pose2D) -> tuple[Action, str]:
         cfg = self.config
@@ -624,8 +684,18 @@ def make_semnav_greedy(embodiment: Embodiment, overrides: Mapping[str, Any] | No
 
 
 def make_vlfm(embodiment: Embodiment, overrides: Mapping[str, Any] | None = None) -> SemNavAgent:
-    """VLFM's rule: greedy on value with its stickiness."""
+    """VLFM's rule: greedy on value with its stickiness and acyclic enforcer."""
     return make_variant("vlfm", embodiment, overrides)
+
+
+def make_semnav_paper(embodiment: Embodiment, overrides: Mapping[str, Any] | None = None) -> SemNavAgent:
+    """SemNav as the paper states it (see :data:`VARIANTS`)."""
+    return make_variant("semnav-paper", embodiment, overrides)
+
+
+def make_semnav_authors(embodiment: Embodiment, overrides: Mapping[str, Any] | None = None) -> SemNavAgent:
+    """SemNav as the authors' public code runs it (see :data:`VARIANTS`)."""
+    return make_variant("semnav-authors", embodiment, overrides)
 
 
 def make_frontier(embodiment: Embodiment, overrides: Mapping[str, Any] | None = None) -> SemNavAgent:

@@ -1,23 +1,30 @@
 """The value map: per-cell semantic value V and confidence C, fused across views.
 
-Confidence of a cell in the current view (the paper's rule)::
+Confidence of a cell in the current view. The paper says only that it is 1 on the optical axis and
+falls to 0 at the edges of the field of view; the formula is VLFM's (its ``value_map.py``)::
 
     c = cos^2(pi * theta / hfov)   if the cell is visible and |theta| < hfov / 2,   else 0
 
 with ``theta`` the angle between the optical axis and the bearing from the camera to the cell
-centre: 1 on the axis, 0 at the edges of the view. "Visible" is the current frame's
-:class:`~semnav.mapping.explored.ViewWedge` (within depth range, not behind obstacles).
+centre. "Visible" is the current frame's :class:`~semnav.mapping.explored.ViewWedge` (within depth
+range, not behind obstacles). Two options reproduce VLFM's and the authors' code (off by default):
+``confidence_floor`` lifts the visible cells into ``[floor, 1]`` (``floor + (1 - floor) c``; their 0.25)
+and ``decision_threshold`` ignores a new view's cell whose confidence is below the threshold *and*
+below the stored one (their 0.35).
 
-Fusion of a view with score ``s`` (cells with ``c_cur > 0`` only; all others unchanged)::
+Fusion of a view with score ``s`` (the paper's rule; cells with ``c_cur > 0`` only, all others
+unchanged)::
 
     v_new = (c_cur * s + c_prev * v_prev) / (c_cur + c_prev)
     c_new = (c_cur^2 + c_prev^2) / (c_cur + c_prev)
 
 The denominator is at least ``c_cur > 0``, so there is never a 0/0.
 
-Reading a frontier's probability P_S: the **maximum of V over the cells with C > 0 whose centres
-lie within** ``read_radius_m`` **of the waypoint**; when no such cell exists (never scored) the
-configured ``unscored_prior`` is returned, never a sentinel.
+Reading a frontier's probability P_S (``read``), over the cells with C > 0 whose centres lie within
+``read_radius_m`` of the waypoint (radius 0: the waypoint's own cell): ``"max"`` (ours) their
+maximum V, ``"median_nonzero"`` (the authors' code) the median of their non-zero V; with no such cell
+(never scored) the configured ``unscored_prior`` is returned, never a sentinel (the authors' -1 is a
+prior of 0 once LSP clamps probabilities).
 """
 
 from __future__ import annotations
@@ -32,32 +39,50 @@ from semnav.datatypes import Frontier
 from semnav.mapping.explored import ViewWedge
 from semnav.mapping.grid import GridFrame, Padding
 
+READ_RULES = ("max", "median_nonzero")
+"""How a frontier's P_S is read from V (see the module docstring)."""
+
 
 @dataclass(frozen=True)
 class ValueMapConfig:
     """Value-map reading options.
 
     Attributes:
-        read_radius_m: radius in metres around a frontier waypoint read for its P_S.
+        read_radius_m: radius in metres around a frontier waypoint read for its P_S (0: its cell).
         unscored_prior: P_S of a frontier with no scored cell near it, in [0, 1].
+        read: ``"max"`` (the maximum V near the waypoint) or ``"median_nonzero"`` (the median of the
+            non-zero V near it, the authors' code).
+        confidence_floor: visible cells' confidence lifted into ``[floor, 1]``, in [0, 1) (VLFM: 0.25).
+        decision_threshold: a new view's cell with confidence below this and below the stored one is
+            ignored, in [0, 1] (VLFM: 0.35; 0 ignores nothing).
     """
 
     read_radius_m: float = 0.5
     unscored_prior: float = 0.5
+    read: str = "max"
+    confidence_floor: float = 0.0
+    decision_threshold: float = 0.0
 
     def __post_init__(self) -> None:
+        if self.read not in READ_RULES:
+            raise ValueError(f"read must be one of {READ_RULES}, got {self.read!r}")
+        if not 0.0 <= self.confidence_floor < 1.0:
+            raise ValueError(f"confidence_floor must lie in [0, 1), got {self.confidence_floor}")
+        if not 0.0 <= self.decision_threshold <= 1.0:
+            raise ValueError(f"decision_threshold must lie in [0, 1], got {self.decision_threshold}")
         if self.read_radius_m < 0.0:
             raise ValueError(f"read_radius_m must be >= 0, got {self.read_radius_m}")
         if not 0.0 <= self.unscored_prior <= 1.0:
             raise ValueError(f"unscored_prior must be in [0, 1], got {self.unscored_prior}")
 
 
-def view_confidence(wedge: ViewWedge, hfov: float) -> NDArray[np.float32]:
+def view_confidence(wedge: ViewWedge, hfov: float, floor: float = 0.0) -> NDArray[np.float32]:
     """Per-cell confidence of one view inside its window.
 
     Args:
         wedge: the view's visible cells (episode frame, with its pose).
         hfov: horizontal field of view in radians.
+        floor: visible cells inside the field of view get ``floor + (1 - floor) cos^2(...)``.
 
     Returns:
         (window rows, window cols) float32 in [0, 1]; 0 outside the visible mask.
@@ -74,6 +99,8 @@ def view_confidence(wedge: ViewWedge, hfov: float) -> NDArray[np.float32]:
     theta = np.arctan2(dy, dx) - pose.yaw
     theta = (theta + math.pi) % (2.0 * math.pi) - math.pi
     c = np.cos((math.pi / hfov) * theta) ** 2
+    if floor > 0.0:
+        c = floor + (1.0 - floor) * c
     c[np.abs(theta) >= hfov / 2.0] = 0.0
     conf.reshape(-1)[flat] = c
     return conf
@@ -143,18 +170,29 @@ class ValueMap:
         if wedge.empty:
             return
         sl = wedge.window.slices
-        c_cur = view_confidence(wedge, self.hfov)
+        cfg = self.config
+        c_cur = view_confidence(wedge, self.hfov, cfg.confidence_floor)
         v = self.value[sl]
         c = self.confidence[sl]
+        if cfg.decision_threshold > 0.0:
+            c_cur[(c_cur < cfg.decision_threshold) & (c_cur < c)] = 0.0
         fuse(v, c, c_cur, score)
 
     def probability_at(self, xy: tuple[float, float]) -> float:
-        """P_S at an episode-frame point (metres): max V over scored cells within the read radius.
+        """P_S at an episode-frame point (metres), by ``config.read`` over the scored cells within the read radius.
 
-        Returns ``config.unscored_prior`` when no cell with C > 0 lies within the radius.
+        Returns ``config.unscored_prior`` when no cell with C > 0 lies within the radius (or, for
+        ``median_nonzero``, none has a non-zero V).
         """
         f = self.frame
         rad = self.config.read_radius_m
+        if rad == 0.0:
+            cell = f.world_to_cell(np.array([xy[0], xy[1]]))
+            r, c = int(cell[0]), int(cell[1])
+            if not (0 <= r < f.rows and 0 <= c < f.cols) or self.confidence[r, c] <= 0.0:
+                return self.config.unscored_prior
+            val = float(self.value[r, c])
+            return val if (self.config.read == "max" or val != 0.0) else self.config.unscored_prior
         lo = f.world_to_cell(np.array([xy[0] - rad, xy[1] - rad]))
         hi = f.world_to_cell(np.array([xy[0] + rad, xy[1] + rad]))
         r0, c0 = max(0, int(lo[0])), max(0, int(lo[1]))
@@ -167,7 +205,11 @@ class ValueMap:
         scored = near & (self.confidence[r0:r1, c0:c1] > 0.0)
         if not scored.any():
             return self.config.unscored_prior
-        return float(self.value[r0:r1, c0:c1][scored].max())
+        vals = self.value[r0:r1, c0:c1][scored]
+        if self.config.read == "median_nonzero":
+            vals = vals[vals != 0.0]
+            return float(np.median(vals)) if vals.size else self.config.unscored_prior
+        return float(vals.max())
 
     def frontier_probability(self, frontier: Frontier) -> float:
         """P_S of a frontier, read at its waypoint (rule in the module docstring)."""

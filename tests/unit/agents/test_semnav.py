@@ -152,7 +152,18 @@ def test_variants_are_registered_and_differ() -> None:
     assert make_agent("semnav", cam).config.planner.name == "lsp"
     g = make_agent("semnav-greedy", cam).config.planner
     assert g.name == "greedy" and g.config.hysteresis == 0.0
-    assert make_agent("vlfm", cam).config.planner.config.hysteresis > 0.0
+    v = make_agent("vlfm", cam).config
+    assert v.planner.config.hysteresis == 0.0 and v.selection.rule == "vlfm" and v.selection.acyclic
+    assert v.stop_rule == "distance" and v.map.value.confidence_floor == 0.25 and v.plan_every == 1
+    p = make_agent("semnav-paper", cam).config
+    assert (p.planner.name, p.planner.config.success_cost, p.planner.config.exploration_cost) == ("lsp", 3.0, 6.0)
+    assert p.planner.config.hysteresis_m == 0.0 and p.plan_every == 1 and p.selection.rule == "planner"
+    assert p.stop_rule == "distance" and p.map.value.read_radius_m == 0.0
+    a = make_agent("semnav-authors", cam).config
+    assert (a.planner.config.success_cost, a.planner.config.exploration_cost) == (1.0, 1.0)
+    assert a.map.value.read == "median_nonzero" and a.map.value.decision_threshold == 0.35 and a.selection.rule == "vlfm"
+    ours = make_agent("semnav", cam).config
+    assert ours.stop_rule == "confirmed" and ours.plan_every == 4 and ours.planner.config.cap == 14
     fr = make_agent("frontier", cam)
     assert fr.config.planner.name == "nearest" and not fr.config.use_values and fr.config.scorer.name == "constant"
     from semnav.errors import ConfigError

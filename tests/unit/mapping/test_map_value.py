@@ -144,3 +144,47 @@ def test_episode_map_fuses_only_when_a_score_is_given() -> None:
     cfg = MapConfig(value=ValueMapConfig(unscored_prior=0.25))
     m3 = map_of(scene, Pose2D(0.0, 0.0, 0.0), cfg)
     assert m3.frontiers and all(m3.frontier_probability(f) == 0.25 for f in m3.frontiers)
+
+
+def test_confidence_floor_lifts_visible_cells_only() -> None:
+    frame, wedge = _open_floor_wedge(Pose2D(0.0, 0.0, 0.0))
+    plain = view_confidence(wedge, HFOV)
+    lifted = view_confidence(wedge, HFOV, floor=0.25)
+    vis = plain > 0
+    assert np.allclose(lifted[vis], 0.25 + 0.75 * plain[vis], atol=1e-6)
+    assert (lifted[~wedge.mask] == 0).all() and lifted[vis].min() >= 0.25 - 1e-6
+
+
+def test_decision_threshold_ignores_weak_views_of_well_seen_cells() -> None:
+    frame, wedge = _open_floor_wedge(Pose2D(0.0, 0.0, 0.0))
+    sl = wedge.window.slices
+    c_cur = view_confidence(wedge, HFOV)
+    weak = (c_cur > 0) & (c_cur < 0.35)
+    strong = c_cur >= 0.35
+    assert weak.any() and strong.any()
+    for thr, expect_weak_changed in ((0.35, False), (0.0, True)):
+        vm = ValueMap(frame, HFOV, ValueMapConfig(decision_threshold=thr))
+        vm.value[sl][c_cur > 0] = 0.2
+        vm.confidence[sl][c_cur > 0] = 0.9  # stored confidence above every weak new one
+        vm.update(wedge, 1.0)
+        v = vm.value[sl]
+        assert (v[strong] > 0.2).all()  # strong cells always fuse
+        assert bool((v[weak] > 0.2).all()) == expect_weak_changed
+
+
+def test_median_of_nonzero_and_waypoint_cell_reads() -> None:
+    frame = GridFrame(0.1, 0, 0, 20, 20)
+    vm = ValueMap(frame, HFOV, ValueMapConfig(read="median_nonzero", unscored_prior=0.0))
+    r, c = frame.world_to_cell(np.array([1.0, 1.0]))
+    vm.confidence[r - 1:r + 2, c - 1:c + 2] = 1.0
+    vm.value[r - 1:r + 2, c - 1:c + 2] = np.array([[0.0, 0.1, 0.2], [0.3, 0.9, 0.0], [0.4, 0.5, 0.6]], np.float32)
+    assert vm.probability_at((1.0, 1.0)) == pytest.approx(float(np.median([0.1, 0.2, 0.3, 0.9, 0.4, 0.5, 0.6])))
+    assert ValueMap(frame, HFOV, ValueMapConfig()).probability_at((1.0, 1.0)) == 0.5  # nothing scored: the prior
+    vm_max = ValueMap(frame, HFOV, ValueMapConfig(read_radius_m=0.0))
+    vm_max.value[:], vm_max.confidence[:] = vm.value, vm.confidence
+    assert vm_max.probability_at((1.0, 1.0)) == pytest.approx(0.9)  # radius 0: the waypoint's own cell
+    assert vm_max.probability_at((0.15, 0.15)) == 0.5  # an unscored cell: the prior
+    vm.value[:] = 0.0
+    assert vm.probability_at((1.0, 1.0)) == 0.0  # scored but all zero: the prior (the authors' -1, clamped)
+    with pytest.raises(ValueError, match="read"):
+        ValueMapConfig(read="mean")

@@ -142,13 +142,14 @@ def value_text(value: Any) -> str:
 
 
 def axis_names(axes: Sequence[GridAxis]) -> list[str]:
-    """Short names of the axes in labels: the last key part, or the last k parts joined by ``_`` so they differ."""
-    longest = max(len(a.path) for a in axes)
-    for k in range(1, longest + 1):
-        names = ["_".join(a.path[-k:]) for a in axes]
-        if len(set(names)) == len(names):
-            return names
-    return ["_".join(a.path) for a in axes]
+    """Short names of the axes in labels: a key's last part, or as many of its last parts (joined by ``_``)
+    as tell it from the other keys (``scorer_noise_sigma`` beside ``detector_noise_sigma``)."""
+    names = []
+    for a in axes:
+        others = [b.path for b in axes if b is not a]
+        k = next((k for k in range(1, len(a.path) + 1) if all(o[-k:] != a.path[-k:] for o in others)), len(a.path))
+        names.append("_".join(a.path[-k:]))
+    return names if len(set(names)) == len(names) else ["_".join(a.path) for a in axes]
 
 
 @dataclass(frozen=True)

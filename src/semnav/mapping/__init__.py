@@ -5,7 +5,8 @@
 * :mod:`~semnav.mapping.obstacle`: obstacle cells (height band) and navigability (agent radius).
 * :mod:`~semnav.mapping.explored`: the visible wedge of a view (per-column ranges).
 * :mod:`~semnav.mapping.frontiers`: frontier segments, midpoints and persistent ids.
-* :mod:`~semnav.mapping.value`: value map V / C with the paper's confidence-weighted fusion.
+* :mod:`~semnav.mapping.value`: value map V / C with the paper's confidence-weighted fusion (VLFM's
+  cos^2 confidence; ``docs/fidelity.md``).
 * :mod:`~semnav.mapping.episode_map`: :class:`EpisodeMap`, all layers of one episode.
 * :mod:`~semnav.mapping.synthetic`: ray-cast depth of box scenes (tests, benchmarks).
 """

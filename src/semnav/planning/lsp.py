@@ -6,7 +6,9 @@ For frontiers visited in the order sigma, the expected cost of finding the targe
 
 with d(sigma_0, .) the robot's distance (metres), p the probability that the target is found by
 exploring beyond a frontier, R_S the success cost and R_E the exploration cost (metres; the paper's
-3 m and 6 m). Its minimum over orderings is the paper's recursion
+3 m and 6 m; the authors' public code leaves both at 1, see ``docs/fidelity.md``). Its minimum over
+orderings is the paper's recursion (its Equation 1 writes "max" over the remaining frontiers; the
+quantity is a cost and is minimised, as in the LSP papers and the authors' code)
 
     V(cur, R) = min_{j in R} d(cur, j) + c_j + (1 - p_j) V(j, R \\ {j}),   V(cur, {}) = 0,
     c_j = p_j R_S + (1 - p_j) R_E,

@@ -7,7 +7,9 @@ overrides are ``L``'s plus the point's; ``<setting>`` joins ``NAME-VALUE`` per a
 (``semnav.noise_sigma-0.1``, ``semnav.noise_sigma-0.1.success_cost-2``), ``NAME`` the last part of the
 key (more parts, joined by ``_``, when two keys end alike). Resume, workers, error records,
 ``summary.md``, ``plots/`` and ``semnav report`` work as for ``eval``, and every setting sees the same
-episodes, so the paired comparisons of the summary hold between the agents at each setting.
+episodes, so the paired comparisons of the summary hold between the agents at each setting. (As for
+any label, each label's per-episode seed derives from the label: Python's and numpy's global
+generators differ between settings; the simulated scorer draws its noise from its own ``scorer.seed``.)
 
 Only ``agent.*`` keys can be swept: a ``sim.*`` or ``sampler.*`` value changes the environment or the
 episodes themselves, which one evaluation (one env, one episode set) cannot hold; run one ``eval``

@@ -307,8 +307,12 @@ def cmd_report(args: argparse.Namespace) -> int:
         raise SemNavError(f"{run_dir}: no {RECORDS_FILENAME} (not a run folder?)")
     try:
         with lock_folder(run_dir):
-            write_report(run_dir)
+            summary = write_report(run_dir)
             written = [run_dir / SUMMARY_JSON, run_dir / SUMMARY_MD, run_dir / PLOTS_DIR]
+            from semnav.eval.sweep import SWEEP_JSON, write_sweep_report
+
+            if (run_dir / SWEEP_JSON).is_file():  # a sweep folder: its table and plot too
+                written += write_sweep_report(run_dir, summary)
             if args.topdown:
                 from semnav.eval.pictures import draw_topdowns
 

@@ -185,3 +185,15 @@ def test_two_keys_labels_and_a_categorical_plot(tmp_path: Path) -> None:
     assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     md = sweep_markdown(summary, definition)
     assert "| semnav-greedy | false | semnav-greedy.use_values-false | 0 | 0 | n/a | n/a |" in md
+
+
+def test_report_rebuilds_the_sweep_table_and_plot(tmp_path: Path) -> None:
+    from semnav.cli import main
+
+    out = tmp_path / "sw"
+    assert main(["sweep", "--agent", "frontier", "--grid", "agent.waypoint_tolerance_m=0.3,0.5", "--episodes", "1",
+                 "--set", "sim.width=64", "--set", "sim.height=48", "--out", str(out), "--quiet"]) == 0
+    (out / "sweep.md").unlink()
+    (out / "sweep.png").unlink()
+    assert main(["report", str(out)]) == 0
+    assert (out / "sweep.md").is_file() and (out / "sweep.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

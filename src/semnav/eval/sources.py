@@ -16,31 +16,58 @@ from semnav.sim.houses import HouseSource
 log = logging.getLogger(__name__)
 
 
+def _asset_sizes_path(houses: str, asset_sizes: str | None) -> Path:
+    """``--asset-sizes``, else the asset database of an installed ``procthor`` package (semnav[procthor])."""
+    from semnav.sim.procthor_packages import default_asset_sizes
+
+    if asset_sizes is None:
+        found = default_asset_sizes()
+        if found is None:
+            raise SemNavError(f"--houses {houses} needs ProcTHOR asset sizes: pip install \"semnav[procthor]\" "
+                              "(AI2's procthor package ships them) or give --asset-sizes PATH")
+        return found.resolve()
+    if not Path(asset_sizes).exists():
+        raise SemNavError(f"--asset-sizes {asset_sizes!r}: no such file")
+    return Path(asset_sizes).resolve()
+
+
 def house_source(houses: str, asset_sizes: str | None = None) -> tuple[HouseSource, dict[str, Any]]:
     """Build the house source named by ``--houses`` (and ``--asset-sizes``).
 
     Args:
-        houses: ``"procedural"``, the path of a ProcTHOR ``.jsonl.gz`` / ``.jsonl`` / ``.json`` file, or a
-            folder: every ``*.jsonl.gz`` and ``*.jsonl`` file in it, in name order.
-        asset_sizes: ProcTHOR asset-sizes JSON (required with a path).
+        houses: ``"procedural"``; the path of a ProcTHOR ``.jsonl.gz`` / ``.jsonl`` / ``.json`` file, or a
+            folder: every ``*.jsonl.gz`` and ``*.jsonl`` file in it, in name order; or
+            ``"prior:procthor-10k/val"`` (``train``, ``test``): that split of ProcTHOR-10k, through AI2's
+            ``prior`` package (:mod:`semnav.sim.procthor_packages`).
+        asset_sizes: ProcTHOR asset-sizes JSON, the reduced table or procthor's ``asset-database.json``.
+            With ProcTHOR houses and no value, the asset database of an installed ``procthor`` package
+            (``pip install "semnav[procthor]"``).
 
     Returns:
-        The source and its identity ``{"houses": ..., "asset_sizes": ...}`` (absolute paths).
+        The source and its identity ``{"houses": ..., "asset_sizes": ...}`` (absolute paths; the asset
+        sizes file actually used, so that a resume or ``semnav report`` rebuilds the same houses).
 
     Raises:
-        SemNavError: a missing file, a missing ``--asset-sizes``, or no loadable house.
+        SemNavError: a missing file, no asset sizes, no ``prior`` package, or no loadable house.
     """
     from semnav.sim.houses import HouseList, ProceduralHouses
+    from semnav.sim.procthor_packages import is_prior, load_prior_houses, parse_prior, require_prior
 
     if houses == "procedural":
         return ProceduralHouses(), {"houses": "procedural", "asset_sizes": None}
+    if is_prior(houses):
+        split = parse_prior(houses)
+        require_prior(houses)
+        sizes = _asset_sizes_path(houses, asset_sizes)
+        from semnav.sim.procthor import load_asset_sizes
+
+        loaded = load_prior_houses(split, load_asset_sizes(sizes))
+        return HouseList(loaded), {"houses": split.name, "asset_sizes": str(sizes)}
     path = Path(houses)
     if not path.exists():
-        raise SemNavError(f"--houses {houses!r}: no such file (use 'procedural' or a ProcTHOR .jsonl.gz/.json)")
-    if asset_sizes is None:
-        raise SemNavError("--houses PATH needs --asset-sizes PATH (ProcTHOR asset sizes JSON)")
-    if not Path(asset_sizes).exists():
-        raise SemNavError(f"--asset-sizes {asset_sizes!r}: no such file")
+        raise SemNavError(f"--houses {houses!r}: no such file (use 'procedural', a ProcTHOR .jsonl.gz/.json "
+                          "or prior:procthor-10k/SPLIT)")
+    sizes = _asset_sizes_path("PATH", asset_sizes)
     from semnav.sim.procthor import load_houses
 
     files = sorted([*path.glob("*.jsonl.gz"), *path.glob("*.jsonl")]) if path.is_dir() else [path]
@@ -48,13 +75,13 @@ def house_source(houses: str, asset_sizes: str | None = None) -> tuple[HouseSour
         raise SemNavError(f"--houses {houses!r}: the folder holds no .jsonl.gz / .jsonl house file")
     loaded = []
     for f in files:
-        result = load_houses(f, Path(asset_sizes))
+        result = load_houses(f, sizes)
         for p in result.problems:
             log.warning("%s", p)
         loaded += list(result.houses)
     if not loaded:
         raise SemNavError(f"no house could be loaded from {houses}")
-    ident = {"houses": str(path.resolve()), "asset_sizes": str(Path(asset_sizes).resolve())}
+    ident = {"houses": str(path.resolve()), "asset_sizes": str(sizes)}
     return HouseList(loaded), ident
 
 

@@ -290,6 +290,10 @@ def _positive_xyz(values: Any) -> XYZ | None:
     return xyz
 
 
+_ASSET_FORMATS = ("the reduced table {assetId: {objectType, bbox_xyz_m: [x, y, z]}} or procthor's "
+                  "asset-database.json {objectType: [{assetId, boundingBox: {x, y, z}}, ...]}")
+
+
 def load_asset_sizes(path: str | os.PathLike[str]) -> AssetTable:
     """Read an asset-size table.
 
@@ -298,12 +302,17 @@ def load_asset_sizes(path: str | os.PathLike[str]) -> AssetTable:
     * the reduced table, ``{assetId: {"objectType": str, "bbox_xyz_m": [x, y, z]}}``
       (``shared/data/procthor/asset_sizes.json``);
     * ProcTHOR's own ``asset-database.json``, ``{objectType: [{"assetId": str,
-      "boundingBox": {"x", "y", "z"}, ...}, ...]}``.
+      "boundingBox": {"x", "y", "z"}, ...}, ...]}``, as shipped in AI2's ``procthor`` package
+      (``procthor/databases/``; found by :func:`semnav.sim.procthor_packages.default_asset_sizes`).
+      Its other keys (materials, scenes, split, states, ...) are ignored.
+
+    The layout is told by the values: all lists (asset database) or all objects (reduced table).
 
     Extents are metres in the asset frame, y up.
 
     Raises:
-        ProcTHORFormatError: the file cannot be read or an entry is malformed (names the entry and field).
+        ProcTHORFormatError: the file cannot be read, is in neither layout, or an entry is malformed (names
+            the entry and field).
     """
     p = Path(path)
     try:
@@ -314,9 +323,15 @@ def load_asset_sizes(path: str | os.PathLike[str]) -> AssetTable:
     except json.JSONDecodeError as e:
         raise ProcTHORFormatError(f"{p}: line {e.lineno}: not valid JSON ({e.msg})") from e
     if not isinstance(data, dict) or not data:
-        raise ProcTHORFormatError(f"{p}: expected a non-empty JSON object of assets")
+        raise ProcTHORFormatError(f"{p}: not an asset table: expected a non-empty JSON object, {_ASSET_FORMATS}")
+    layout = list if isinstance(next(iter(data.values())), list) else dict
+    odd = next((k for k, v in data.items() if not isinstance(v, layout)), None)
+    if odd is not None:
+        want = "a list" if layout is list else "an object"
+        raise ProcTHORFormatError(f"{p}: not an asset table: {odd!r} holds a {type(data[odd]).__name__}, not {want} "
+                                  f"(expected {_ASSET_FORMATS})")
     assets: dict[str, AssetInfo] = {}
-    if all(isinstance(v, list) for v in data.values()):  # ProcTHOR asset-database.json
+    if layout is list:  # ProcTHOR asset-database.json
         for otype, entries in data.items():
             for i, entry in enumerate(entries):
                 where = f"{p}: {otype}[{i}]"

@@ -380,7 +380,10 @@ def test_close_twice_and_reset_after_close(env) -> None:
 
 # ------------------------------------------------------------------ ProcTHOR houses
 @pytest.mark.parametrize("where", ["procthor-gen-hallway10.jsonl.gz", "."])
-def test_procthor_houses_through_the_houses_path(env, where) -> None:
+def test_procthor_houses_through_the_houses_path(env, where, monkeypatch: pytest.MonkeyPatch) -> None:
+    import semnav.sim.procthor_packages as packages
+
+    monkeypatch.setattr(packages, "default_asset_sizes", lambda: None)  # as without semnav[procthor] installed
     if not PROCTHOR_DIR.is_dir():
         pytest.skip(f"shared ProcTHOR data not found at {PROCTHOR_DIR}")
     e = gymnasium.make(MAKE_ID, houses=str(PROCTHOR_DIR / where), asset_sizes=str(PROCTHOR_DIR / "asset_sizes.json"),

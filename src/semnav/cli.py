@@ -509,8 +509,8 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--habitat-set", action="append", default=[], metavar="KEY=VALUE",
                    help="habitat config override, e.g. habitat.dataset.split=val (repeatable)")
     e.add_argument("--seed", type=int, default=0, help="episode sampling seed (default 0)")
-    e.add_argument("--houses", default="procedural", help="'procedural' or a ProcTHOR .jsonl.gz / .json file")
-    e.add_argument("--asset-sizes", default=None, help="ProcTHOR asset sizes JSON (with --houses PATH)")
+    e.add_argument("--houses", default="procedural", help="'procedural', a ProcTHOR .jsonl.gz / .json file or folder, or prior:procthor-10k/SPLIT (needs AI2's prior package)")
+    e.add_argument("--asset-sizes", default=None, help="ProcTHOR asset sizes JSON (with --houses PATH; default: the procthor package's asset database when semnav[procthor] is installed)")
     e.add_argument("--workers", type=int, default=1, help="worker processes (default 1); results do not depend on it")
     e.add_argument("--out", required=True, help="output folder; re-running the same command resumes it")
     e.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="config override, e.g. sim.width=160")

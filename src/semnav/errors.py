@@ -37,6 +37,13 @@ class ProcTHORFormatError(SemNavError, ValueError):
     """A ProcTHOR house or asset file cannot be read. The message names the file, line and field."""
 
 
+class SemMapFormatError(SemNavError, ValueError):
+    """A SemExp / PONI semantic-map or episode file cannot be read, or refuses to load a pickled global.
+
+    The message is one line naming the file (and the scene, floor or field at fault).
+    """
+
+
 class RendererUnavailable(SemNavError, RuntimeError):
     """No headless OpenGL (EGL) context could be created."""
 

@@ -87,6 +87,8 @@ class EvalPlan:
             (``semnav eval --env habitat``: :class:`~semnav.envs.habitat.env.HabitatEnvFactory`).
         command: the command that writes the folder (``"eval"`` or ``"demo"``), kept in ``config.json``;
             a folder written by another command is refused unless ``force``.
+        extra_files: file name -> JSON-able data written into the folder (atomically) with ``config.json``:
+            after the folder's checks, before any episode runs (``eval --semmap``'s ``import.json``).
     """
 
     agents: tuple[str, ...]
@@ -105,6 +107,7 @@ class EvalPlan:
     video_height: int = 360
     command: str = "eval"
     env_factory: Callable[[], Any] | None = None
+    extra_files: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if not self.agents:
@@ -313,6 +316,8 @@ def _write_folder(plan: EvalPlan, prep: _Prepared) -> None:
     with folder_errors(out):
         save_episodes(list(plan.episodes), out / EPISODES_FILENAME)
         write_json(out / CONFIG_JSON, prep.config)
+        for name, data in plan.extra_files.items():
+            write_json(out / name, data)
         RecordFile(out / RECORDS_FILENAME).repair(prep.records)
 
 

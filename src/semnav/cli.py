@@ -1,4 +1,4 @@
-"""Command line: ``semnav demo | eval | sweep | report | bench``.
+"""Command line: ``semnav demo | eval | sweep | report | show-house | bench``.
 
 Every error a user can cause (bad option, bad setting, bad file, an output folder that is read-only,
 full, a file or another run's, a missing optional package, no EGL) ends in one clear line on stderr
@@ -192,19 +192,24 @@ def cmd_eval(args: argparse.Namespace) -> int:
     check_out_dir(out)
     _check_counts(args)
     env_factory = None
+    extra: dict[str, Any] = {}
     if args.env == "habitat":
         cfg, agents, houses, ident, episodes, env_factory = _habitat_plan(args)
     else:
         if args.habitat_config or args.habitat_set:
             raise SemNavError("--habitat-config and --habitat-set go with --env habitat")
         cfg, agents = _with_agents(_run_config(args.set), args.agent, args.agents, DEFAULT_AGENT)
-        houses, ident = house_source(args.houses, args.asset_sizes)
-        episodes = sample_episodes(houses, args.episodes or 10, args.seed, cfg.sampler, cfg.sim.occupancy,
-                                   cfg.sim.camera_height)
+        if args.semmap:
+            houses, ident, episodes, imported = _semmap_plan(args, cfg)
+            extra[SEMMAP_IMPORT_JSON] = imported
+        else:
+            houses, ident = house_source(args.houses or "procedural", args.asset_sizes)
+            episodes = sample_episodes(houses, args.episodes or 10, args.seed, cfg.sampler, cfg.sim.occupancy,
+                                       cfg.sim.camera_height)
     plan = EvalPlan(agents=tuple(agents), episodes=tuple(episodes), out_dir=out, run_config=cfg, houses=houses,
                     source=ident, seed=args.seed, workers=args.workers, save_videos=args.save_videos,
                     force=args.force, retry_errors=args.retry_errors, progress=not args.quiet,
-                    agent_factory=build_agent, env_factory=env_factory)
+                    agent_factory=build_agent, env_factory=env_factory, extra_files=extra)
     summary = run_eval(plan)
     print((out / SUMMARY_MD).read_text(encoding="utf-8"))
     print(f"results in {out.resolve()}", file=sys.stderr)
@@ -247,6 +252,36 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     return status
 
 
+SEMMAP_IMPORT_JSON = "import.json"
+"""What ``eval --semmap`` writes beside ``config.json``: ``total``, ``imported``, ``skipped`` (each with its
+scene, floor, episode id and reason) and ``run`` (the episodes this invocation runs)."""
+
+
+def _semmap_plan(args: argparse.Namespace, cfg: RunConfig) -> tuple[Any, dict[str, Any], list[Any], dict[str, Any]]:
+    """Houses, source identity, episodes and ``import.json`` of ``eval --semmap PATH`` (:mod:`semnav.sim.semmap`).
+
+    The walls are placed for the run's ``sim.agent_radius``; every episode of the split's files is imported
+    (the skipped ones with their reason) and the first ``--episodes N`` of them run.
+    """
+    if args.houses is not None or args.asset_sizes:
+        raise SemNavError("--semmap and --houses are two house sources: give one of them")
+    if any(s.split("=", 1)[0].strip().startswith("sampler.") for s in args.set):
+        raise SemNavError("with --semmap the episodes come from the split's episode files: sampler.* settings do not apply")
+    from semnav.sim.semmap import SemMapConfig, import_episodes, semmap_source
+
+    sim = cfg.sim
+    houses, ident, content = semmap_source(args.semmap, SemMapConfig(agent_radius=sim.agent_radius))
+    result = import_episodes(houses, content, sim.occupancy, sim.camera_height, sim.success_distance)
+    if not result.episodes:
+        first = f" (first: {result.skipped[0].reason})" if result.skipped else ""
+        raise SemNavError(f"--semmap {args.semmap}: none of its {result.total} episodes could be imported{first}")
+    episodes = list(result.episodes[: args.episodes] if args.episodes else result.episodes)
+    report = {"semmap": ident["semmap"], "episodes_dir": ident["semmap_episodes"], **result.to_json(), "run": len(episodes)}
+    print(f"semmap: imported {len(result.episodes)} of {result.total} episodes ({len(result.skipped)} skipped, reasons "
+          f"in {SEMMAP_IMPORT_JSON}); running {len(episodes)}", file=sys.stderr)
+    return houses, ident, episodes, report
+
+
 def _habitat_plan(args: argparse.Namespace) -> tuple[Any, list[str], Any, dict[str, Any], list[Any], Any]:
     """Run config, agents, houses, source identity, episodes and env factory of ``eval --env habitat``."""
     from dataclasses import replace
@@ -256,8 +291,8 @@ def _habitat_plan(args: argparse.Namespace) -> tuple[Any, list[str], Any, dict[s
     if any(s.split("=", 1)[0].strip().startswith("sim.") for s in args.set):
         raise SemNavError("with --env habitat the robot and camera come from the habitat config: change them with "
                           "--habitat-set habitat.simulator...=VALUE, not --set sim.*")
-    if args.houses != "procedural" or args.asset_sizes:
-        raise SemNavError("with --env habitat the scenes come from the habitat dataset, not --houses")
+    if args.houses not in (None, "procedural") or args.asset_sizes or args.semmap:
+        raise SemNavError("with --env habitat the scenes come from the habitat dataset, not --houses or --semmap")
     from semnav.envs.habitat.embodiment import sim_config_from_habitat
     from semnav.envs.habitat.env import HabitatEnvFactory, habitat_config, load_episodes
 
@@ -421,6 +456,59 @@ def _write_demo_episode(out: Path, row: dict[str, Any], written: list[Path]) -> 
         print(f"  {p.resolve()}")
 
 
+def cmd_show_house(args: argparse.Namespace) -> int:
+    """``semnav show-house``: a top-down PNG per house, so a conversion can be checked by eye.
+
+    With ``--semmap`` one PNG per floor (``<scene>_floor<id>.png``): the map's channels beside the built
+    world, our navigable cells, the episode starts and the navigable IoU (:mod:`semnav.viz.semmap_plot`);
+    with ``--houses`` the first ``--limit`` houses the source proposes for ``--seed``
+    (:func:`~semnav.viz.house_plot.save_house_topdown`).
+    """
+    from semnav.eval.evaluate import check_out_dir, folder_errors
+    from semnav.sim.occupancy import build_occupancy
+
+    out = Path(args.out)
+    check_out_dir(out)
+    cfg = _run_config(args.set)
+    if cfg.agent or any(s.split("=", 1)[0].strip().startswith("sampler.") for s in args.set):
+        raise SemNavError("show-house takes sim.* settings only")
+    if args.limit < 1:
+        raise SemNavError(f"--limit must be >= 1, got {args.limit}")
+    if bool(args.semmap) == bool(args.houses):
+        raise SemNavError("show-house needs one house source: --semmap PATH or --houses SOURCE")
+    if args.scene and not args.semmap:
+        raise SemNavError("--scene goes with --semmap")
+    written: list[Path] = []
+    if args.semmap:
+        from semnav.sim.semmap import SemMapConfig, floor_starts, navigable_agreement, semmap_source
+        from semnav.viz.semmap_plot import save_semmap_floor
+
+        houses, _, content = semmap_source(args.semmap, SemMapConfig(agent_radius=cfg.sim.agent_radius), args.scene)
+        for hid in houses.house_ids():
+            build, fm = houses.build(hid), houses.floor_map(hid)
+            grid = build_occupancy(build.house, cfg.sim.occupancy, cfg.sim.camera_height)
+            agreement = navigable_agreement(fm, build.house, closing_cells=houses.config.closing_cells, grid=grid)
+            starts = floor_starts(content, fm) if content.is_dir() else []
+            with folder_errors(out):
+                written.append(save_semmap_floor(out / f"{fm.scene}_floor{fm.floor}.png", fm, build, grid, agreement,
+                                                 starts))
+            print(f"{hid}: {len(build.house.walls)} wall boxes, {len(build.house.objects)} objects, built in "
+                  f"{build.build_s:.2f} s; navigable IoU {agreement.iou:.3f}; {len(starts)} episode starts",
+                  file=sys.stderr)
+    else:
+        from semnav.eval.sources import house_source
+        from semnav.viz.house_plot import save_house_topdown
+
+        source, _ = house_source(args.houses, args.asset_sizes)
+        for hid in dict.fromkeys(source.sample_ids(args.limit, args.seed)):
+            name = "".join(ch if ch.isalnum() or ch in "-_." else "_" for ch in hid)
+            with folder_errors(out):
+                written.append(save_house_topdown(source.get(hid), out / f"{name}.png"))
+    for p in written:
+        print(p.resolve())
+    return 0
+
+
 def cmd_bench(args: argparse.Namespace) -> int:
     """``semnav bench WHAT [OPTIONS]``: ``sim`` is built in; the others run ``benchmarks/bench_WHAT.py``'s
     ``main(OPTIONS)``, so every option of the script passes through (``semnav bench mapping --help``)."""
@@ -501,7 +589,8 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--agents", default=None, metavar="FILE",
                    help="YAML file of agents: label -> {variant, set: {key: value}} (with or instead of --agent)")
     e.add_argument("--episodes", type=int, default=None,
-                   help="number of episodes (default 10; with --env habitat: all of the dataset's, else its first N)")
+                   help="number of episodes (default 10; with --env habitat or --semmap: all of the dataset's, else its "
+                        "first N)")
     e.add_argument("--env", choices=["embedded", "habitat"], default="embedded",
                    help="embedded simulator (default) or habitat-lab's habitat.Env (needs semnav[habitat])")
     e.add_argument("--habitat-config", default=None, metavar="CONFIG",
@@ -509,8 +598,12 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--habitat-set", action="append", default=[], metavar="KEY=VALUE",
                    help="habitat config override, e.g. habitat.dataset.split=val (repeatable)")
     e.add_argument("--seed", type=int, default=0, help="episode sampling seed (default 0)")
-    e.add_argument("--houses", default="procedural", help="'procedural', a ProcTHOR .jsonl.gz / .json file or folder, or prior:procthor-10k/SPLIT (needs AI2's prior package)")
+    e.add_argument("--houses", default=None, help="'procedural' (default), a ProcTHOR .jsonl.gz / .json file or folder, or prior:procthor-10k/SPLIT (needs AI2's prior package)")
     e.add_argument("--asset-sizes", default=None, help="ProcTHOR asset sizes JSON (with --houses PATH; default: the procthor package's asset database when semnav[procthor] is installed)")
+    e.add_argument("--semmap", default=None, metavar="PATH",
+                   help="SemExp / PONI semantic maps (Gibson): a split's <split>_info.pbz2, or the folder holding it and "
+                        "content/<scene>_episodes.json.gz; runs the split's own episodes (instead of --houses; see "
+                        "docs/semmap.md)")
     e.add_argument("--workers", type=int, default=1, help="worker processes (default 1); results do not depend on it")
     e.add_argument("--out", required=True, help="output folder; re-running the same command resumes it")
     e.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="config override, e.g. sim.width=160")
@@ -574,6 +667,20 @@ def build_parser() -> argparse.ArgumentParser:
     x.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="sim.* / sampler.* override, e.g. sim.width=160 (the config written carries them)")
     x.set_defaults(func=cmd_export_habitat)
+
+    s = sub.add_parser("show-house", help="top-down PNGs of houses to check a conversion by eye: each floor of "
+                       "--semmap maps beside the built world, or the houses of --houses")
+    s.add_argument("--semmap", default=None, metavar="PATH",
+                   help="a split's <split>_info.pbz2 or its folder (one PNG per floor, <scene>_floor<id>.png)")
+    s.add_argument("--scene", action="append", default=None, metavar="SCENE", help="only this scene (repeatable)")
+    s.add_argument("--houses", default=None, help="'procedural' or a ProcTHOR .jsonl.gz / .json file or folder")
+    s.add_argument("--asset-sizes", default=None, help="ProcTHOR asset sizes JSON (with --houses PATH)")
+    s.add_argument("--limit", type=int, default=10, help="with --houses: at most this many houses (default 10)")
+    s.add_argument("--seed", type=int, default=0, help="with --houses: which houses the source proposes (default 0)")
+    s.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="sim.* override, e.g. sim.agent_radius=0.18 (the navigable cells drawn depend on it)")
+    s.add_argument("--out", required=True, help="output folder for the PNGs")
+    s.set_defaults(func=cmd_show_house)
 
     b = sub.add_parser("bench", help="print benchmark figures as JSON lines")
     b.add_argument("what", choices=["sim", "planner", "mapping", "scoring", "habitat"], help="what to benchmark")

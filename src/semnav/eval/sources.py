@@ -89,11 +89,16 @@ def house_source_from_identity(ident: dict[str, Any]) -> HouseSource:
     """Rebuild a source from the identity :func:`house_source` returned.
 
     A ``semnav eval --env habitat`` run (``{"env": "habitat", "habitat_config": ...}``) on a dataset of
-    ``semnav export-habitat-dataset`` is rebuilt from the scene files beside its config.
+    ``semnav export-habitat-dataset`` is rebuilt from the scene files beside its config; a ``--semmap``
+    run (``{"semmap": ...}``) from its semantic-map file (:func:`semnav.sim.semmap.source_from_identity`).
 
     Raises:
         SemNavError: a habitat run on scenes that are not ours (HM3D, MP3D: semnav cannot draw them).
     """
+    if ident.get("semmap"):
+        from semnav.sim.semmap import source_from_identity
+
+        return source_from_identity(ident)
     if ident.get("env") == "habitat":
         from semnav.envs.habitat.dataset import SCENE_SUFFIX, SCENES_DIR, SceneFile
 

@@ -115,7 +115,7 @@ def plot_semmap_floor(fm: FloorMap, build: FloorBuild, grid: OccupancyGrid, agre
                Patch(fc=_EMPTY, ec="#999999", label="free, not navigable"), Patch(fc=_SOLID, label="walls")]
     handles += [Patch(fc=_rgb(TARGET_COLOURS[CHANNEL_CATEGORY[ch]]) if CHANNEL_CATEGORY[ch] in TARGET_COLOURS else _OTHER,
                       label=f"{ch}: {names[ch - 1]}") for ch in present]
-    left.legend(handles=handles, loc="upper left", bbox_to_anchor=(0.0, -0.1), ncol=4, fontsize=7, frameon=False)
+    left.legend(handles=handles, loc="upper left", bbox_to_anchor=(0.0, -0.13), ncol=4, fontsize=7, frameon=False)
     left.set_title(f"{fm.scene} floor {fm.floor}: the map ({fm.shape[0]} x {fm.shape[1]} cells of 5 cm, "
                    f"floor_height {fm.floor_height:.2f} m)", fontsize=9)
     plot_house_topdown(build.house, ax=right, labels=True)

@@ -229,7 +229,8 @@ class FloorMap:
         """World (..., 2) metres -> (..., 2) (row, col) of the map cells holding them (may lie off the map)."""
         a = np.asarray(xy, dtype=np.float64)
         ox, oy = self.origin
-        return np.stack([np.floor((a[..., 1] - oy) / CELL_M), np.floor((a[..., 0] - ox) / CELL_M)], axis=-1).astype(np.int64)
+        per_m = 1.0 / CELL_M  # 20.0 exactly: the README's ``* 20`` (a division by 0.05 rounds differently on cell edges)
+        return np.stack([np.floor((a[..., 1] - oy) * per_m), np.floor((a[..., 0] - ox) * per_m)], axis=-1).astype(np.int64)
 
     def cell_centres(self, cells: NDArray[np.integer]) -> NDArray[np.float64]:
         """(..., 2) (row, col) -> (..., 2) world (x, y) metres of the cell centres."""

@@ -28,15 +28,20 @@ order, a rotation about habitat's +y) turns the agent's forward -z into a habita
   channel with at least ``min_object_cells`` cells; heights from :data:`PLACEMENTS`; objects with a front
   (chair, sofa, bed, toilet, tv, appliances) turn it (local +x) towards the most open floor;
 * walls: every cell whose centre lies farther than ``agent_radius + 0.025`` m from the closed channel 0
-  and farther than ``object_clearance`` from every object cell (islands of fewer than ``min_wall_cells``
-  cells left out); decomposed into rectangles, each a
+  and farther than ``object_clearance`` from every object cell, and every cell of a separator
+  (:func:`separators`: the middle of a non-navigable strip parting navigable floor, such as a wall
+  thinner than two radii plus channel 0's own clearance, or a pillar), object cells excepted; islands of
+  fewer than ``min_wall_cells`` cells left out; decomposed into rectangles, each a
   :class:`~semnav.sim.house.Wall` of ``wall_height``. Channel 0 already keeps the agent's clearance, and
   our occupancy grid inflates every obstacle by the agent's radius again (a cell is navigable when its
   centre's distance to the nearest obstacle cell centre, less half a cell, exceeds the radius): putting the
   walls one radius beyond channel 0 makes the built world's navigable cells channel 0 again
   (:func:`navigable_agreement` measures it), where walls on channel 0's own edge would shrink it by a
-  second radius. The band around objects keeps walls off their boxes (which may reach past their cells)
-  and their sides in sight; it is thinner than a radius, so no navigable pocket appears there;
+  second radius. Where channel 0 keeps less clearance than our radius, a wall between two rooms lies
+  nearer than a radius to both: the separators wall it (a leak through it would be worse than the
+  navigable cells lost beside it). The band around objects keeps walls off their boxes (which may reach
+  past their cells) and their sides in sight; it is thinner than a radius, so no navigable pocket appears
+  there;
 * one room (``living_room``, the map has no rooms) covering the floor's cells plus ``margin``; the ceiling
   is the rooms' wall height.
 
@@ -428,6 +433,9 @@ class SemMapConfig:
         min_object_cells: connected components of an object channel with fewer cells are noise, dropped.
         min_wall_cells: solid islands (8-connected) of fewer cells are not made walls (specks between
             objects and channel 0's clearance band).
+        separator_dot: cosine below which the directions to the nearest floor of two neighbouring cells
+            make them a separator (:func:`separators`), walled even when it lies nearer than a radius to
+            channel 0 (thin walls, pillars).
         wall_height: metres; walls and the ceiling.
         margin: metres of solid border kept around the floor's cells.
         snap_start: metres; an episode start off our navigable cells moves to the nearest navigable cell
@@ -444,6 +452,7 @@ class SemMapConfig:
     closing_cells: int = 2
     min_object_cells: int = 4
     min_wall_cells: int = 4
+    separator_dot: float = -0.5
     wall_height: float = 2.5
     margin: float = 0.5
     snap_start: float = 0.10
@@ -459,6 +468,8 @@ class SemMapConfig:
         if self.object_clearance >= self.agent_radius + CELL_M / 2 and self.agent_radius > 0:
             raise ConfigError(f"SemMapConfig.object_clearance ({self.object_clearance} m) must be less than agent_radius "
                               f"+ half a cell ({self.agent_radius + CELL_M / 2} m), or pockets open behind objects")
+        if not -1.0 <= self.separator_dot <= 0.0:
+            raise ConfigError(f"SemMapConfig.separator_dot must lie in [-1, 0], got {self.separator_dot}")
         if self.closing_cells < 0 or self.min_object_cells < 1 or self.min_wall_cells < 1:
             raise ConfigError("SemMapConfig: closing_cells must be >= 0, min_object_cells and min_wall_cells >= 1")
 
@@ -496,7 +507,7 @@ def closed_navigable(fm: FloorMap, closing_cells: int = 2) -> NDArray[np.bool_]:
     return np.asarray(closed[2 * k: -2 * k, 2 * k: -2 * k] | nav)
 
 
-def solid_rectangles(mask: NDArray[np.bool_]) -> list[tuple[int, int, int, int]]:
+def solid_rectangles(mask: NDArray[np.bool_], uniform_far_sides: bool = False) -> list[tuple[int, int, int, int]]:
     """Cover a boolean grid's True cells with disjoint rectangles.
 
     Runs of each row are merged with the identical runs of the rows below, so straight walls (either
@@ -504,31 +515,74 @@ def solid_rectangles(mask: NDArray[np.bool_]) -> list[tuple[int, int, int, int]]
 
     Args:
         mask: (H, W) bool.
+        uniform_far_sides: also split runs where the row above changes and keep rectangles apart whose
+            next column differs, so that beyond each rectangle's far sides (row ``r1``, column ``c1``) the
+            cells are all True or all False.
 
     Returns:
         ``(r0, r1, c0, c1)`` per rectangle: rows ``r0 <= r < r1``, columns ``c0 <= c < c1``.
 
     >>> solid_rectangles(np.array([[1, 1, 0], [1, 1, 0], [0, 1, 1]], dtype=bool))
     [(0, 2, 0, 2), (2, 3, 1, 3)]
+    >>> solid_rectangles(np.array([[1, 1, 0], [1, 1, 0], [0, 1, 1]], dtype=bool), uniform_far_sides=True)
+    [(0, 1, 0, 2), (1, 2, 0, 1), (1, 2, 1, 2), (2, 3, 1, 3)]
     """
     m = np.asarray(mask, dtype=bool)
-    h = m.shape[0]
-    pad = np.zeros((h, m.shape[1] + 2), dtype=np.int8)
+    h, w = m.shape
+    pad = np.zeros((h, w + 2), dtype=np.int8)
     pad[:, 1:-1] = m
     edges = np.diff(pad, axis=1)
-    open_rects: dict[tuple[int, int], int] = {}
+    open_rects: dict[tuple[int, int, bool], int] = {}
     out: list[tuple[int, int, int, int]] = []
     for r in range(h):
-        starts = np.flatnonzero(edges[r] == 1)
-        ends = np.flatnonzero(edges[r] == -1)
-        runs = set(zip(starts.tolist(), ends.tolist()))
-        for key in [k for k in open_rects if k not in runs]:
+        starts = np.flatnonzero(edges[r] == 1).tolist()
+        ends = np.flatnonzero(edges[r] == -1).tolist()
+        pieces: set[tuple[int, int, bool]] = set()
+        above = m[r + 1] if r + 1 < h else np.zeros(w, dtype=bool)
+        for s0, e0 in zip(starts, ends):
+            cuts = [s0, e0]
+            if uniform_far_sides:
+                cuts[1:1] = (s0 + 1 + np.flatnonzero(above[s0 + 1: e0] != above[s0: e0 - 1])).tolist()
+            for a0, b0 in zip(cuts[:-1], cuts[1:]):
+                pieces.add((a0, b0, uniform_far_sides and b0 < w and bool(m[r, b0])))
+        for key in [k for k in open_rects if k not in pieces]:
             out.append((open_rects.pop(key), r, key[0], key[1]))
-        for key in runs:
+        for key in pieces:
             open_rects.setdefault(key, r)
     for key, r0 in open_rects.items():
         out.append((r0, h, key[0], key[1]))
     return sorted(out)
+
+
+def separators(navigable: NDArray[np.bool_], max_dot: float = -0.5) -> NDArray[np.bool_]:
+    """(H, W) bool: the cells along the middle of every non-navigable strip that parts navigable floor.
+
+    A cell off ``navigable`` is on a separator when the directions to the nearest navigable cell from it
+    and from one of its eight neighbours point apart (cosine below ``max_dot``): the nearest floor
+    switches sides there, as across a wall between two rooms or around a pillar, not along a wall's face
+    or into a room's corner (90 degrees). Both cells of each such pair are marked, so a separator is a
+    line two cells thick without gaps. Walls placed one agent radius beyond channel 0 leave a strip
+    narrower than two radii empty; these cells wall it, so that the robot cannot walk through it.
+    """
+    nav = np.asarray(navigable, dtype=bool)
+    if nav.all() or not nav.any():
+        return np.zeros(nav.shape, dtype=bool)
+    _, (ri, ci) = ndimage.distance_transform_edt(~nav, return_indices=True)
+    rows, cols = np.indices(nav.shape)
+    vr, vc = (ri - rows).astype(np.float64), (ci - cols).astype(np.float64)
+    norm = np.hypot(vr, vc)
+    off = norm > 0
+    norm[~off] = 1.0
+    ur, uc = vr / norm, vc / norm
+    out = np.zeros(nav.shape, dtype=bool)
+    h, w = nav.shape
+    for dr, dc in ((0, 1), (1, 0), (1, 1), (1, -1)):
+        a = (slice(0, h - dr), slice(max(-dc, 0), w - max(dc, 0)))
+        b = (slice(dr, h), slice(max(dc, 0), w - max(-dc, 0)))
+        apart = off[a] & off[b] & (ur[a] * ur[b] + uc[a] * uc[b] < max_dot)
+        out[a] |= apart
+        out[b] |= apart
+    return out
 
 
 def _front_score(nav: NDArray[np.bool_], fm: FloorMap, centre: NDArray[np.float64], ex: NDArray[np.float64],
@@ -618,6 +672,32 @@ def _objects(fm: FloorMap, nav: NDArray[np.bool_], config: SemMapConfig, room_id
     return objects, kept, dropped
 
 
+def _wall_boxes(solid: NDArray[np.bool_]) -> list[tuple[int, int, int, int, bool, bool]]:
+    """Rectangles of the solid cells and which far sides to pull in: ``(r0, r1, c0, c1, pull_right, pull_top)``.
+
+    The occupancy grid's rasteriser (OpenCV) also fills the cells a polygon's far edges (+x, +y) touch: a
+    wall ending on a cell edge would take one more column or row. A far side is pulled in by
+    :data:`EDGE_PULL` where the cells beyond it are free (all of them: the rectangles are split so), and
+    left touching its neighbour where they are solid, so that no crack opens between two walls. A
+    rectangle whose far corner touches a free cell diagonally (an inner corner) has its corner cell split
+    off and pulled in on both sides: the slits that leaves end in solid walls, 5 cm deep.
+    """
+    h, w = solid.shape
+    out: list[tuple[int, int, int, int, bool, bool]] = []
+    for ra, rb, ca, cb in solid_rectangles(solid, uniform_far_sides=True):
+        right = cb < w and not solid[ra, cb]
+        top = rb < h and not solid[rb, ca]
+        if right or top or rb >= h or cb >= w or solid[rb, cb]:
+            out.append((ra, rb, ca, cb, right, top))
+            continue
+        if cb - 1 > ca:
+            out.append((ra, rb, ca, cb - 1, False, False))
+        if rb - 1 > ra:
+            out.append((ra, rb - 1, cb - 1, cb, False, False))
+        out.append((rb - 1, rb, cb - 1, cb, True, True))
+    return out
+
+
 def build_floor(fm: FloorMap, config: SemMapConfig = SemMapConfig()) -> FloorBuild:
     """Build the house of one floor (see the module docstring for the rules).
 
@@ -636,6 +716,7 @@ def build_floor(fm: FloorMap, config: SemMapConfig = SemMapConfig()) -> FloorBui
     d_nav = ndimage.distance_transform_edt(~big_nav) * CELL_M
     d_obj = ndimage.distance_transform_edt(~big_obj) * CELL_M if big_obj.any() else np.full(big_nav.shape, np.inf)
     solid_big = (d_nav > reach + 1e-9) & (d_obj > config.object_clearance + 1e-9)
+    solid_big |= separators(big_nav, config.separator_dot) & ~big_obj
     if config.min_wall_cells > 1:  # specks left between objects and the floor's clearance band are no walls
         labels, n = ndimage.label(solid_big, structure=np.ones((3, 3), dtype=bool))
         if n:
@@ -654,14 +735,7 @@ def build_floor(fm: FloorMap, config: SemMapConfig = SemMapConfig()) -> FloorBui
     room = Room(room_id, "living_room", ((x0, y0), (x1, y0), (x1, y1), (x0, y1)))
     walls: list[Wall] = []
     ch, cw = crop.shape
-    for ra, rb, ca, cb in solid_rectangles(crop):
-        # The occupancy grid's rasteriser (OpenCV) also fills the cells a polygon's far edge touches: a
-        # wall ending on a cell edge would take one more row or column. Its far side is pulled in by
-        # EDGE_PULL where a cell beyond it is free; where all are solid it may touch them (no crack shows).
-        right = cb < cw and not crop[ra:rb, cb].all()
-        top = rb < ch and not crop[rb, ca:cb].all()
-        if not (right or top) and rb < ch and cb < cw and not crop[rb, cb]:
-            right = True  # only the diagonal cell beyond the far corner is free
+    for ra, rb, ca, cb, right, top in _wall_boxes(crop):
         xa, xb = x0 + ca * CELL_M, x0 + cb * CELL_M - (EDGE_PULL if right else 0.0)
         ya, yb = y0 + ra * CELL_M, y0 + rb * CELL_M - (EDGE_PULL if top else 0.0)
         if xb - xa >= yb - ya:
@@ -1147,7 +1221,7 @@ def source_from_identity(ident: Mapping[str, Any]) -> SemMapHouses:
 __all__ = [
     "CELL_M", "CHANNEL_CATEGORY", "GOAL_CATEGORY", "N_CHANNELS", "PLACEMENTS", "SEMEXP_GOALS", "SEMEXP_OTHERS",
     "Agreement", "FloorBuild", "FloorMap", "ImportResult", "Placement", "RestrictedUnpickler", "SemMapConfig",
-    "SemMapHouses", "SkippedEpisode", "build_floor", "closed_navigable", "floor_starts", "habitat_to_world", "habitat_yaw",
+    "SemMapHouses", "SkippedEpisode", "build_floor", "closed_navigable", "floor_starts", "separators", "habitat_to_world", "habitat_yaw",
     "house_from_floor", "house_id", "import_episodes", "load_info", "navigable_agreement", "navigable_on_map",
     "read_episode_file", "resolve_semmap_path", "restricted_loads", "semmap_source", "solid_rectangles",
     "source_from_identity",

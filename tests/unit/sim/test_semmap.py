@@ -40,6 +40,7 @@ from semnav.sim.semmap import (
     resolve_semmap_path,
     restricted_loads,
     semmap_source,
+    separators,
     solid_rectangles,
     source_from_identity,
 )
@@ -323,6 +324,70 @@ def test_walls_one_radius_beyond_channel_0_not_on_its_edge() -> None:
     assert tight.recall < 0.8
 
 
+def _thin_wall_map(clearance: float) -> np.ndarray:
+    """Two rooms parted by a 10 cm wall with a 60 cm door at the top, a bed right of the wall, channel 0
+    keeping ``clearance`` metres from walls and objects."""
+    h, w = 80, 120
+    solid = np.zeros((h, w), dtype=bool)
+    solid[:2] = solid[-2:] = True
+    solid[:, :2] = solid[:, -2:] = True
+    solid[:, 59:61] = True
+    solid[64:76, 59:61] = False
+    sem = np.zeros((16, h, w))
+    sem[4, 30:50, 64:84] = 1.0
+    sem[0] = ndimage.distance_transform_edt(~(solid | (sem[4] > 0))) * CELL_M > clearance
+    return sem
+
+
+@pytest.mark.parametrize("clearance", [0.1, 0.15, 0.2])
+def test_a_thin_wall_stays_a_wall_when_channel_0_keeps_less_than_our_radius(clearance: float) -> None:
+    """Walls one radius beyond channel 0 would leave a 10 cm wall with 10 cm clearance out: the separators
+    keep it, so that the robot walks round through the door and the bed is not seen through the wall."""
+    from semnav.sim.episodes import HouseTask
+
+    fm = FloorMap("T", 0, 0.0, _thin_wall_map(clearance) > 0, (0.0, 0.0))
+    task = HouseTask(build_floor(fm).house)
+    ours = navigable_on_map(fm, task.grid)
+    assert not ours[:60, 57:63].any()  # nothing navigable across the wall below the door
+    goal = task.goal("bed")
+    start = fm.cell_centres(np.array([40, 50]))  # left of the wall, 0.7 m from the bed
+    assert goal.distance_at(start) > 1.0  # round through the door
+    cells = np.argwhere(goal.success)
+    wall_col = task.grid.to_cell(fm.cell_centres(np.array([40, 59])))[1]
+    assert not (cells[:, 1] < wall_col).any() or cells[cells[:, 1] < wall_col, 0].min() > \
+        task.grid.to_cell(fm.cell_centres(np.array([63, 0])))[0]  # view points left of it only past the door
+    # without separators the wall is gone where channel 0 keeps less than the radius
+    loose = build_floor(fm, SemMapConfig(separator_dot=-1.0)).house
+    leaks = navigable_on_map(fm, build_occupancy(loose))[:60, 57:63].any()
+    assert leaks == (clearance < 0.18)
+
+
+def test_walls_leave_no_crack_between_them(sample_houses) -> None:
+    """A wall's far side is pulled in (so that the rasteriser fills its cells only) where free cells lie
+    beyond it, never where another wall does: no slit to see or walk through between two walls."""
+    pad = 40  # the room reaches past the map by less than this; cells off the map are solid
+    for hid in sample_houses.house_ids():
+        b, fm = sample_houses.build(hid), sample_houses.floor_map(hid)
+        solid = np.pad(b.solid, pad, constant_values=True)
+        ox, oy = fm.origin
+        for wall in b.house.walls:
+            (xa, ya), (xb, yb), half = wall.start, wall.end, wall.thickness / 2
+            along_x = ya == yb
+            lo = (min(xa, xb), min(ya, yb) - half) if along_x else (min(xa, xb) - half, min(ya, yb))
+            hi = (max(xa, xb), max(ya, yb) + half) if along_x else (max(xa, xb) + half, max(ya, yb))
+            c0, r0 = round((lo[0] - ox) / CELL_M) + pad, round((lo[1] - oy) / CELL_M) + pad
+            cf, rf = (hi[0] - ox) / CELL_M + pad, (hi[1] - oy) / CELL_M + pad
+            c1, r1 = math.ceil(cf - 1e-6), math.ceil(rf - 1e-6)
+            assert solid[r0:r1, c0:c1].all(), (hid, wall.id)
+            right, top = c1 - cf > 1e-6, r1 - rf > 1e-6
+            if right and top and (r1 - r0, c1 - c0) == (1, 1) and not solid[r1, c1]:
+                continue  # an inner corner's cell: its two slits end in walls (a sealed 5 cm notch)
+            if right:  # pulled in on +x: nothing solid beyond
+                assert not solid[r0:r1, c1].any(), (hid, wall.id)
+            if top:  # pulled in on +y
+                assert not solid[r1, c0:c1].any(), (hid, wall.id)
+
+
 def test_tv_over_navigable_floor_hangs_on_the_wall_else_stands() -> None:
     sem = room_map(objects={6: (20, 26, 30, 50)})
     standing = build_floor(FloorMap("S", 0, 0.0, sem > 0, (0.0, 0.0))).house.targets("tv_monitor")[0]
@@ -460,3 +525,16 @@ def test_navigable_on_map_samples_every_cell(sample_houses) -> None:
     fm = sample_houses.floor_map("Sampleton#0")
     ours = navigable_on_map(fm, build_occupancy(sample_houses.get("Sampleton#0")))
     assert ours.shape == fm.shape and ours.dtype == bool and ours.sum() > 0.5 * fm.sem_map[0].sum()
+
+
+def test_separators_mark_strips_between_floor_not_faces_or_corners() -> None:
+    nav = np.zeros((40, 40), dtype=bool)
+    nav[10:30, 10:30] = True
+    assert not separators(nav).any()  # outside a room: every wall face and corner has the floor on one side
+    nav[18:22, 18:22] = False  # a pillar 20 cm wide
+    sep = separators(nav)
+    assert sep[18:22, 18:22].any() and not sep[~((np.arange(40)[:, None] >= 18) & (np.arange(40)[:, None] < 22)
+                                                  & (np.arange(40) >= 18) & (np.arange(40) < 22))].any()
+    nav[:, 24:26] = False  # a 10 cm strip parting the room
+    sep = separators(nav)
+    assert sep[12:28, 24:26].all() and not (sep & nav).any()

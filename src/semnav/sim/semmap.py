@@ -30,7 +30,9 @@ order, a rotation about habitat's +y) turns the agent's forward -z into a habita
 * walls: every cell whose centre lies farther than ``agent_radius + 0.025`` m from the closed channel 0
   and farther than ``object_clearance`` from every object cell, and every cell of a separator
   (:func:`separators`: the middle of a non-navigable strip parting navigable floor, such as a wall
-  thinner than two radii plus channel 0's own clearance, or a pillar), object cells excepted; islands of
+  thinner than two radii plus channel 0's own clearance, or a pillar) that the other walls and the
+  objects leave open to the robot (a separator piece with a cell farther than the radius plus half a
+  cell from them all), object cells excepted; islands of
   fewer than ``min_wall_cells`` cells left out; decomposed into rectangles, each a
   :class:`~semnav.sim.house.Wall` of ``wall_height``. Channel 0 already keeps the agent's clearance, and
   our occupancy grid inflates every obstacle by the agent's radius again (a cell is navigable when its
@@ -716,7 +718,14 @@ def build_floor(fm: FloorMap, config: SemMapConfig = SemMapConfig()) -> FloorBui
     d_nav = ndimage.distance_transform_edt(~big_nav) * CELL_M
     d_obj = ndimage.distance_transform_edt(~big_obj) * CELL_M if big_obj.any() else np.full(big_nav.shape, np.inf)
     solid_big = (d_nav > reach + 1e-9) & (d_obj > config.object_clearance + 1e-9)
-    solid_big |= separators(big_nav, config.separator_dot) & ~big_obj
+    sep = separators(big_nav, config.separator_dot) & ~big_obj
+    if sep.any():  # only the separators of strips our grid would let the robot through (not a gap between objects)
+        clear = ndimage.distance_transform_edt(~(solid_big | big_obj)) * CELL_M
+        labels, n = ndimage.label(sep, structure=np.ones((3, 3), dtype=bool))
+        leaky = np.zeros(n + 1, dtype=bool)
+        leaky[np.unique(labels[sep & (clear > reach)])] = True
+        leaky[0] = False
+        solid_big |= leaky[labels]
     if config.min_wall_cells > 1:  # specks left between objects and the floor's clearance band are no walls
         labels, n = ndimage.label(solid_big, structure=np.ones((3, 3), dtype=bool))
         if n:

@@ -635,7 +635,7 @@ def _objects(fm: FloorMap, nav: NDArray[np.bool_], config: SemMapConfig, room_id
              ) -> tuple[list[HouseObject], NDArray[np.bool_], int]:
     """The objects of a floor, the mask of their cells and the number of components dropped as noise."""
     objects: list[HouseObject] = []
-    masks: list[NDArray[np.bool_]] = []
+    top = np.zeros(fm.shape)  # metres: the highest box top placed over each cell so far
     kept = np.zeros(fm.shape, dtype=bool)
     dropped = 0
     eight = np.ones((3, 3), dtype=bool)
@@ -655,22 +655,19 @@ def _objects(fm: FloorMap, nav: NDArray[np.bool_], config: SemMapConfig, room_id
             if int(local.sum()) < config.min_object_cells:
                 dropped += 1
                 continue
-            comp = np.zeros(fm.shape, dtype=bool)
-            comp[sl] = local
-            cells = np.argwhere(comp)
+            cells = np.argwhere(local) + np.array([sl[0].start, sl[1].start])
             centre, u, a, b = _box_of_cells(cells, fm)
             length, width, yaw = _place(category, centre, u, a - 2 * EDGE_PULL, b - 2 * EDGE_PULL, nav, fm, place)
             bottom, height = 0.0, place.height
             if place.on_top:
-                under = [o.z_max for o, m in zip(objects, masks) if (m & comp).any()]
-                bottom = max(under, default=0.0)
-            elif place.raised_bottom is not None and nav[comp].mean() > 0.5:
+                bottom = float(top[sl][local].max())
+            elif place.raised_bottom is not None and nav[sl][local].mean() > 0.5:
                 bottom, height = place.raised_bottom, place.raised_height
             objects.append(HouseObject(instance_id=len(objects) + 1, category=category,
                                        center=(float(centre[0]), float(centre[1]), bottom + height / 2.0),
                                        size=(length, width, height), yaw=yaw, room_id=room_id, name=f"{name}#{k}"))
-            masks.append(comp)
-            kept |= comp
+            top[sl] = np.where(local, np.maximum(top[sl], bottom + height), top[sl])
+            kept[sl] |= local
     return objects, kept, dropped
 
 
@@ -718,6 +715,13 @@ def build_floor(fm: FloorMap, config: SemMapConfig = SemMapConfig()) -> FloorBui
     d_nav = ndimage.distance_transform_edt(~big_nav) * CELL_M
     d_obj = ndimage.distance_transform_edt(~big_obj) * CELL_M if big_obj.any() else np.full(big_nav.shape, np.inf)
     solid_big = (d_nav > reach + 1e-9) & (d_obj > config.object_clearance + 1e-9)
+    if config.min_wall_cells > 1:  # specks left between objects and the floor's clearance band are no walls
+        labels, n = ndimage.label(solid_big, structure=np.ones((3, 3), dtype=bool))
+        if n:
+            sizes = np.bincount(labels.ravel())
+            small = sizes < config.min_wall_cells
+            small[0] = False
+            solid_big &= ~small[labels]
     sep = separators(big_nav, config.separator_dot) & ~big_obj
     if sep.any():  # only the separators of strips our grid would let the robot through (not a gap between objects)
         clear = ndimage.distance_transform_edt(~(solid_big | big_obj)) * CELL_M
@@ -726,13 +730,6 @@ def build_floor(fm: FloorMap, config: SemMapConfig = SemMapConfig()) -> FloorBui
         leaky[np.unique(labels[sep & (clear > reach)])] = True
         leaky[0] = False
         solid_big |= leaky[labels]
-    if config.min_wall_cells > 1:  # specks left between objects and the floor's clearance band are no walls
-        labels, n = ndimage.label(solid_big, structure=np.ones((3, 3), dtype=bool))
-        if n:
-            sizes = np.bincount(labels.ravel())
-            small = sizes < config.min_wall_cells
-            small[0] = False
-            solid_big &= ~small[labels]
     # the room: the floor's cells (navigable or object) grown by the walls' reach and the margin
     rows, cols = np.nonzero(big_nav | big_obj)
     r0, r1 = max(int(rows.min()) - pad + 1, 0), min(int(rows.max()) + pad, big_nav.shape[0])

@@ -75,7 +75,7 @@ def garbage(draw: st.DrawFn) -> bytes:
     """A non-blank line (without its newline) that is not a valid record."""
     kind = draw(st.sampled_from(GARBAGE_KINDS))
     if kind == "text":
-        text = draw(st.text(alphabet=st.characters(blacklist_characters="\n"), max_size=30))
+        text = draw(st.text(alphabet=st.characters(blacklist_characters="\n", blacklist_categories=("Cs",)), max_size=30))
         return ("x" + text).encode()
     if kind == "json_value":
         v = draw(st.one_of(st.integers(), st.lists(st.integers(), max_size=3), st.text(max_size=5), st.none()))

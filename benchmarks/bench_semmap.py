@@ -40,16 +40,9 @@ def navigable_poses(grid: OccupancyGrid, count: int) -> list[Pose2D]:
 
 def render_fps(house, grid: OccupancyGrid, camera: CameraSpec, frames: int) -> float:
     """Frames per second of :meth:`semnav.sim.render.Renderer.render` over navigable poses (after 5 warm-up frames)."""
-    from semnav.sim.render import Renderer
+    from semnav.sim.render import bench_render
 
-    poses = navigable_poses(grid, frames)
-    with Renderer(house, camera) as r:
-        for p in poses[:5]:
-            r.render(p)
-        t0 = time.perf_counter()
-        for p in poses:
-            r.render(p)
-        return frames / (time.perf_counter() - t0)
+    return bench_render(house, camera, frames, poses=navigable_poses(grid, frames))
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -577,42 +577,56 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"semnav: error: {message} (see `{self.prog} --help`)\n")
 
 
+
+def _add_run_options(p: argparse.ArgumentParser, command: str) -> None:
+    """The options ``eval`` and ``sweep`` share: agents, episodes and their houses, workers, the folder."""
+    sweep = command == "sweep"
+    p.add_argument("--agent", action="append", default=None, metavar="SPEC",
+                   help="VARIANT[@LABEL][:KEY=VALUE,...], e.g. semnav or semnav@noisy:scorer.noise_sigma=0.2 "
+                        f"(repeatable: all run on the same episodes{', each at every setting' if sweep else ''}); "
+                        f"default {DEFAULT_AGENT}")
+    p.add_argument("--agents", default=None, metavar="FILE",
+                   help="YAML file of agents: label -> {variant, set: {key: value}} (with or instead of --agent)")
+    p.add_argument("--episodes", type=int, default=None,
+                   help="number of episodes (default 10" + ("" if sweep else "; with --env habitat or --semmap: all of "
+                                                            "the dataset's, else its first N") + ")")
+    p.add_argument("--seed", type=int, default=0, help="episode sampling seed (default 0)")
+    p.add_argument("--houses", default=None if not sweep else "procedural",
+                   help="'procedural' (default), a ProcTHOR .jsonl.gz / .json file or folder, or prior:procthor-10k/SPLIT "
+                        "(needs AI2's prior package)")
+    p.add_argument("--asset-sizes", default=None,
+                   help="ProcTHOR asset sizes JSON (with --houses PATH; default: the procthor package's asset database "
+                        "when semnav[procthor] is installed)")
+    p.add_argument("--workers", type=int, default=1, help="worker processes (default 1); results do not depend on it")
+    p.add_argument("--out", required=True, help="output folder; re-running the same command resumes it")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="config override" + (" for every setting" if sweep else "") + ", e.g. sim.width=160")
+    p.add_argument("--save-videos", type=int, default=0, metavar="K",
+                   help="video + top-down PNG of the first K episodes of each agent" + (" x setting" if sweep else "")
+                        + " (default 0)")
+    p.add_argument("--force", action="store_true",
+                   help="resume into a folder whose config" + (" or grid" if sweep else "") + " differs")
+    p.add_argument("--retry-errors", action="store_true",
+                   help="run episodes with error records again (by default errors are final)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="semnav", description="Zero-shot object-goal navigation (SemNav) on an embedded simulator.")
     p.add_argument("-v", "--verbose", action="store_true", help="debug logging")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     e = sub.add_parser("eval", help="run agents on sampled episodes; write episodes.jsonl, summary.json/.md, plots")
-    e.add_argument("--agent", action="append", default=None, metavar="SPEC",
-                   help="VARIANT[@LABEL][:KEY=VALUE,...], e.g. semnav or semnav@noisy:scorer.noise_sigma=0.2 "
-                        f"(repeatable: all run on the same episodes); default {DEFAULT_AGENT}")
-    e.add_argument("--agents", default=None, metavar="FILE",
-                   help="YAML file of agents: label -> {variant, set: {key: value}} (with or instead of --agent)")
-    e.add_argument("--episodes", type=int, default=None,
-                   help="number of episodes (default 10; with --env habitat or --semmap: all of the dataset's, else its "
-                        "first N)")
+    _add_run_options(e, "eval")
     e.add_argument("--env", choices=["embedded", "habitat"], default="embedded",
                    help="embedded simulator (default) or habitat-lab's habitat.Env (needs semnav[habitat])")
     e.add_argument("--habitat-config", default=None, metavar="CONFIG",
                    help="habitat-lab config YAML (with --env habitat), e.g. one written by export-habitat-dataset")
     e.add_argument("--habitat-set", action="append", default=[], metavar="KEY=VALUE",
                    help="habitat config override, e.g. habitat.dataset.split=val (repeatable)")
-    e.add_argument("--seed", type=int, default=0, help="episode sampling seed (default 0)")
-    e.add_argument("--houses", default=None, help="'procedural' (default), a ProcTHOR .jsonl.gz / .json file or folder, or prior:procthor-10k/SPLIT (needs AI2's prior package)")
-    e.add_argument("--asset-sizes", default=None, help="ProcTHOR asset sizes JSON (with --houses PATH; default: the procthor package's asset database when semnav[procthor] is installed)")
     e.add_argument("--semmap", default=None, metavar="PATH",
                    help="SemExp / PONI semantic maps (Gibson): a split's <split>_info.pbz2, or the folder holding it and "
                         "content/<scene>_episodes.json.gz; runs the split's own episodes (instead of --houses; see "
                         "docs/semmap.md)")
-    e.add_argument("--workers", type=int, default=1, help="worker processes (default 1); results do not depend on it")
-    e.add_argument("--out", required=True, help="output folder; re-running the same command resumes it")
-    e.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="config override, e.g. sim.width=160")
-    e.add_argument("--save-videos", type=int, default=0, metavar="K",
-                   help="video + top-down PNG of the first K episodes of each agent (default 0)")
-    e.add_argument("--force", action="store_true", help="resume into a folder whose config differs")
-    e.add_argument("--retry-errors", action="store_true",
-                   help="run episodes with error records again (by default errors are final)")
-    e.add_argument("--quiet", action="store_true", help="no progress bar")
     e.set_defaults(func=cmd_eval)
 
     w = sub.add_parser("sweep", help="run agents over a grid of agent.* settings on the same episodes; writes an "
@@ -620,24 +634,7 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--grid", action="append", required=True, metavar="KEY=V1,V2,...",
                    help="agent.* setting and its values, e.g. agent.scorer.noise_sigma=0,0.1,0.2 (repeatable: the "
                         "cartesian product; values parsed like --set values)")
-    w.add_argument("--agent", action="append", default=None, metavar="SPEC",
-                   help=f"VARIANT[@LABEL][:KEY=VALUE,...] (repeatable); each runs at every setting; default {DEFAULT_AGENT}")
-    w.add_argument("--agents", default=None, metavar="FILE",
-                   help="YAML file of agents: label -> {variant, set: {key: value}} (with or instead of --agent)")
-    w.add_argument("--episodes", type=int, default=None, help="number of episodes (default 10)")
-    w.add_argument("--seed", type=int, default=0, help="episode sampling seed (default 0)")
-    w.add_argument("--houses", default="procedural", help="'procedural' or a ProcTHOR .jsonl.gz / .json file")
-    w.add_argument("--asset-sizes", default=None, help="ProcTHOR asset sizes JSON (with --houses PATH)")
-    w.add_argument("--workers", type=int, default=1, help="worker processes (default 1); results do not depend on it")
-    w.add_argument("--out", required=True, help="output folder; re-running the same command resumes it")
-    w.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                   help="config override for every setting, e.g. sim.width=160")
-    w.add_argument("--save-videos", type=int, default=0, metavar="K",
-                   help="video + top-down PNG of the first K episodes of each agent x setting (default 0)")
-    w.add_argument("--force", action="store_true", help="resume into a folder whose config or grid differs")
-    w.add_argument("--retry-errors", action="store_true",
-                   help="run episodes with error records again (by default errors are final)")
-    w.add_argument("--quiet", action="store_true", help="no progress bar")
+    _add_run_options(w, "sweep")
     w.set_defaults(func=cmd_sweep)
 
     r = sub.add_parser("report", help="rebuild summary.json, summary.md and plots of a run folder from episodes.jsonl")

@@ -518,7 +518,8 @@ def benchmark_poses(house: House, count: int) -> list[Pose2D]:
     return [Pose2D(pts[i % len(pts)].x, pts[i % len(pts)].y, math.radians(30.0 * (i // len(pts) + i))) for i in range(count)]
 
 
-def bench_render(house: House, camera: CameraSpec, frames: int = 200, config: RenderConfig = RenderConfig()) -> float:
+def bench_render(house: House, camera: CameraSpec, frames: int = 200, config: RenderConfig = RenderConfig(),
+                 poses: list[Pose2D] | None = None) -> float:
     """Frames per second of :meth:`Renderer.render` (RGB + depth + labels, readback included).
 
     Args:
@@ -526,12 +527,14 @@ def bench_render(house: House, camera: CameraSpec, frames: int = 200, config: Re
         camera: camera spec (its width/height set the resolution).
         frames: number of timed frames (after 5 warm-up frames).
         config: renderer settings.
+        poses: world poses to render (default :func:`benchmark_poses`); ``frames`` of them are timed.
 
     Returns:
         Rendered frames per second (wall clock).
     """
     with Renderer(house, camera, config) as r:
-        poses = benchmark_poses(house, frames)
+        poses = benchmark_poses(house, frames) if poses is None else list(poses)[:frames]
+        frames = len(poses)
         for p in poses[:5]:
             r.render(p)
         t0 = time.perf_counter()

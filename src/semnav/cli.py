@@ -182,8 +182,7 @@ def error_status(summary: Mapping[str, Any], agents: list[str]) -> tuple[int, li
 
 
 def cmd_eval(args: argparse.Namespace) -> int:
-    from semnav.eval.agents import build_agent
-    from semnav.eval.evaluate import EvalPlan, check_out_dir, run_eval
+    from semnav.eval.evaluate import check_out_dir, run_eval
     from semnav.eval.report import SUMMARY_MD
     from semnav.eval.sources import house_source
     from semnav.sim.episodes import sample_episodes
@@ -206,14 +205,28 @@ def cmd_eval(args: argparse.Namespace) -> int:
             houses, ident = house_source(args.houses or "procedural", args.asset_sizes)
             episodes = sample_episodes(houses, args.episodes or 10, args.seed, cfg.sampler, cfg.sim.occupancy,
                                        cfg.sim.camera_height)
-    plan = EvalPlan(agents=tuple(agents), episodes=tuple(episodes), out_dir=out, run_config=cfg, houses=houses,
-                    source=ident, seed=args.seed, workers=args.workers, save_videos=args.save_videos,
-                    force=args.force, retry_errors=args.retry_errors, progress=not args.quiet,
-                    agent_factory=build_agent, env_factory=env_factory, extra_files=extra)
+    plan = _plan(args, agents, episodes, cfg, houses, ident, env_factory=env_factory, extra_files=extra)
     summary = run_eval(plan)
-    print((out / SUMMARY_MD).read_text(encoding="utf-8"))
-    print(f"results in {out.resolve()}", file=sys.stderr)
-    status, lines = error_status(summary, agents)
+    return _finish(summary, agents, out / SUMMARY_MD, f"results in {out.resolve()}")
+
+
+def _plan(args: argparse.Namespace, labels: list[str], episodes: Any, cfg: Any, houses: Any,
+          ident: Mapping[str, Any], **kw: Any) -> Any:
+    """The EvalPlan of ``eval`` / ``sweep`` from their shared options (:func:`_add_run_options`)."""
+    from semnav.eval.agents import build_agent
+    from semnav.eval.evaluate import EvalPlan
+
+    return EvalPlan(agents=tuple(labels), episodes=tuple(episodes), out_dir=Path(args.out), run_config=cfg,
+                    houses=houses, source=ident, seed=args.seed, workers=args.workers, save_videos=args.save_videos,
+                    force=args.force, retry_errors=args.retry_errors, progress=not args.quiet,
+                    agent_factory=build_agent, **kw)
+
+
+def _finish(summary: Mapping[str, Any], labels: list[str], table: Path, where: str) -> int:
+    """Print a finished run's table and where it is; the exit status of :func:`error_status`."""
+    print(table.read_text(encoding="utf-8"))
+    print(where, file=sys.stderr)
+    status, lines = error_status(summary, labels)
     for line in lines:
         print(line, file=sys.stderr)
     return status
@@ -221,8 +234,7 @@ def cmd_eval(args: argparse.Namespace) -> int:
 
 def cmd_sweep(args: argparse.Namespace) -> int:
     """``semnav sweep``: the agents over a grid of ``agent.*`` settings in one evaluation (:mod:`semnav.eval.sweep`)."""
-    from semnav.eval.agents import build_agent
-    from semnav.eval.evaluate import EvalPlan, check_out_dir
+    from semnav.eval.evaluate import check_out_dir
     from semnav.eval.sources import house_source
     from semnav.eval.sweep import SWEEP_MD, expand, parse_grids, run_sweep
     from semnav.sim.episodes import sample_episodes
@@ -239,17 +251,9 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     houses, ident = house_source(args.houses, args.asset_sizes)
     episodes = sample_episodes(houses, args.episodes or 10, args.seed, cfg.sampler, cfg.sim.occupancy,
                                cfg.sim.camera_height)
-    plan = EvalPlan(agents=tuple(labels), episodes=tuple(episodes), out_dir=out, run_config=cfg, houses=houses,
-                    source=ident, seed=args.seed, workers=args.workers, save_videos=args.save_videos,
-                    force=args.force, retry_errors=args.retry_errors, progress=not args.quiet,
-                    agent_factory=build_agent, command="sweep")
-    summary = run_sweep(plan, sweep)
-    print((out / SWEEP_MD).read_text(encoding="utf-8"))
-    print(f"results in {out.resolve()} (sweep.md, sweep.png; summary.md has every label's details)", file=sys.stderr)
-    status, lines = error_status(summary, labels)
-    for line in lines:
-        print(line, file=sys.stderr)
-    return status
+    summary = run_sweep(_plan(args, labels, episodes, cfg, houses, ident, command="sweep"), sweep)
+    return _finish(summary, labels, out / SWEEP_MD,
+                   f"results in {out.resolve()} (sweep.md, sweep.png; summary.md has every label's details)")
 
 
 SEMMAP_IMPORT_JSON = "import.json"

@@ -154,6 +154,19 @@ def local_weights(path: str | None, what: str) -> Path:
     return p
 
 
+def class_table(names: Mapping[int, str] | Sequence[str] | None) -> dict[int, str]:
+    """A model's class names (``model.names``: id -> name, or a list) as ``{id: name}``; ``{}`` for None.
+
+    >>> class_table(["person", "bicycle"])
+    {0: 'person', 1: 'bicycle'}
+    """
+    if names is None:
+        return {}
+    if isinstance(names, Mapping):
+        return {int(k): str(v) for k, v in names.items()}
+    return dict(enumerate(map(str, names)))
+
+
 def coco_class_id(target: str, names: Mapping[int, str] | Sequence[str] | None) -> int:
     """The model class id that detects ``target``.
 
@@ -178,9 +191,7 @@ def coco_class_id(target: str, names: Mapping[int, str] | Sequence[str] | None) 
     if target not in COCO_CLASS_NAME:
         raise ValueError(f"unknown target {target!r}; expected one of {TARGET_CATEGORIES}")
     coco = COCO_CLASS_NAME[target]
-    table: dict[int, str] = {} if names is None else (
-        {int(k): str(v) for k, v in names.items()} if isinstance(names, Mapping) else dict(enumerate(map(str, names)))
-    )
+    table = class_table(names)
     for cid in sorted(table):
         if table[cid] == coco:
             return cid
@@ -406,10 +417,7 @@ class UltralyticsDetector:
             else:
                 from semnav.scoring.prompt import natural_name
 
-                names = getattr(self.yolo, "names", None)
-                table = {} if names is None else (
-                    {int(k): str(v) for k, v in names.items()} if isinstance(names, Mapping)
-                    else dict(enumerate(map(str, names))))
+                table = class_table(getattr(self.yolo, "names", None))
                 if not table:
                     table = {v: k for k, v in COCO80_CLASS_ID.items()}
                 want = {natural_name(target), target, target.replace("_", " ")}

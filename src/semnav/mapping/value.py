@@ -191,8 +191,7 @@ class ValueMap:
             r, c = int(cell[0]), int(cell[1])
             if not (0 <= r < f.rows and 0 <= c < f.cols) or self.confidence[r, c] <= 0.0:
                 return self.config.unscored_prior
-            val = float(self.value[r, c])
-            return val if (self.config.read == "max" or val != 0.0) else self.config.unscored_prior
+            return self._read(self.value[r, c:c + 1])
         lo = f.world_to_cell(np.array([xy[0] - rad, xy[1] - rad]))
         hi = f.world_to_cell(np.array([xy[0] + rad, xy[1] + rad]))
         r0, c0 = max(0, int(lo[0])), max(0, int(lo[1]))
@@ -205,7 +204,10 @@ class ValueMap:
         scored = near & (self.confidence[r0:r1, c0:c1] > 0.0)
         if not scored.any():
             return self.config.unscored_prior
-        vals = self.value[r0:r1, c0:c1][scored]
+        return self._read(self.value[r0:r1, c0:c1][scored])
+
+    def _read(self, vals: NDArray[np.float32]) -> float:
+        """P_S from the V of the scored cells near a point (non-empty), by ``config.read``."""
         if self.config.read == "median_nonzero":
             vals = vals[vals != 0.0]
             return float(np.median(vals)) if vals.size else self.config.unscored_prior

@@ -176,7 +176,8 @@ class ObjectNavEnv:
         self._state: _EpisodeState | None = None
 
     # ------------------------------------------------------------------ setup
-    def _task(self, house_id: str) -> HouseTask:
+    def house_task(self, house_id: str) -> HouseTask:
+        """Ground truth (occupancy, goals) of a house of this env's source (the last few cached)."""
         if house_id not in self._tasks:
             if len(self._tasks) >= 4:
                 self._tasks.pop(next(iter(self._tasks)))
@@ -197,7 +198,7 @@ class ObjectNavEnv:
 
     def task_for(self, spec: EpisodeSpec) -> HouseTask:
         """Ground truth (occupancy, goals) for the episode's house."""
-        return self._task(spec.house_id)
+        return self.house_task(spec.house_id)
 
     # ------------------------------------------------------------ gym API
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[dict[str, Any], dict[str, Any]]:
@@ -209,7 +210,7 @@ class ObjectNavEnv:
                                    self.config.occupancy, self.config.camera_height)[0]
         if not isinstance(spec, EpisodeSpec):
             raise TypeError(f"options['episode'] must be an EpisodeSpec, got {type(spec).__name__}")
-        task = self._task(spec.house_id)
+        task = self.house_task(spec.house_id)
         task.goal(spec.object_category)  # fail early if the target has no view point
         start = Pose2D(spec.start_position[0], spec.start_position[1], wrap_angle(spec.start_yaw))
         self._state = _EpisodeState(spec=spec, task=task, pose=start, start=start)

@@ -74,8 +74,6 @@ def _quat(yaw: float) -> Any:
 
 
 class _SemnavSensor:
-    uuid_default = ""
-
     def __init__(self, config: Any, space: Any) -> None:
         self._space = space
         super().__init__(config=config)  # type: ignore[call-arg]
@@ -172,20 +170,18 @@ class SemnavSim(Simulator):
                 return  # habitat builds the simulator before it knows an episode; reset() needs one
         scene = SceneFile.read(scene_path)
         self._check_scene(scene, scene_path)
-        env = self._env_for(scene)
+        task = self._env_for(scene).house_task(scene.house_id)
         agent = main_agent(config)
         if bool(getattr(agent, "is_set_start_state", False)):
             xy = world_xy(agent.start_position)
             yaw = world_yaw(agent.start_rotation)
         else:
-            start = env.houses.get(scene.house_id).agent_start
+            start = task.house.agent_start
             if start is None:  # habitat sets the episode's start at reset; until then any navigable cell
-                probe = env.task_for(EpisodeSpec("", scene.house_id, (0.0, 0.0), 0.0, "chair", math.nan)).grid
-                p0 = probe.to_world(np.argwhere(probe.navigable)[0])
+                p0 = task.grid.to_world(np.argwhere(task.grid.navigable)[0])
                 start = Pose2D(float(p0[0]), float(p0[1]), 0.0)
             xy, yaw = (start.x, start.y), start.yaw
         category = getattr(ep_info, "object_category", None) if ep_info is not None else self.category_hint
-        task = env.task_for(EpisodeSpec("", scene.house_id, xy, yaw, "chair", math.nan))
         if not category:
             cats = [c for c in task.house.target_categories() if task.regions(c).instance_ids]
             if not cats:
@@ -352,7 +348,7 @@ class SemnavSim(Simulator):
     def _grid(self) -> Any:
         if self._env is None or self._spec is None:
             raise SemNavError(f"{SIM_NAME}: no scene loaded yet")
-        return self._env.task_for(self._spec).grid
+        return self._env.house_task(self._spec.house_id).grid
 
 
 __all__ = ["SIM_NAME", "SemnavDepthSensor", "SemnavRGBSensor", "SemnavSemanticSensor", "SemnavSim"]

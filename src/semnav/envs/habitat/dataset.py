@@ -34,7 +34,7 @@ import json
 import logging
 import math
 import re
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -332,13 +332,6 @@ def episode_specs(path: str | Path) -> list[EpisodeSpec]:
     """The episodes of a habitat ObjectNav-v1 file as our EpisodeSpecs (see :func:`spec_of_episode`)."""
     data = read_dataset(path)
     return [spec_of_episode(ep, i) for i, ep in enumerate(data["episodes"])]
-
-
-def iter_view_points(data: Mapping[str, Any], key: str) -> Iterable[list[float]]:
-    """The habitat positions of the view points of ``goals_by_category[key]``."""
-    for g in data.get("goals_by_category", {}).get(key, []):
-        for vp in g.get("view_points") or []:
-            yield vp["agent_state"]["position"]
 
 
 __all__ = ["CONFIG_NAME", "SCENES_DIR", "SCENE_SUFFIX", "SUCCESS_EPSILON_M", "SceneFile", "episode_specs",

@@ -40,8 +40,6 @@ from semnav.sim.episodes import EpisodeSpec  # noqa: E402
 
 log = logging.getLogger(__name__)
 
-HABITAT_MEASURES = ("success", "spl", "soft_spl", "distance_to_goal")
-"""habitat measures every record keeps (others the config adds are kept too)."""
 _GPU_WORDS = ("EGL", "CUDA", "GL::Context", "WindowlessContext", "gpu_device_id", "Platform::WindowlessEglApplication")
 
 
@@ -277,5 +275,5 @@ class HabitatEnvFactory:
         return HabitatObjectNavEnv(habitat_config(self.config_path, self.overrides))
 
 
-__all__ = ["HABITAT_MEASURES", "HabitatEnvFactory", "HabitatObjectNavEnv", "check_scenes", "habitat_config",
+__all__ = ["HabitatEnvFactory", "HabitatObjectNavEnv", "check_scenes", "habitat_config",
            "load_episodes"]

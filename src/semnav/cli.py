@@ -184,8 +184,6 @@ def error_status(summary: Mapping[str, Any], agents: list[str]) -> tuple[int, li
 def cmd_eval(args: argparse.Namespace) -> int:
     from semnav.eval.evaluate import check_out_dir, run_eval
     from semnav.eval.report import SUMMARY_MD
-    from semnav.eval.sources import house_source
-    from semnav.sim.episodes import sample_episodes
 
     out = Path(args.out)
     check_out_dir(out)
@@ -202,12 +200,26 @@ def cmd_eval(args: argparse.Namespace) -> int:
             houses, ident, episodes, imported = _semmap_plan(args, cfg)
             extra[SEMMAP_IMPORT_JSON] = imported
         else:
-            houses, ident = house_source(args.houses or "procedural", args.asset_sizes)
-            episodes = sample_episodes(houses, args.episodes or 10, args.seed, cfg.sampler, cfg.sim.occupancy,
-                                       cfg.sim.camera_height)
+            houses, ident, episodes = _sampled(args, cfg, args.episodes or 10)
     plan = _plan(args, agents, episodes, cfg, houses, ident, env_factory=env_factory, extra_files=extra)
     summary = run_eval(plan)
     return _finish(summary, agents, out / SUMMARY_MD, f"results in {out.resolve()}")
+
+
+def _sampled(args: argparse.Namespace, cfg: RunConfig, count: int) -> tuple[Any, dict[str, Any], list[Any]]:
+    """The houses of ``--houses`` / ``--asset-sizes``, their identity, and ``count`` episodes sampled from
+    ``--seed`` with the run's sampler and simulator settings."""
+    from semnav.eval.sources import house_source
+    from semnav.sim.episodes import sample_episodes
+
+    houses, ident = house_source(args.houses or "procedural", args.asset_sizes)
+    episodes = sample_episodes(houses, count, args.seed, cfg.sampler, cfg.sim.occupancy, cfg.sim.camera_height)
+    return houses, ident, episodes
+
+
+def _sets(sets: list[str], section: str) -> bool:
+    """Whether any ``--set KEY=VALUE`` names a key of ``section`` (``"sim"``, ``"sampler"``, ...)."""
+    return any(s.split("=", 1)[0].strip().startswith(f"{section}.") for s in sets)
 
 
 def _plan(args: argparse.Namespace, labels: list[str], episodes: Any, cfg: Any, houses: Any,
@@ -235,9 +247,7 @@ def _finish(summary: Mapping[str, Any], labels: list[str], table: Path, where: s
 def cmd_sweep(args: argparse.Namespace) -> int:
     """``semnav sweep``: the agents over a grid of ``agent.*`` settings in one evaluation (:mod:`semnav.eval.sweep`)."""
     from semnav.eval.evaluate import check_out_dir
-    from semnav.eval.sources import house_source
     from semnav.eval.sweep import SWEEP_MD, expand, parse_grids, run_sweep
-    from semnav.sim.episodes import sample_episodes
 
     out = Path(args.out)
     check_out_dir(out)
@@ -248,9 +258,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     with _config_errors():
         cfg, sweep = expand(cfg, agents, axes)
     labels = list(sweep.labels)
-    houses, ident = house_source(args.houses, args.asset_sizes)
-    episodes = sample_episodes(houses, args.episodes or 10, args.seed, cfg.sampler, cfg.sim.occupancy,
-                               cfg.sim.camera_height)
+    houses, ident, episodes = _sampled(args, cfg, args.episodes or 10)
     summary = run_sweep(_plan(args, labels, episodes, cfg, houses, ident, command="sweep"), sweep)
     return _finish(summary, labels, out / SWEEP_MD,
                    f"results in {out.resolve()} (sweep.md, sweep.png; summary.md has every label's details)")
@@ -269,7 +277,7 @@ def _semmap_plan(args: argparse.Namespace, cfg: RunConfig) -> tuple[Any, dict[st
     """
     if args.houses is not None or args.asset_sizes:
         raise SemNavError("--semmap and --houses are two house sources: give one of them")
-    if any(s.split("=", 1)[0].strip().startswith("sampler.") for s in args.set):
+    if _sets(args.set, "sampler"):
         raise SemNavError("with --semmap the episodes come from the split's episode files: sampler.* settings do not apply")
     from semnav.sim.semmap import SemMapConfig, import_episodes, semmap_source
 
@@ -292,7 +300,7 @@ def _habitat_plan(args: argparse.Namespace) -> tuple[Any, list[str], Any, dict[s
 
     if not args.habitat_config:
         raise SemNavError("--env habitat needs --habitat-config CONFIG (a habitat-lab YAML; see docs/habitat.md)")
-    if any(s.split("=", 1)[0].strip().startswith("sim.") for s in args.set):
+    if _sets(args.set, "sim"):
         raise SemNavError("with --env habitat the robot and camera come from the habitat config: change them with "
                           "--habitat-set habitat.simulator...=VALUE, not --set sim.*")
     if args.houses not in (None, "procedural") or args.asset_sizes or args.semmap:
@@ -316,15 +324,12 @@ def _habitat_plan(args: argparse.Namespace) -> tuple[Any, list[str], Any, dict[s
 
 def cmd_export_habitat(args: argparse.Namespace) -> int:
     from semnav.envs.habitat.dataset import export_dataset
-    from semnav.eval.sources import house_source
-    from semnav.sim.episodes import sample_episodes
 
     _check_counts(args)
     cfg = _run_config(args.set)
     if cfg.agent:
         raise SemNavError("export-habitat-dataset takes sim.* and sampler.* settings, not agent.*")
-    houses, ident = house_source(args.houses, args.asset_sizes)
-    episodes = sample_episodes(houses, args.episodes, args.seed, cfg.sampler, cfg.sim.occupancy, cfg.sim.camera_height)
+    houses, ident, episodes = _sampled(args, cfg, args.episodes)
     path = export_dataset(houses, ident, episodes, args.out, cfg.sim, args.split)
     print(path)
     print(f"{len(episodes)} episodes; run them with: semnav eval --env habitat --habitat-config {path} --out DIR",
@@ -474,7 +479,7 @@ def cmd_show_house(args: argparse.Namespace) -> int:
     out = Path(args.out)
     check_out_dir(out)
     cfg = _run_config(args.set)
-    if cfg.agent or any(s.split("=", 1)[0].strip().startswith("sampler.") for s in args.set):
+    if cfg.agent or _sets(args.set, "sampler"):
         raise SemNavError("show-house takes sim.* settings only")
     if args.limit < 1:
         raise SemNavError(f"--limit must be >= 1, got {args.limit}")

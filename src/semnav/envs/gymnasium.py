@@ -44,7 +44,8 @@ from numpy.typing import NDArray
 from semnav.categories import TARGET_CATEGORIES
 from semnav.datatypes import Action, Embodiment
 from semnav.errors import ConfigError, DependencyNotInstalled
-from semnav.outcomes.metrics import EpisodeRecord, soft_spl, spl
+from semnav.eval.runner import record_of
+from semnav.outcomes.metrics import soft_spl, spl
 from semnav.sim.env import ObjectNavEnv, SimConfig
 from semnav.sim.episodes import EpisodeSpec, SamplerConfig, load_episodes, sample_episodes
 from semnav.sim.houses import HouseSource
@@ -336,9 +337,7 @@ class ObjectNavGymEnv(gymnasium.Env[dict[str, Any], np.int64]):
         self.sim_info = info
         if self.render_mode == "rgb_array":
             self._last_rgb = obs["rgb"].copy()
-        rec = EpisodeRecord(spec.episode_id, spec.house_id, spec.object_category, "gymnasium", spec.geodesic_distance,
-                            float(info["path_length"]), float(info["distance_to_goal"]), bool(info["success"]),
-                            bool(info["stopped"]), int(info["steps"]), int(info["collisions"]))
+        rec = record_of(spec, "gymnasium", info)
         out = {
             "episode_id": spec.episode_id,
             "house_id": spec.house_id,

@@ -284,6 +284,12 @@ def run_episode(env: ObjectNavEnv | Any, agent: Agent, spec: EpisodeSpec, agent_
     extra["trajectory"] = [[round(x, 3), round(y, 3), round(t, 4)] for x, y, t in env.trajectory]
     extra["agent_ms_per_step"] = round(1000.0 * agent_time / max(1, steps), 3)
     extra["wall_s"] = round(time.perf_counter() - t_start, 3)
+    return record_of(spec, agent_name, info, to_jsonable(extra))
+
+
+def record_of(spec: EpisodeSpec, agent_name: str, info: Mapping[str, Any],
+              extra: dict[str, Any] | None = None) -> EpisodeRecord:
+    """The :class:`EpisodeRecord` of an episode as an env's ``info`` describes it (so far, or at its end)."""
     return EpisodeRecord(
         episode_id=spec.episode_id,
         house_id=spec.house_id,
@@ -294,10 +300,11 @@ def run_episode(env: ObjectNavEnv | Any, agent: Agent, spec: EpisodeSpec, agent_
         distance_to_goal=float(info["distance_to_goal"]),
         success=bool(info["success"]),
         stopped=bool(info["stopped"]),
-        steps=steps,
+        steps=int(info["steps"]),
         collisions=int(info["collisions"]),
-        extra=to_jsonable(extra),
+        extra=extra,
     )
 
 
-__all__ = ["StepHook", "TIMING_KEYS", "VIEW_MIN_FRACTION", "append_record", "episode_seed", "map_snapshot", "run_episode"]
+__all__ = ["StepHook", "TIMING_KEYS", "VIEW_MIN_FRACTION", "append_record", "episode_seed", "map_snapshot", "record_of",
+           "run_episode"]

@@ -56,6 +56,7 @@ from semnav.datatypes import (
 from semnav.errors import NoFrontiers
 from semnav.interfaces import Detector, FrontierScorer
 from semnav.mapping.episode_map import EpisodeMap, MapConfig
+from semnav.mapping.explored import ViewWedge
 from semnav.mapping.sight import sees, sees_from
 from semnav.navigation.controller import NavStatus
 from semnav.perception.goal_point import GoalTracker, TrackerConfig, in_view, min_view_distance
@@ -63,6 +64,8 @@ from semnav.planning.base import FrontierCandidates, Planner
 from semnav.planning.fields import NavGrid, frontier_fields, goal_disk
 from semnav.planning.selection import FrontierSelector, SelectionConfig, ranking
 from semnav.registry import check_name, load_attr, lookup
+from semnav.scoring.pending import PendingScores
+from semnav.scoring.schedule import ScoringConfig, decide
 
 log = logging.getLogger(__name__)
 
@@ -88,7 +91,10 @@ class SemNavConfig:
         controller: local controller (``fmm``).
         tracker: goal tracking across frames.
         map: the agent's map.
-        use_values: write scores into the value map (False: every frontier has the prior).
+        use_values: write scores into the value map (False: every frontier has the prior, and the
+            scorer is never called).
+        scoring: when the scorer is asked and when its answers are fused (``agent.scoring.rule``,
+            ``min_gain``, ``budget``, ``delay_steps``, ``background``; :mod:`semnav.scoring.schedule`).
         grid_cell_m: planning cell of the navigation grid, metres (a whole multiple of the map cell).
             0.2 m cells follow paths worse (paired SPL lower on 45 episodes for every SemNav
             variant), see docs/results.md.
@@ -124,7 +130,8 @@ class SemNavConfig:
         waypoint_tolerance_m: a frontier waypoint counts as reached within this distance.
         approach_open_radius_m: around a goal point, unknown cells may be crossed within this radius.
         escape_after_collisions: consecutive collisions that trigger an escape turn.
-        score_every: score every k-th frame (1: every frame, as the paper).
+        score_every: only every k-th frame may be scored (1: any; with ``scoring.rule=every``, every
+            k-th frame is, and 1 is the paper's every frame).
         unreachable_retry_steps: a frontier unreachable on the current map is set aside this many steps.
     """
 
@@ -136,6 +143,7 @@ class SemNavConfig:
     tracker: TrackerConfig = field(default_factory=TrackerConfig)
     map: MapConfig = field(default_factory=MapConfig)
     use_values: bool = True
+    scoring: ScoringConfig = field(default_factory=ScoringConfig)
     grid_cell_m: float = 0.1
     bridge_cells: int = 2
     comfort_m: float = 0.1
@@ -177,11 +185,12 @@ VARIANTS: dict[str, dict[str, Any]] = {
     "semnav": {"planner": {"name": "lsp"}},
     "semnav-paper": {
         "planner": {"name": "lsp", "success_cost": 3.0, "exploration_cost": 6.0, "cap": 16, "hysteresis_m": 0.0},
-        "plan_every": 1, "score_every": 1, "map": {"value": {"read_radius_m": 0.0}}, **_PLAIN_STOP,
+        "plan_every": 1, "score_every": 1, "scoring": {"rule": "every"}, "map": {"value": {"read_radius_m": 0.0}},
+        **_PLAIN_STOP,
     },
     "semnav-authors": {
         "planner": {"name": "lsp", "success_cost": 1.0, "exploration_cost": 1.0, "cap": 16, "hysteresis_m": 0.0},
-        "plan_every": 1, "selection": {"rule": "vlfm", "acyclic": True},
+        "plan_every": 1, "selection": {"rule": "vlfm", "acyclic": True}, "scoring": {"rule": "every"},
         "map": {"value": {**_VLFM_VALUE_MAP, "read": "median_nonzero", "unscored_prior": 0.0}}, **_PLAIN_STOP,
     },
     "semnav-greedy": {"planner": {"name": "greedy", "hysteresis": 0.0}},
@@ -248,6 +257,12 @@ class SemNavAgent:
         self.map = EpisodeMap(self.camera, cfg.map, agent_radius_m=embodiment.agent_radius_m)
         self.tracker = GoalTracker(cfg.tracker)
         self.selector = FrontierSelector(cfg.selection)
+        sc = cfg.scoring
+        self.background_scoring = sc.background == "on" or (sc.background == "auto" and
+                                                            bool(getattr(self.scorer, "remote", False)))
+        self.pending: PendingScores[ViewWedge] = PendingScores(
+            self.scorer, sc.delay_steps, self.background_scoring, exact=sc.deliver == "exact",
+            max_workers=sc.max_in_flight)
         needs = any(getattr(p, "needs_labels", False) for p in (self.scorer, self.detector))
         self.privileged: frozenset[str] = frozenset({"labels"}) if needs else frozenset()
         factor = cfg.grid_cell_m / cfg.map.resolution_m
@@ -277,6 +292,7 @@ class SemNavAgent:
         if hasattr(self.detector, "reset"):
             self.detector.reset()
         self._steps = 0
+        self.pending.clear()
         self._spin_left = self.embodiment.turns_per_circle if self.config.initial_spin else 0
         self._looked_from: list[NDArray[np.float64]] = []
         self._spin_reason = "initial spin"
@@ -294,7 +310,7 @@ class SemNavAgent:
         self._saw_target_step: int | None = None
         self._collisions = 0
         self._mode = Mode.SPIN
-        self._stats = {"plans": 0, "defers": 0, "blacklists": 0}
+        self._stats = {"plans": 0, "defers": 0, "blacklists": 0, "score_calls": 0, "scores_late": 0}
         if self.config.selection.rule == "vlfm":
             self._stats["cyclic_skips"] = 0
         self.selector.reset()
@@ -305,17 +321,44 @@ class SemNavAgent:
         pose = obs.pose
         labels = privileged.labels if privileged is not None else None
         self._check_collision(pose)
-        cfg = self.config
-        score: float | None = None
-        if cfg.use_values and self._steps % cfg.score_every == 0:
-            score = float(self.scorer.score(obs.rgb, self.target, labels))
-        self.map.update(obs, score)
+        self.map.update(obs)
+        score = self._score(obs, labels)
         seen = self._detect(obs, pose, labels)
         action, hint = self._decide(pose, seen)
         self._steps += 1
         self._last_action = action
         self._last_pose = pose
         return action, self._record(score, hint)
+
+    def close(self) -> None:
+        """Stop background scoring (calls not started are cancelled); the agent can still be reset."""
+        self.pending.close()
+
+    def _score(self, obs: Observation, labels: Any) -> float | None:
+        """Ask the scorer about this frame if the rule says so; fuse every answer due now into the
+        view it is about. Returns the last answer fused (None: none)."""
+        cfg = self.config
+        if not cfg.use_values:
+            return None
+        view = self.map.last_view
+        assert view is not None
+        sc = cfg.scoring
+        vm = self.map.value_map
+        gain = vm.gain(view) if sc.rule == "new_view" and self._steps % cfg.score_every == 0 else None
+        d = decide(sc, self._steps, cfg.score_every, self._stats["score_calls"], len(self.pending),
+                   self.tracker.confirmed, self.background_scoring, gain)
+        if d.ask:
+            if sc.rule == "new_view":
+                vm.request(view)
+            self._stats["score_calls"] += 1
+            self.pending.submit(self._steps, obs.rgb, self.target, labels, view)
+        score = None
+        for ans in self.pending.due(self._steps):
+            self.map.fuse_score(ans.payload, ans.score)
+            score = ans.score
+            if ans.step != self._steps:
+                self._stats["scores_late"] += 1
+        return score
 
     @property
     def planning_stats(self) -> dict[str, int]:

@@ -423,6 +423,16 @@ class EpisodeMap:
 
     # ------------------------------------------------------------------ edits
 
+    def fuse_score(self, view: ViewWedge, score: float) -> None:
+        """Fuse a score into the cells of the view it was asked about (:attr:`last_view` of that
+        step, kept by the caller): an answer that arrives steps later lands where it belongs, on the
+        grown frame (see :mod:`semnav.mapping.value`).
+
+        Raises:
+            ValueError: a score out of [0, 1], or a view of another episode's map.
+        """
+        self._value.update(view, score)
+
     def mark_obstacles(self, xy: NDArray[np.floating[Any]]) -> None:
         """Mark episode-frame points (N, 2) metres as obstacles (e.g. where the robot collided).
 

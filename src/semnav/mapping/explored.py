@@ -74,6 +74,26 @@ class ViewWedge:
         """True when the view saw no cell."""
         return self.window.empty
 
+    def on(self, frame: GridFrame) -> ViewWedge:
+        """The same cells on ``frame``, a frame this one grew into (same cell size, same lattice).
+
+        Frames only grow (:meth:`GridFrame.ensure_contains`), so a view computed steps ago (a score
+        that arrives late) still names the same cells: its window is shifted by the frames' offset.
+
+        Raises:
+            ValueError: ``frame`` has another cell size, or does not contain the window.
+        """
+        if frame == self.frame:
+            return self
+        if frame.res != self.frame.res:
+            raise ValueError(f"the view was computed on {self.frame.res} m cells, the frame has {frame.res} m cells")
+        dr, dc = self.frame.row0 - frame.row0, self.frame.col0 - frame.col0
+        w = self.window
+        moved = Window(w.r0 + dr, w.r1 + dr, w.c0 + dc, w.c1 + dc)
+        if not w.empty and (moved.r0 < 0 or moved.c0 < 0 or moved.r1 > frame.rows or moved.c1 > frame.cols):
+            raise ValueError("the frame does not contain the view (frames only grow: is it another episode's?)")
+        return ViewWedge(moved, self.mask, self.pose, frame)
+
     def full_mask(self) -> NDArray[np.bool_]:
         """(rows, cols) bool visibility on the whole frame (allocates; for tests and plots)."""
         out = np.zeros(self.frame.shape, dtype=np.bool_)

@@ -20,6 +20,16 @@ unchanged)::
 
 The denominator is at least ``c_cur > 0``, so there is never a 0/0.
 
+Scores that arrive late are fused into the view they were asked about: the wedge is kept with the
+request and moved onto the grown frame (:meth:`~semnav.mapping.explored.ViewWedge.on`). A third
+channel, ``requested``, is the confidence C will have once every requested view is fused (fusion of
+C does not depend on the score); :meth:`ValueMap.gain` measures a new view against it, so a view
+already asked about (its answer still in flight) is not asked about again:
+
+    gain = sum(max(c_new - c_req, 0)) / sum(c_cur)    over the view's cells with c_cur > 0
+
+in [0, 1]: 1 for a view of cells never scored, 0 for a view that adds no confidence anywhere.
+
 Reading a frontier's probability P_S (``read``), over the cells with C > 0 whose centres lie within
 ``read_radius_m`` of the waypoint (radius 0: the waypoint's own cell): ``"max"`` (ours) their
 maximum V, ``"median_nonzero"`` (the authors' code) the median of their non-zero V; with no such cell
@@ -132,6 +142,19 @@ def fuse(
     confidence[m] = (cc * cc + cp * cp) / denom
 
 
+def fuse_confidence(confidence: NDArray[np.float32], c_cur: NDArray[np.float32]) -> None:
+    """The confidence half of :func:`fuse` (it does not depend on the score), in place.
+
+    >>> c = np.array([0.5, 0.7], np.float32)
+    >>> fuse_confidence(c, np.array([1.0, 0.0], np.float32)); [round(float(x), 4) for x in c]
+    [0.8333, 0.7]
+    """
+    m = c_cur > 0.0
+    if m.any():
+        cc, cp = c_cur[m], confidence[m]
+        confidence[m] = (cc * cc + cp * cp) / (cc + cp)
+
+
 class ValueMap:
     """V and C channels (float32, 0 where never seen) on a growing frame.
 
@@ -149,34 +172,65 @@ class ValueMap:
         self.config = config
         self.value: NDArray[np.float32] = np.zeros(frame.shape, dtype=np.float32)
         self.confidence: NDArray[np.float32] = np.zeros(frame.shape, dtype=np.float32)
+        self.requested: NDArray[np.float32] = np.zeros(frame.shape, dtype=np.float32)
+        """C once every view passed to :meth:`request` is fused (see the module docstring)."""
 
     def grow(self, frame: GridFrame, padding: Padding) -> None:
-        """Move both channels onto a grown ``frame``."""
+        """Move every channel onto a grown ``frame``."""
         self.value = padding.apply(self.value, 0.0)
         self.confidence = padding.apply(self.confidence, 0.0)
+        self.requested = padding.apply(self.requested, 0.0)
         self.frame = frame
+
+    def _view_confidence(self, wedge: ViewWedge, stored: NDArray[np.float32]) -> NDArray[np.float32]:
+        """The view's confidence in its window, cells the decision threshold drops against ``stored`` at 0."""
+        cfg = self.config
+        c_cur = view_confidence(wedge, self.hfov, cfg.confidence_floor)
+        if cfg.decision_threshold > 0.0:
+            c_cur[(c_cur < cfg.decision_threshold) & (c_cur < stored)] = 0.0
+        return c_cur
 
     def update(self, wedge: ViewWedge, score: float) -> None:
         """Fuse one scored view.
 
         Args:
-            wedge: the view's visible cells (must be on this map's frame).
+            wedge: the view's visible cells, on this map's frame or on one it grew from (a score
+                that arrives late lands in the cells of the view it was asked about).
             score: the scorer's value for the view, in [0, 1].
+
+        Raises:
+            ValueError: a score out of [0, 1], or a wedge of another lattice or episode.
         """
         if not (math.isfinite(score) and 0.0 <= score <= 1.0):
             raise ValueError(f"score must be a number in [0, 1], got {score!r}")
-        if wedge.frame != self.frame:
-            raise ValueError("the wedge was computed on another grid frame")
+        wedge = wedge.on(self.frame)
         if wedge.empty:
             return
         sl = wedge.window.slices
-        cfg = self.config
-        c_cur = view_confidence(wedge, self.hfov, cfg.confidence_floor)
-        v = self.value[sl]
         c = self.confidence[sl]
-        if cfg.decision_threshold > 0.0:
-            c_cur[(c_cur < cfg.decision_threshold) & (c_cur < c)] = 0.0
-        fuse(v, c, c_cur, score)
+        fuse(self.value[sl], c, self._view_confidence(wedge, c), score)
+
+    def request(self, wedge: ViewWedge) -> None:
+        """Note that a score of this view was asked for: fuse its confidence into :attr:`requested`."""
+        wedge = wedge.on(self.frame)
+        if not wedge.empty:
+            req = self.requested[wedge.window.slices]
+            fuse_confidence(req, self._view_confidence(wedge, req))
+
+    def gain(self, wedge: ViewWedge) -> float:
+        """What scoring this view would add, in [0, 1] (formula in the module docstring), against
+        the confidence of every view scored or asked about so far; 0 for an empty view."""
+        wedge = wedge.on(self.frame)
+        if wedge.empty:
+            return 0.0
+        req = self.requested[wedge.window.slices]
+        c_cur = self._view_confidence(wedge, req)
+        m = c_cur > 0.0
+        if not m.any():
+            return 0.0
+        cc, cp = c_cur[m].astype(np.float64), req[m].astype(np.float64)
+        rise = np.maximum(cc * (cc - cp) / (cc + cp), 0.0)
+        return float(rise.sum() / cc.sum())
 
     def probability_at(self, xy: tuple[float, float]) -> float:
         """P_S at an episode-frame point (metres), by ``config.read`` over the scored cells within the read radius.

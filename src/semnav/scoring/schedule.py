@@ -1,0 +1,132 @@
+"""When the agent asks its frontier scorer, and how it waits for the answer (``agent.scoring.*``).
+
+The paper asks the VLM about every frame: one call per step, most of them about views that add
+nothing (turning in place over cells just scored, walking down a corridor already seen, walking to
+a target already detected). The ``new_view`` rule asks only when a score would change the value
+map: when the view's *gain* (:meth:`semnav.mapping.value.ValueMap.gain`, the confidence it would
+add over every view scored or asked about so far, in [0, 1]) is at least ``min_gain``. Frames not
+scored still update obstacles, explored area and frontiers; only the value fusion is skipped.
+
+Answers need not come at once (:mod:`semnav.scoring.pending`): a score is fused into the cells of
+the view it was asked about, whenever it comes. ``delay_steps`` holds every answer that many
+steps (any scorer: it makes the effect of latency measurable with the instant stand-in), and
+``background`` sends calls from a thread pool so the agent walks on while they are in flight.
+
+Rules (``agent.scoring.rule``):
+
+* ``new_view`` (default of every VLM-scored preset but ``semnav-paper`` and ``semnav-authors``):
+  ask when the gain is at least ``min_gain``, at most ``budget`` times an episode, not while
+  approaching a confirmed target (``in_approach``), and, with background calls, not while
+  ``max_in_flight`` calls are out.
+* ``every``: ask about every ``score_every``-th frame (``agent.score_every``; 1 is the paper).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+SCORING_RULES = ("new_view", "every")
+"""Values of :attr:`ScoringConfig.rule`."""
+BACKGROUND_MODES = ("auto", "on", "off")
+"""Values of :attr:`ScoringConfig.background`."""
+DELIVERY_MODES = ("asap", "exact")
+"""Values of :attr:`ScoringConfig.deliver`."""
+
+
+@dataclass(frozen=True)
+class ScoringConfig:
+    """When to ask the scorer and when its answers are fused (see the module docstring).
+
+    Attributes:
+        rule: ``"new_view"`` or ``"every"``.
+        min_gain: with ``new_view``, ask when the view's gain is at least this, in (0, 1].
+        budget: at most this many calls an episode (0: no limit); any rule.
+        in_approach: also ask while walking to a confirmed target (False: the value map is not
+            consulted then, so its calls are skipped).
+        delay_steps: an answer is fused at the earliest this many steps after the frame it is
+            about (0: at once); any scorer.
+        background: ``"on"``: calls run in a thread pool and the agent goes on; ``"off"``: each
+            call is answered before the step goes on; ``"auto"``: on for remote scorers (those
+            with ``remote = True``, e.g. ``openai``), off for local ones.
+        deliver: with background calls, ``"asap"``: an answer is fused at the first step at least
+            ``delay_steps`` after its frame at which it has arrived (the agent never waits; the
+            trajectory depends on the latency); ``"exact"``: at exactly ``delay_steps`` after its
+            frame, waiting for it if it is late (reproducible: the same answers at the same steps
+            for any latency below ``delay_steps`` steps).
+        max_in_flight: with background calls, at most this many unanswered calls (a frame that
+            would be asked about meanwhile is not; its gain is still there at the next step).
+    """
+
+    rule: str = "new_view"
+    min_gain: float = 0.5
+    budget: int = 0
+    in_approach: bool = False
+    delay_steps: int = 0
+    background: str = "auto"
+    deliver: str = "asap"
+    max_in_flight: int = 4
+
+    def __post_init__(self) -> None:
+        if self.rule not in SCORING_RULES:
+            raise ValueError(f"rule must be one of {SCORING_RULES}, got {self.rule!r}")
+        if self.background not in BACKGROUND_MODES:
+            raise ValueError(f"background must be one of {BACKGROUND_MODES}, got {self.background!r}")
+        if self.deliver not in DELIVERY_MODES:
+            raise ValueError(f"deliver must be one of {DELIVERY_MODES}, got {self.deliver!r}")
+        if not (math.isfinite(self.min_gain) and 0.0 < self.min_gain <= 1.0):
+            raise ValueError(f"min_gain must be in (0, 1], got {self.min_gain}")
+        if self.budget < 0 or self.delay_steps < 0:
+            raise ValueError(f"budget and delay_steps must be >= 0, got {self.budget}, {self.delay_steps}")
+        if self.max_in_flight < 1:
+            raise ValueError(f"max_in_flight must be >= 1, got {self.max_in_flight}")
+
+
+@dataclass(frozen=True)
+class ScoreDecision:
+    """Whether to ask about one frame, and why.
+
+    Attributes:
+        ask: send the frame to the scorer.
+        reason: ``"every"``, ``"new view"``, ``"not every"`` (not a ``score_every`` frame),
+            ``"no gain"``, ``"budget"``, ``"approach"`` or ``"in flight"``.
+        gain: the view's gain when the rule measured it, else None.
+    """
+
+    ask: bool
+    reason: str
+    gain: float | None = None
+
+
+def decide(config: ScoringConfig, step: int, score_every: int, calls: int, in_flight: int,
+           approaching: bool, background: bool, gain: float | None) -> ScoreDecision:
+    """Apply ``config`` to one frame.
+
+    Args:
+        config: the scoring settings.
+        step: the frame's step in the episode (0 first).
+        score_every: only every this many steps is a candidate (``agent.score_every``).
+        calls: calls sent this episode so far.
+        in_flight: calls sent and not yet fused.
+        approaching: the agent walks to a confirmed target.
+        background: calls run in the background (``max_in_flight`` applies).
+        gain: the view's gain (:meth:`~semnav.mapping.value.ValueMap.gain`); needed by ``new_view``.
+
+    >>> decide(ScoringConfig(), 3, 1, 0, 0, False, False, 0.8)
+    ScoreDecision(ask=True, reason='new view', gain=0.8)
+    >>> decide(ScoringConfig(budget=2), 3, 1, 2, 0, False, False, 0.8).reason
+    'budget'
+    """
+    if step % score_every != 0:
+        return ScoreDecision(False, "not every")
+    if config.budget and calls >= config.budget:
+        return ScoreDecision(False, "budget")
+    if config.rule == "every":
+        return ScoreDecision(True, "every")
+    if approaching and not config.in_approach:
+        return ScoreDecision(False, "approach")
+    if background and in_flight >= config.max_in_flight:
+        return ScoreDecision(False, "in flight", gain)
+    if gain is None:
+        raise ValueError("the new_view rule needs the view's gain")
+    return ScoreDecision(gain >= config.min_gain, "new view" if gain >= config.min_gain else "no gain", gain)

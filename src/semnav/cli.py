@@ -226,8 +226,11 @@ def _plan(args: argparse.Namespace, labels: list[str], episodes: Any, cfg: Any, 
           ident: Mapping[str, Any], **kw: Any) -> Any:
     """The EvalPlan of ``eval`` / ``sweep`` from their shared options (:func:`_add_run_options`)."""
     from semnav.eval.agents import build_agent
+    from semnav.eval.cost import PRICES_JSON, load_prices
     from semnav.eval.evaluate import EvalPlan
 
+    if getattr(args, "prices", None):
+        kw["extra_files"] = {**kw.get("extra_files", {}), PRICES_JSON: load_prices(args.prices).as_dict()}
     return EvalPlan(agents=tuple(labels), episodes=tuple(episodes), out_dir=Path(args.out), run_config=cfg,
                     houses=houses, source=ident, seed=args.seed, workers=args.workers, save_videos=args.save_videos,
                     force=args.force, retry_errors=args.retry_errors, progress=not args.quiet,
@@ -349,8 +352,18 @@ def cmd_report(args: argparse.Namespace) -> int:
         raise SemNavError(f"--topdown must be >= 0, got {args.topdown}")
     if not (run_dir / RECORDS_FILENAME).is_file():
         raise SemNavError(f"{run_dir}: no {RECORDS_FILENAME} (not a run folder?)")
+    prices = None
+    if args.prices:
+        from semnav.eval.cost import load_prices
+
+        prices = load_prices(args.prices)
     try:
         with lock_folder(run_dir):
+            if prices is not None:
+                from semnav.eval.cost import PRICES_JSON
+                from semnav.eval.report import write_json
+
+                write_json(run_dir / PRICES_JSON, prices.as_dict())
             summary = write_report(run_dir)
             written = [run_dir / SUMMARY_JSON, run_dir / SUMMARY_MD, run_dir / PLOTS_DIR]
             from semnav.eval.sweep import SWEEP_JSON, write_sweep_report
@@ -377,7 +390,9 @@ def _report_running(run_dir: Path) -> int:
     from semnav.eval.report import build_summary, run_agents, summary_markdown
 
     rows = RecordFile(run_dir / RECORDS_FILENAME).load(repair=False).rows
-    print(summary_markdown(build_summary(rows, run_agents(run_dir))))
+    from semnav.eval.cost import run_prices
+
+    print(summary_markdown(build_summary(rows, run_agents(run_dir), prices=run_prices(run_dir))))
     print(f"an evaluation is writing to {run_dir}: this is its summary so far; nothing was written "
           "(it writes its summary when it ends)", file=sys.stderr)
     return 0
@@ -617,6 +632,9 @@ def _add_run_options(p: argparse.ArgumentParser, command: str) -> None:
                    help="resume into a folder whose config" + (" or grid" if sweep else "") + " differs")
     p.add_argument("--retry-errors", action="store_true",
                    help="run episodes with error records again (by default errors are final)")
+    p.add_argument("--prices", default=None, metavar="FILE",
+                   help="price table (JSON or YAML: model -> prompt_per_mtok, completion_per_mtok, per_call) for "
+                        "the summary's cost estimate; kept in the folder as prices.json (default: tokens only)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 def build_parser() -> argparse.ArgumentParser:
@@ -648,6 +666,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     r = sub.add_parser("report", help="rebuild summary.json, summary.md and plots of a run folder from episodes.jsonl")
     r.add_argument("dir", help="run folder (written by semnav eval)")
+    r.add_argument("--prices", default=None, metavar="FILE",
+                   help="price table (JSON or YAML) for the cost estimate; replaces the folder's prices.json")
     r.add_argument("--topdown", type=int, default=0, metavar="N",
                    help="also draw top-down PNGs of the first N episodes of each outcome per agent")
     r.set_defaults(func=cmd_report)

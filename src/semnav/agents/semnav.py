@@ -293,6 +293,7 @@ class SemNavAgent:
             self.detector.reset()
         self._steps = 0
         self.pending.clear()
+        self._asked_at: Pose2D | None = None
         self._spin_left = self.embodiment.turns_per_circle if self.config.initial_spin else 0
         self._looked_from: list[NDArray[np.float64]] = []
         self._spin_reason = "initial spin"
@@ -344,10 +345,12 @@ class SemNavAgent:
         assert view is not None
         sc = cfg.scoring
         vm = self.map.value_map
-        gain = vm.gain(view) if sc.rule == "new_view" and self._steps % cfg.score_every == 0 else None
+        gain = vm.gain(view, sc.closer) if sc.rule == "new_view" and self._steps % cfg.score_every == 0 else None
+        moved = math.inf if self._asked_at is None else self._asked_at.distance_to(view.pose)
         d = decide(sc, self._steps, cfg.score_every, self._stats["score_calls"], len(self.pending),
-                   self.tracker.confirmed, self.background_scoring, gain)
+                   self.tracker.confirmed, self.background_scoring, gain, moved)
         if d.ask:
+            self._asked_at = view.pose
             if sc.rule == "new_view":
                 vm.request(view)
             self._stats["score_calls"] += 1

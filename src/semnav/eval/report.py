@@ -32,6 +32,7 @@ import numpy as np
 
 from semnav._compat import strict_zip
 from semnav.errors import SemNavError
+from semnav.eval.cost import ANY_MODEL, PRICES_JSON, PriceTable, run_prices
 from semnav.eval.failures import FAILURE_MODES, FailureConfig, classify_row, stop_cause
 from semnav.eval.metrics import EpisodeRecord, soft_spl, spl
 from semnav.eval.records import RECORDS_FILENAME, RecordFile, is_error
@@ -78,22 +79,39 @@ _USAGE_KEYS = ("calls", "requests", "prompt_tokens", "completion_tokens", "failu
                "cache_hits")
 
 
-def _vlm_usage(recs: Sequence[EpisodeRecord]) -> dict[str, Any] | None:
-    raw = [(r.extra or {}).get("vlm_usage") for r in recs]
-    us: list[Mapping[str, Any]] = [u for u in raw if isinstance(u, Mapping)]
-    if not us:
+def _vlm_usage(recs: Sequence[EpisodeRecord], prices: PriceTable | None = None) -> dict[str, Any] | None:
+    with_usage = [r for r in recs if isinstance((r.extra or {}).get("vlm_usage"), Mapping)]
+    if not with_usage:
         return None
+    us: list[Mapping[str, Any]] = [(r.extra or {})["vlm_usage"] for r in with_usage]
     tot = {k: int(sum(int(u.get(k, 0) or 0) for u in us)) for k in _USAGE_KEYS}
     n = len(us)
     calls = tot["calls"]
-    return {
+    steps = sum(int(r.steps) for r in with_usage)
+    out: dict[str, Any] = {
         "episodes_with_usage": n,
         "totals": tot,
         "calls_per_episode": round(calls / n, 3),
+        "calls_per_step": round(calls / steps, 4) if steps else None,
         "tokens_per_episode": round((tot["prompt_tokens"] + tot["completion_tokens"]) / n, 1),
         "cache_hit_rate": round(tot["cache_hits"] / calls, 4) if calls else None,
         "failure_rate": round((tot["failures"] + tot["parse_failures"]) / calls, 4) if calls else None,
     }
+    if prices is not None:
+        costs, unpriced, models = [], 0, set()
+        for r, u in strict_zip(with_usage, us):
+            model = (r.extra or {}).get("vlm_model")
+            price = prices.price_of(model if isinstance(model, str) else None)
+            if price is None:
+                unpriced += 1
+                continue
+            models.add(model if isinstance(model, str) else ANY_MODEL)
+            costs.append(price.cost(u))
+        if costs:
+            out["cost"] = {"currency": prices.currency, "total": round(sum(costs), 6),
+                           "per_episode": round(sum(costs) / len(costs), 6), "episodes_priced": len(costs),
+                           "episodes_unpriced": unpriced, "models": sorted(str(m) for m in models)}
+    return out
 
 
 def _scorer_failures(recs: Sequence[EpisodeRecord], usage: Mapping[str, Any] | None) -> dict[str, Any] | None:
@@ -115,7 +133,8 @@ def _scorer_failures(recs: Sequence[EpisodeRecord], usage: Mapping[str, Any] | N
             "episodes": episodes, "episodes_with_usage": usage["episodes_with_usage"]}
 
 
-def _agent_summary(rows: Sequence[Mapping[str, Any]], boot: BootstrapConfig, fail: FailureConfig) -> dict[str, Any]:
+def _agent_summary(rows: Sequence[Mapping[str, Any]], boot: BootstrapConfig, fail: FailureConfig,
+                   prices: PriceTable | None = None) -> dict[str, Any]:
     rows = sorted(rows, key=lambda d: str(d["episode_id"]))
     recs = [EpisodeRecord.from_json(d) for d in rows if not is_error(d)]
     errors = [str(d["episode_id"]) for d in rows if is_error(d)]
@@ -150,7 +169,7 @@ def _agent_summary(rows: Sequence[Mapping[str, Any]], boot: BootstrapConfig, fai
          else round(float(d["distance_to_goal"]), 3),
          "steps": None if is_error(d) else int(d.get("steps", 0))}
         for d, m in strict_zip(rows, modes) if m != "success"]
-    usage = _vlm_usage(recs)
+    usage = _vlm_usage(recs, prices)
     if usage is not None:
         out["vlm_usage"] = usage
     scorer_failures = _scorer_failures(recs, usage)
@@ -178,7 +197,8 @@ def _comparison(a: str, b: str, ra: Sequence[Mapping[str, Any]], rb: Sequence[Ma
 
 
 def build_summary(rows: Sequence[Mapping[str, Any]], agents: Sequence[str] | None = None,
-                  bootstrap: BootstrapConfig = DEFAULT_BOOTSTRAP, failures: FailureConfig = DEFAULT_FAILURES) -> dict[str, Any]:
+                  bootstrap: BootstrapConfig = DEFAULT_BOOTSTRAP, failures: FailureConfig = DEFAULT_FAILURES,
+                  prices: PriceTable | None = None) -> dict[str, Any]:
     """The summary of a run's record dicts (episode and error records, any order).
 
     Args:
@@ -187,6 +207,7 @@ def build_summary(rows: Sequence[Mapping[str, Any]], agents: Sequence[str] | Non
             not listed follow in name order). Default: name order.
         bootstrap: interval settings.
         failures: failure-mode thresholds.
+        prices: a price table (:mod:`semnav.eval.cost`): each agent's ``vlm_usage`` gets a ``cost``.
     """
     by_agent: dict[str, list[Mapping[str, Any]]] = {}
     for d in rows:
@@ -199,7 +220,7 @@ def build_summary(rows: Sequence[Mapping[str, Any]], agents: Sequence[str] | Non
         "failure_thresholds": {"near_m": failures.near_m, "window_steps": failures.window_steps,
                                "min_span_m": failures.min_span_m,
                                "max_window_collisions": failures.max_window_collisions},
-        "agents": {a: _agent_summary(by_agent[a], bootstrap, failures) for a in order},
+        "agents": {a: _agent_summary(by_agent[a], bootstrap, failures, prices) for a in order},
         "comparisons": [_comparison(a, b, by_agent[a], by_agent[b], bootstrap) for a, b in combinations(order, 2)],
     }
     summary["scorer_failures"] = [a for a in order if "scorer_failures" in summary["agents"][a]]
@@ -270,11 +291,19 @@ def summary_markdown(summary: Mapping[str, Any]) -> str:
     usage = {a: s["vlm_usage"] for a, s in agents.items() if "vlm_usage" in s}
     if usage:
         lines += ["", "## VLM usage", ""]
-        lines += _table(["agent", "episodes", "calls/episode", "tokens/episode", "requests", "cache hit rate",
-                         "failures", "parse failures", "retries"],
-                        [[a, u["episodes_with_usage"], u["calls_per_episode"], u["tokens_per_episode"],
-                          u["totals"]["requests"], u["cache_hit_rate"], u["totals"]["failures"],
-                          u["totals"]["parse_failures"], u["totals"]["retries"]] for a, u in usage.items()])
+        lines += _table(["agent", "episodes", "calls/episode", "calls/step", "tokens/episode", "requests",
+                         "cache hit rate", "failures", "parse failures", "retries"],
+                        [[a, u["episodes_with_usage"], u["calls_per_episode"], u.get("calls_per_step"),
+                          u["tokens_per_episode"], u["totals"]["requests"], u["cache_hit_rate"],
+                          u["totals"]["failures"], u["totals"]["parse_failures"], u["totals"]["retries"]]
+                         for a, u in usage.items()])
+        costs = {a: u["cost"] for a, u in usage.items() if "cost" in u}
+        if costs:
+            lines += ["", f"Estimated cost from the run's price table (`{PRICES_JSON}`):", ""]
+            lines += _table(["agent", "currency", "per episode", "run total", "episodes priced", "models"],
+                            [[a, c["currency"], f"{c['per_episode']:.4f}", f"{c['total']:.4f}",
+                              f"{c['episodes_priced']} of {c['episodes_priced'] + c['episodes_unpriced']}",
+                              ", ".join(c["models"])] for a, c in costs.items()])
     if summary["comparisons"]:
         lines += ["", "## Paired comparisons (other - reference, same episodes)", ""]
         lines += _table(["reference", "other", "episodes", "SR diff", "SPL diff", "only other succeeded",
@@ -324,7 +353,8 @@ def write_report(run_dir: Path, agents: Sequence[str] | None = None, plots: bool
                  bootstrap: BootstrapConfig = DEFAULT_BOOTSTRAP) -> dict[str, Any]:
     """Rebuild ``summary.json``, ``summary.md`` and (optionally) ``plots/*.png`` from ``episodes.jsonl``.
 
-    Reads the record file without repairing it (safe while an evaluation appends to it).
+    Reads the record file without repairing it (safe while an evaluation appends to it). The
+    folder's ``prices.json`` (:mod:`semnav.eval.cost`), if any, prices the VLM usage.
 
     Args:
         run_dir: the run folder.
@@ -343,7 +373,8 @@ def write_report(run_dir: Path, agents: Sequence[str] | None = None, plots: bool
     if not path.is_file():
         raise SemNavError(f"{run_dir}: no {RECORDS_FILENAME} (not a run folder?)")
     loaded = RecordFile(path).load(repair=False)
-    summary = build_summary(loaded.rows, agents if agents is not None else run_agents(run_dir), bootstrap)
+    summary = build_summary(loaded.rows, agents if agents is not None else run_agents(run_dir), bootstrap,
+                            prices=run_prices(run_dir))
     write_json(run_dir / SUMMARY_JSON, summary)
     write_text(run_dir / SUMMARY_MD, summary_markdown(summary))
     if plots and summary["agents"]:

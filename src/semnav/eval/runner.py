@@ -230,6 +230,8 @@ def run_episode(env: ObjectNavEnv | Any, agent: Agent, spec: EpisodeSpec, agent_
     (returning a :class:`~semnav.scoring.usage.VLMUsage` or a dict of counters), the record keeps
     the difference of its counters after and before the episode (so cumulative counters are fine);
     otherwise the last ``vlm_usage`` of the agent's step records, taken as the counts of this episode.
+    A scorer whose ``config`` has a ``model`` name also puts it in ``extra["vlm_model"]`` (prices are
+    per model, :mod:`semnav.eval.cost`).
 
     Raises:
         Whatever the env or the agent raises (the caller turns it into an error record).
@@ -277,6 +279,9 @@ def run_episode(env: ObjectNavEnv | Any, agent: Agent, spec: EpisodeSpec, agent_
             extra["vlm_usage"] = {k: v - (usage0 or {}).get(k, 0) for k, v in u1.items()}
     elif stats.usage is not None:
         extra["vlm_usage"] = stats.usage
+    model = getattr(getattr(getattr(agent, "scorer", None), "config", None), "model", None)
+    if "vlm_usage" in extra and isinstance(model, str):
+        extra["vlm_model"] = model  # for the price table (semnav.eval.cost)
     if seed is not None:
         extra["seed"] = seed
     if isinstance(info.get("habitat_measures"), Mapping):  # an env behind habitat-lab: its own measures, beside ours

@@ -116,6 +116,12 @@ def view_confidence(wedge: ViewWedge, hfov: float, floor: float = 0.0) -> NDArra
     return conf
 
 
+def _ranges(wedge: ViewWedge) -> NDArray[np.float32]:
+    """(window rows, window cols) float32 distance in metres from the view's pose to each cell centre."""
+    c = wedge.frame.cell_centers(wedge.window)
+    return np.hypot(c[..., 0] - wedge.pose.x, c[..., 1] - wedge.pose.y).astype(np.float32)
+
+
 def fuse(
     value: NDArray[np.float32], confidence: NDArray[np.float32], c_cur: NDArray[np.float32], score: float
 ) -> None:
@@ -174,12 +180,15 @@ class ValueMap:
         self.confidence: NDArray[np.float32] = np.zeros(frame.shape, dtype=np.float32)
         self.requested: NDArray[np.float32] = np.zeros(frame.shape, dtype=np.float32)
         """C once every view passed to :meth:`request` is fused (see the module docstring)."""
+        self.requested_range: NDArray[np.float32] = np.full(frame.shape, np.inf, dtype=np.float32)
+        """The shortest distance (metres) from which each cell was asked about (inf: never)."""
 
     def grow(self, frame: GridFrame, padding: Padding) -> None:
         """Move every channel onto a grown ``frame``."""
         self.value = padding.apply(self.value, 0.0)
         self.confidence = padding.apply(self.confidence, 0.0)
         self.requested = padding.apply(self.requested, 0.0)
+        self.requested_range = padding.apply(self.requested_range, np.inf)
         self.frame = frame
 
     def _view_confidence(self, wedge: ViewWedge, stored: NDArray[np.float32]) -> NDArray[np.float32]:
@@ -214,22 +223,36 @@ class ValueMap:
         """Note that a score of this view was asked for: fuse its confidence into :attr:`requested`."""
         wedge = wedge.on(self.frame)
         if not wedge.empty:
-            req = self.requested[wedge.window.slices]
-            fuse_confidence(req, self._view_confidence(wedge, req))
+            sl = wedge.window.slices
+            req = self.requested[sl]
+            c_cur = self._view_confidence(wedge, req)
+            fuse_confidence(req, c_cur)
+            m = c_cur > 0.0
+            rng = self.requested_range[sl]
+            rng[m] = np.minimum(rng[m], _ranges(wedge)[m])
 
-    def gain(self, wedge: ViewWedge) -> float:
+    def gain(self, wedge: ViewWedge, closer: float = 0.0) -> float:
         """What scoring this view would add, in [0, 1] (formula in the module docstring), against
-        the confidence of every view scored or asked about so far; 0 for an empty view."""
+        the confidence of every view scored or asked about so far; 0 for an empty view.
+
+        Args:
+            wedge: the view.
+            closer: in [0, 1): a cell seen from at most this share of the shortest distance it was
+                asked about from counts as new (its whole ``c_cur``): a much closer look at it. 0: off.
+        """
         wedge = wedge.on(self.frame)
         if wedge.empty:
             return 0.0
-        req = self.requested[wedge.window.slices]
+        sl = wedge.window.slices
+        req = self.requested[sl]
         c_cur = self._view_confidence(wedge, req)
         m = c_cur > 0.0
         if not m.any():
             return 0.0
         cc, cp = c_cur[m].astype(np.float64), req[m].astype(np.float64)
         rise = np.maximum(cc * (cc - cp) / (cc + cp), 0.0)
+        if closer > 0.0:
+            rise = np.where(_ranges(wedge)[m] < closer * self.requested_range[sl][m], cc, rise)
         return float(rise.sum() / cc.sum())
 
     def probability_at(self, xy: tuple[float, float]) -> float:

@@ -319,6 +319,9 @@ class OpenAIVLMScorer:
     """
 
     config_cls = OpenAIVLMConfig
+    remote = True
+    """Calls wait on the network: the agent sends them in the background by default
+    (``agent.scoring.background=auto``, :mod:`semnav.scoring.schedule`)."""
 
     def __init__(
         self,

@@ -41,6 +41,10 @@ class ScoringConfig:
     Attributes:
         rule: ``"new_view"`` or ``"every"``.
         min_gain: with ``new_view``, ask when the view's gain is at least this, in (0, 1].
+        closer: with ``new_view``, a cell seen from at most this share of the shortest distance it
+            was asked about from counts as new (a much closer look); in [0, 1), 0: off.
+        refresh_m: with ``new_view``, also ask when the camera is this many metres from where it
+            last asked (0: off).
         budget: at most this many calls an episode (0: no limit); any rule.
         in_approach: also ask while walking to a confirmed target (False: the value map is not
             consulted then, so its calls are skipped).
@@ -60,6 +64,8 @@ class ScoringConfig:
 
     rule: str = "new_view"
     min_gain: float = 0.5
+    closer: float = 0.0
+    refresh_m: float = 0.0
     budget: int = 0
     in_approach: bool = False
     delay_steps: int = 0
@@ -76,6 +82,10 @@ class ScoringConfig:
             raise ValueError(f"deliver must be one of {DELIVERY_MODES}, got {self.deliver!r}")
         if not (math.isfinite(self.min_gain) and 0.0 < self.min_gain <= 1.0):
             raise ValueError(f"min_gain must be in (0, 1], got {self.min_gain}")
+        if not (0.0 <= self.closer < 1.0):
+            raise ValueError(f"closer must be in [0, 1), got {self.closer}")
+        if not (math.isfinite(self.refresh_m) and self.refresh_m >= 0.0):
+            raise ValueError(f"refresh_m must be >= 0 metres, got {self.refresh_m}")
         if self.budget < 0 or self.delay_steps < 0:
             raise ValueError(f"budget and delay_steps must be >= 0, got {self.budget}, {self.delay_steps}")
         if self.max_in_flight < 1:
@@ -99,7 +109,7 @@ class ScoreDecision:
 
 
 def decide(config: ScoringConfig, step: int, score_every: int, calls: int, in_flight: int,
-           approaching: bool, background: bool, gain: float | None) -> ScoreDecision:
+           approaching: bool, background: bool, gain: float | None, moved_m: float = 0.0) -> ScoreDecision:
     """Apply ``config`` to one frame.
 
     Args:
@@ -111,6 +121,7 @@ def decide(config: ScoringConfig, step: int, score_every: int, calls: int, in_fl
         approaching: the agent walks to a confirmed target.
         background: calls run in the background (``max_in_flight`` applies).
         gain: the view's gain (:meth:`~semnav.mapping.value.ValueMap.gain`); needed by ``new_view``.
+        moved_m: metres from the camera's position at the last call (inf before the first).
 
     >>> decide(ScoringConfig(), 3, 1, 0, 0, False, False, 0.8)
     ScoreDecision(ask=True, reason='new view', gain=0.8)
@@ -129,4 +140,8 @@ def decide(config: ScoringConfig, step: int, score_every: int, calls: int, in_fl
         return ScoreDecision(False, "in flight", gain)
     if gain is None:
         raise ValueError("the new_view rule needs the view's gain")
-    return ScoreDecision(gain >= config.min_gain, "new view" if gain >= config.min_gain else "no gain", gain)
+    if gain >= config.min_gain:
+        return ScoreDecision(True, "new view", gain)
+    if config.refresh_m > 0.0 and moved_m >= config.refresh_m:
+        return ScoreDecision(True, "moved", gain)
+    return ScoreDecision(False, "no gain", gain)

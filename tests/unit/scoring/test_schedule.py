@@ -1,0 +1,174 @@
+"""When the agent asks (``decide``) and when answers come back (``PendingScores``)."""
+
+from __future__ import annotations
+
+import threading
+import time
+
+import numpy as np
+import pytest
+
+from semnav.config import from_mapping
+from semnav.errors import ConfigError, VLMEndpointError
+from semnav.scoring.pending import PendingScores
+from semnav.scoring.schedule import ScoringConfig, decide
+
+RGB = np.zeros((4, 4, 3), np.uint8)
+
+
+class Counting:
+    """A scorer answering 0.1, 0.2, ... in call order; ``gate`` (if set) holds every call until released."""
+
+    def __init__(self, gate: threading.Event | None = None, fail: BaseException | None = None) -> None:
+        self.calls = 0
+        self.gate = gate
+        self.fail = fail
+        self.lock = threading.Lock()
+
+    def score(self, rgb, target, labels=None) -> float:
+        with self.lock:
+            self.calls += 1
+            n = self.calls
+        if self.gate is not None:
+            assert self.gate.wait(10.0)
+        if self.fail is not None:
+            raise self.fail
+        return n / 10.0
+
+
+def test_decide_follows_each_rule() -> None:
+    new = ScoringConfig()
+    assert decide(new, 0, 1, 0, 0, False, False, 0.9).ask
+    assert decide(new, 0, 1, 0, 0, False, False, 0.1).reason == "no gain"
+    assert decide(new, 0, 1, 0, 0, True, False, 0.9).reason == "approach"
+    assert decide(ScoringConfig(in_approach=True), 0, 1, 0, 0, True, False, 0.9).ask
+    assert decide(new, 0, 1, 0, 4, False, True, 0.9).reason == "in flight"
+    assert decide(new, 0, 1, 0, 4, False, False, 0.9).ask  # in flight counts only for background calls
+    assert decide(new, 3, 2, 0, 0, False, False, 0.9).reason == "not every"
+    every = ScoringConfig(rule="every")
+    assert [decide(every, s, 3, 0, 0, True, False, None).ask for s in range(6)] == [True, False, False] * 2
+    with pytest.raises(ValueError, match="gain"):
+        decide(new, 0, 1, 0, 0, False, False, None)
+
+
+@pytest.mark.parametrize("rule", ["every", "new_view"])
+def test_the_budget_is_never_exceeded(rule: str) -> None:
+    cfg = ScoringConfig(rule=rule, budget=7)
+    calls = 0
+    for step in range(100):
+        if decide(cfg, step, 1, calls, 0, False, False, 1.0).ask:
+            calls += 1
+    assert calls == 7
+
+
+@pytest.mark.parametrize("bad", [{"rule": "sometimes"}, {"min_gain": 0.0}, {"min_gain": 1.5}, {"budget": -1},
+                                 {"delay_steps": -2}, {"background": "yes"}, {"deliver": "late"},
+                                 {"max_in_flight": 0}])
+def test_bad_settings_are_refused_naming_the_key(bad) -> None:
+    key = next(iter(bad))
+    with pytest.raises(ConfigError, match=key):
+        from_mapping(ScoringConfig, bad, "agent.scoring")
+
+
+def test_foreground_answers_come_delay_steps_later_in_order() -> None:
+    scorer = Counting()
+    p: PendingScores[str] = PendingScores(scorer, delay_steps=2)
+    p.submit(0, RGB, "bed", None, "a")
+    p.submit(1, RGB, "bed", None, "b")
+    assert scorer.calls == 2  # answered at once, held back
+    assert p.due(0) == [] and p.due(1) == []
+    got = p.due(2)
+    assert [(a.step, a.payload, a.score) for a in got] == [(0, "a", 0.1)]
+    assert [(a.step, a.payload) for a in p.due(3)] == [(1, "b")]
+    assert len(p) == 0
+
+
+def test_no_delay_means_the_same_step() -> None:
+    p: PendingScores[int] = PendingScores(Counting())
+    p.submit(5, RGB, "bed", None, 5)
+    assert [a.payload for a in p.due(5)] == [5]
+
+
+def test_background_calls_do_not_block_and_arrive_when_done() -> None:
+    gate = threading.Event()
+    scorer = Counting(gate)
+    p: PendingScores[str] = PendingScores(scorer, background=True, max_workers=2)
+    try:
+        t0 = time.perf_counter()
+        p.submit(0, RGB, "bed", None, "a")
+        p.submit(0, RGB, "bed", None, "b")
+        assert p.due(0) == [] and p.due(1) == []  # in flight: the agent goes on
+        assert time.perf_counter() - t0 < 5.0
+        gate.set()
+        deadline = time.monotonic() + 10.0
+        got: list = []
+        while len(got) < 2 and time.monotonic() < deadline:
+            got += p.due(2)
+            time.sleep(0.01)
+        assert sorted(a.payload for a in got) == ["a", "b"] and all(a.step == 0 for a in got)
+    finally:
+        gate.set()
+        p.close()
+
+
+def test_exact_delivery_waits_for_a_late_answer_at_its_step_only() -> None:
+    gate = threading.Event()
+    p: PendingScores[str] = PendingScores(Counting(gate), delay_steps=2, background=True, exact=True)
+    try:
+        p.submit(0, RGB, "bed", None, "a")
+        assert p.due(1) == []  # not due yet: no wait
+        threading.Timer(0.2, gate.set).start()
+        t0 = time.perf_counter()
+        got = p.due(2)  # due: waits for it
+        assert [a.payload for a in got] == ["a"] and time.perf_counter() - t0 >= 0.15
+    finally:
+        gate.set()
+        p.close()
+
+
+def test_a_fatal_scorer_error_comes_out_of_due_in_the_background() -> None:
+    p: PendingScores[str] = PendingScores(Counting(fail=VLMEndpointError("no endpoint")), background=True,
+                                          exact=True)
+    try:
+        p.submit(0, RGB, "bed", None, "a")
+        with pytest.raises(VLMEndpointError):
+            p.due(0)
+    finally:
+        p.close()
+
+
+def test_clear_drops_what_is_pending() -> None:
+    gate = threading.Event()
+    p: PendingScores[str] = PendingScores(Counting(gate), background=True, max_workers=1)
+    try:
+        for k in range(3):
+            p.submit(0, RGB, "bed", None, str(k))
+        assert p.clear() == 3 and len(p) == 0
+        gate.set()
+        time.sleep(0.05)
+        assert p.due(10) == []
+    finally:
+        gate.set()
+        p.close()
+
+
+def test_background_copies_the_frame() -> None:
+    seen: list[int] = []
+    gate = threading.Event()
+
+    class Peek:
+        def score(self, rgb, target, labels=None) -> float:
+            gate.wait(5.0)
+            seen.append(int(rgb[0, 0, 0]))
+            return 0.5
+
+    p: PendingScores[None] = PendingScores(Peek(), background=True, exact=True)
+    try:
+        frame = np.zeros((2, 2, 3), np.uint8)
+        p.submit(0, frame, "bed", None, None)
+        frame[:] = 255  # the renderer reuses its buffer for the next frame
+        gate.set()
+        p.due(0)
+        assert seen == [0]
+    finally:
+        p.close()

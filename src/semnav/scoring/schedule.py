@@ -63,8 +63,8 @@ class ScoringConfig:
     """
 
     rule: str = "new_view"
-    min_gain: float = 0.5
-    closer: float = 0.0
+    min_gain: float = 0.4
+    closer: float = 0.5
     refresh_m: float = 0.0
     budget: int = 0
     in_approach: bool = False

@@ -105,7 +105,11 @@ class Worker:
         self.agents: dict[str, Agent] = {}
 
     def close(self) -> None:
-        """Release the renderer."""
+        """Release the agents' background work (e.g. scorer threads) and the renderer."""
+        for agent in self.agents.values():
+            close = getattr(agent, "close", None)
+            if callable(close):
+                close()
         self.env.close()
 
     def agent(self, name: str) -> Agent:

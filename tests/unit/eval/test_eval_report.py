@@ -96,7 +96,7 @@ def test_markdown_tables() -> None:
     md = summary_markdown(build_summary(rows(), ["a", "b"]))
     assert "| a | 4 | 1 | 0.500 [" in md
     assert "## Per category" in md and "| b | chair | 3 |" in md
-    assert "## VLM usage" in md and "| b | 2 | 20.0 | 2040.0 | 36 | 0.1 | 1 | 1 | 2 |" in md
+    assert "## VLM usage" in md and "| b | 2 | 20.0 | 1.0 | 2040.0 | 36 | 0.1 | 1 | 1 | 2 |" in md
     assert "## Paired comparisons" in md and "| a | b | 4 | 0.250 [" in md
     assert "e4" in md.split("## Errors")[1]
     failed = md.split("## Failed episodes")[1].split("##")[0]

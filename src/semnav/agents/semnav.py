@@ -347,12 +347,8 @@ class SemNavAgent:
         vm = self.map.value_map
         gain = vm.gain(view, sc.closer) if sc.rule == "new_view" and self._steps % cfg.score_every == 0 else None
         moved = math.inf if self._asked_at is None else self._asked_at.distance_to(view.pose)
-        fgain = 0.0
-        if gain is not None and sc.frontier_gain > 0.0 and gain < sc.min_gain:
-            wps = np.array([f.waypoint for f in self._candidates()], dtype=np.float64).reshape(-1, 2)
-            fgain = vm.frontier_gain(view, wps)
         d = decide(sc, self._steps, cfg.score_every, self._stats["score_calls"], len(self.pending),
-                   self.tracker.confirmed, self.background_scoring, gain, moved, fgain)
+                   self.tracker.confirmed, self.background_scoring, gain, moved)
         if d.ask:
             self._asked_at = view.pose
             if sc.rule == "new_view":

@@ -255,29 +255,6 @@ class ValueMap:
             rise = np.where(_ranges(wedge)[m] < closer * self.requested_range[sl][m], cc, rise)
         return float(rise.sum() / cc.sum())
 
-    def frontier_gain(self, wedge: ViewWedge, points: NDArray[np.float64]) -> float:
-        """How much better this view sees the best-seen cell P_S is read from, at the frontier it
-        improves most: ``max_f (max c_cur - max c_req)`` over the read cells of each waypoint in
-        ``points`` ((N, 2) metres), in [0, 1]; 0 when the view covers none of them."""
-        wedge = wedge.on(self.frame)
-        pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
-        if wedge.empty or pts.shape[0] == 0:
-            return 0.0
-        sl = wedge.window.slices
-        req = self.requested[sl]
-        c_cur = self._view_confidence(wedge, req)
-        centres = wedge.frame.cell_centers(wedge.window)
-        rad = max(self.config.read_radius_m, 0.5 * self.frame.res)
-        best = 0.0
-        for x, y in pts:
-            disk = (centres[..., 0] - x) ** 2 + (centres[..., 1] - y) ** 2 <= rad * rad
-            if not disk.any():
-                continue
-            seen = float(c_cur[disk].max())
-            if seen > 0.0:
-                best = max(best, seen - float(req[disk].max()))
-        return best
-
     def probability_at(self, xy: tuple[float, float]) -> float:
         """P_S at an episode-frame point (metres), by ``config.read`` over the scored cells within the read radius.
 

@@ -43,9 +43,6 @@ class ScoringConfig:
         min_gain: with ``new_view``, ask when the view's gain is at least this, in (0, 1].
         closer: with ``new_view``, a cell seen from at most this share of the shortest distance it
             was asked about from counts as new (a much closer look); in [0, 1), 0: off.
-        frontier_gain: with ``new_view``, also ask when the view sees the read cells of some
-            frontier at least this much more confidently than any view asked about
-            (:meth:`~semnav.mapping.value.ValueMap.frontier_gain`), in [0, 1]; 0: off.
         refresh_m: with ``new_view``, also ask when the camera is this many metres from where it
             last asked (0: off).
         budget: at most this many calls an episode (0: no limit); any rule.
@@ -68,7 +65,6 @@ class ScoringConfig:
     rule: str = "new_view"
     min_gain: float = 0.4
     closer: float = 0.5
-    frontier_gain: float = 0.0
     refresh_m: float = 0.0
     budget: int = 0
     in_approach: bool = False
@@ -88,8 +84,6 @@ class ScoringConfig:
             raise ValueError(f"min_gain must be in (0, 1], got {self.min_gain}")
         if not (0.0 <= self.closer < 1.0):
             raise ValueError(f"closer must be in [0, 1), got {self.closer}")
-        if not (0.0 <= self.frontier_gain <= 1.0):
-            raise ValueError(f"frontier_gain must be in [0, 1], got {self.frontier_gain}")
         if not (math.isfinite(self.refresh_m) and self.refresh_m >= 0.0):
             raise ValueError(f"refresh_m must be >= 0 metres, got {self.refresh_m}")
         if self.budget < 0 or self.delay_steps < 0:
@@ -115,8 +109,7 @@ class ScoreDecision:
 
 
 def decide(config: ScoringConfig, step: int, score_every: int, calls: int, in_flight: int,
-           approaching: bool, background: bool, gain: float | None, moved_m: float = 0.0,
-           frontier_gain: float = 0.0) -> ScoreDecision:
+           approaching: bool, background: bool, gain: float | None, moved_m: float = 0.0) -> ScoreDecision:
     """Apply ``config`` to one frame.
 
     Args:
@@ -129,7 +122,6 @@ def decide(config: ScoringConfig, step: int, score_every: int, calls: int, in_fl
         background: calls run in the background (``max_in_flight`` applies).
         gain: the view's gain (:meth:`~semnav.mapping.value.ValueMap.gain`); needed by ``new_view``.
         moved_m: metres from the camera's position at the last call (inf before the first).
-        frontier_gain: the view's :meth:`~semnav.mapping.value.ValueMap.frontier_gain`.
 
     >>> decide(ScoringConfig(), 3, 1, 0, 0, False, False, 0.8)
     ScoreDecision(ask=True, reason='new view', gain=0.8)
@@ -150,8 +142,6 @@ def decide(config: ScoringConfig, step: int, score_every: int, calls: int, in_fl
         raise ValueError("the new_view rule needs the view's gain")
     if gain >= config.min_gain:
         return ScoreDecision(True, "new view", gain)
-    if config.frontier_gain > 0.0 and frontier_gain >= config.frontier_gain:
-        return ScoreDecision(True, "frontier view", gain)
     if config.refresh_m > 0.0 and moved_m >= config.refresh_m:
         return ScoreDecision(True, "moved", gain)
     return ScoreDecision(False, "no gain", gain)

@@ -106,3 +106,18 @@ def test_requested_confidence_equals_the_fused_one_once_the_answers_are_in() -> 
     for v in views:
         m.fuse_score(v, 0.5)
     assert np.allclose(m.value_map.requested, m.confidence, atol=1e-6)
+
+
+def test_a_much_closer_look_counts_as_new_only_with_closer_on() -> None:
+    m = EpisodeMap(CAMERA)
+    _integrate(m, Pose2D(0.0, 0.0, 0.0))
+    vm, far = m.value_map, m.last_view
+    assert far is not None
+    vm.request(far)
+    _integrate(m, Pose2D(2.5, 0.0, 0.0))  # 2.5 m further down the corridor, same heading
+    near = m.last_view
+    assert near is not None
+    plain, closer = vm.gain(near), vm.gain(near, closer=0.5)
+    assert closer > plain + 0.2  # cells now at most half as far as when asked about count in full
+    vm.request(near)
+    assert vm.gain(near, closer=0.5) == pytest.approx(0.0, abs=1e-6)  # asked from here: nothing new

@@ -172,3 +172,10 @@ def test_background_copies_the_frame() -> None:
         assert seen == [0]
     finally:
         p.close()
+
+
+def test_refresh_asks_again_after_the_camera_moved_far_enough() -> None:
+    cfg = ScoringConfig(refresh_m=1.5)
+    assert decide(cfg, 0, 1, 0, 0, False, False, 0.0, moved_m=1.0).reason == "no gain"
+    assert decide(cfg, 0, 1, 0, 0, False, False, 0.0, moved_m=1.6).reason == "moved"
+    assert decide(ScoringConfig(), 0, 1, 0, 0, False, False, 0.0, moved_m=99.0).reason == "no gain"

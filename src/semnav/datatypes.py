@@ -386,7 +386,9 @@ class StepRecord:
         path: (x, y) points of the planned path from the agent toward its goal.
         goal_point: (x, y) of the tracked target goal point, if any.
         goal_confirmed: the goal point is confirmed (the agent approaches it).
-        score: the scorer's likelihood for this view, None when it was not scored.
+        score: the scorer's likelihood fused into the value map at this step (the answer about this
+            view, or with late answers the last one that arrived; see :mod:`semnav.scoring.schedule`),
+            None when none was fused.
         detections: detections of the target tracked so far (None: the agent has no detector).
         saw_target_step: first step at which the target was detected (None if never).
         collisions_detected: blocked moves the agent noticed so far.

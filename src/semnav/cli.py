@@ -155,6 +155,34 @@ def _check_counts(args: argparse.Namespace) -> None:
         low = 0 if name == "save_videos" else 1
         if v is not None and v < low:
             raise SemNavError(f"--{name.replace('_', '-')} must be >= {low}, got {v}")
+    _ray_options(args)  # --ray-* without --backend ray, or a bad value: refused before anything runs
+
+
+RAY_FLAGS: tuple[str, ...] = ("ray_address", "ray_cpus_per_episode", "ray_gpus_per_episode")
+"""The ``--ray-*`` options of ``eval`` and ``sweep`` (argparse names); they go with ``--backend ray``."""
+
+
+def _ray_options(args: argparse.Namespace) -> Any:
+    """The :class:`~semnav.eval.ray_backend.RayOptions` of ``--backend ray`` and its ``--ray-*`` options (``None``
+    with another backend), ``--workers N`` as the number of actors (absent: as many as the cluster fits).
+
+    Raises:
+        SemNavError: a ``--ray-*`` option without ``--backend ray``, or a value Ray cannot take.
+    """
+    given = [name for name in RAY_FLAGS if getattr(args, name, None) is not None]
+    if getattr(args, "backend", "process") != "ray":
+        if given:
+            flags = ", ".join(f"--{name.replace('_', '-')}" for name in given)
+            raise SemNavError(f"{flags} go{'es' if len(given) == 1 else ''} with --backend ray")
+        return None
+    from semnav.eval.ray_backend import RayOptions
+
+    kw: dict[str, Any] = {"address": args.ray_address, "actors": args.workers}
+    if args.ray_cpus_per_episode is not None:
+        kw["cpus_per_episode"] = args.ray_cpus_per_episode
+    if args.ray_gpus_per_episode is not None:
+        kw["gpus_per_episode"] = args.ray_gpus_per_episode
+    return RayOptions(**kw)
 
 
 def error_status(summary: Mapping[str, Any], agents: list[str]) -> tuple[int, list[str]]:
@@ -231,8 +259,11 @@ def _plan(args: argparse.Namespace, labels: list[str], episodes: Any, cfg: Any, 
 
     if getattr(args, "prices", None):
         kw["extra_files"] = {**kw.get("extra_files", {}), PRICES_JSON: load_prices(args.prices).as_dict()}
+    ray = _ray_options(args)
+    if ray is not None:
+        kw.update(backend="ray", ray=ray)
     return EvalPlan(agents=tuple(labels), episodes=tuple(episodes), out_dir=Path(args.out), run_config=cfg,
-                    houses=houses, source=ident, seed=args.seed, workers=args.workers, save_videos=args.save_videos,
+                    houses=houses, source=ident, seed=args.seed, workers=args.workers or 1, save_videos=args.save_videos,
                     force=args.force, retry_errors=args.retry_errors, progress=not args.quiet,
                     agent_factory=build_agent, **kw)
 
@@ -621,7 +652,21 @@ def _add_run_options(p: argparse.ArgumentParser, command: str) -> None:
     p.add_argument("--asset-sizes", default=None,
                    help="ProcTHOR asset sizes JSON (with --houses PATH; default: the procthor package's asset database "
                         "when semnav[procthor] is installed)")
-    p.add_argument("--workers", type=int, default=1, help="worker processes (default 1); results do not depend on it")
+    p.add_argument("--workers", type=int, default=None,
+                   help="worker processes (default 1); with --backend ray the number of Ray actors (default: as many "
+                        "as the cluster's CPUs and GPUs fit at --ray-*-per-episode); results do not depend on it")
+    p.add_argument("--backend", choices=["process", "ray"], default="process",
+                   help="where episodes run: this machine's processes (default), or the actors of a Ray cluster "
+                        "(needs semnav[ray]; see docs/cluster.md); results do not depend on it")
+    p.add_argument("--ray-address", default=None, metavar="ADDRESS",
+                   help="with --backend ray: 'auto' (the cluster `ray start --head` started on this machine), "
+                        "HOST:PORT or ray://HOST:PORT (default: a new local Ray instance for this run)")
+    p.add_argument("--ray-cpus-per-episode", type=float, default=None, metavar="N",
+                   help="with --backend ray: CPUs each actor reserves (default 1; below 1, e.g. 0.25, when the VLM "
+                        "is remote and episodes mostly wait)")
+    p.add_argument("--ray-gpus-per-episode", type=float, default=None, metavar="G",
+                   help="with --backend ray: GPUs each actor reserves (default 0; e.g. 1 or 0.5 for a local "
+                        "detector or VLM)")
     p.add_argument("--out", required=True, help="output folder; re-running the same command resumes it")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="config override" + (" for every setting" if sweep else "") + ", e.g. sim.width=160")

@@ -25,12 +25,17 @@ they are not retried on resume (a deterministic crash would only crash again), u
 
 Determinism: the episodes are fixed before dispatch, each episode's seed depends only on
 (run seed, agent, episode id), and only the parent writes records, so results do not depend on the
-number of workers or on the order in which they finish. Workers are processes of a ``spawn``
+number of workers, on the backend or on the order in which they finish. Workers are processes of a ``spawn``
 context (each builds its own renderer; GL contexts do not survive ``fork``); a script that calls
 :func:`run_eval` with ``workers > 1`` needs the usual ``if __name__ == "__main__":`` guard. When the
 run stops on an exception (an interrupt, a termination signal turned into one by the CLI, a full
 disk), the worker processes are terminated before it propagates; workers also exit by themselves
 when the parent dies (see :mod:`semnav.eval.worker`).
+
+Backends: ``"process"`` (the default) runs the jobs in this process (``workers=1``) or in a process
+pool; ``"ray"`` runs them on the actors of a Ray cluster (:mod:`semnav.eval.ray_backend`: the same
+worker code, records, resume and error records; a dead actor's episode is retried elsewhere). Either
+way this process alone writes the records.
 """
 
 from __future__ import annotations
@@ -51,6 +56,7 @@ from semnav.config import to_dict
 from semnav.errors import SemNavError
 from semnav.eval.agents import AgentFactory, build_agent
 from semnav.eval.metrics import EpisodeRecord, spl
+from semnav.eval.ray_backend import RayOptions, RaySession, ray_session, require_ray
 from semnav.eval.records import RECORDS_FILENAME, LoadedRecords, RecordFile, is_error, record_key
 from semnav.eval.report import CONFIG_JSON, write_json, write_report
 from semnav.eval.worker import Job, Worker, WorkerSetup, error_record, init_worker, run_job
@@ -60,6 +66,8 @@ from semnav.sim.houses import HouseSource
 log = logging.getLogger(__name__)
 
 EPISODES_FILENAME = "episodes.json.gz"
+BACKENDS: tuple[str, ...] = ("process", "ray")
+"""Where the jobs run: this process or a process pool, or the actors of a Ray cluster."""
 VIDEOS_DIR = "videos"
 LOCK_FILENAME = ".lock"
 
@@ -76,7 +84,8 @@ class EvalPlan:
         houses: the house source the episodes refer to (picklable).
         source: identity of the episode source, e.g. ``{"houses": "procedural", "asset_sizes": None}``.
         seed: the episode sampling seed (also the root of the per-episode seeds).
-        workers: worker processes; 1 runs in this process.
+        workers: worker processes; 1 runs in this process (the ``"process"`` backend; with ``"ray"`` the
+            number of actors is ``ray.actors``).
         save_videos: keep a video and a top-down PNG of the first this many episodes of each agent.
         force: resume even if ``config.json`` holds a different run config or source.
         retry_errors: run episodes with error records again (their records are removed first).
@@ -89,6 +98,9 @@ class EvalPlan:
             a folder written by another command is refused unless ``force``.
         extra_files: file name -> JSON-able data written into the folder (atomically) with ``config.json``:
             after the folder's checks, before any episode runs (``eval --semmap``'s ``import.json``).
+        backend: ``"process"`` (this process or a process pool of ``workers``) or ``"ray"`` (actors on a Ray
+            cluster, :mod:`semnav.eval.ray_backend`); results do not depend on it.
+        ray: how the ``"ray"`` backend uses the cluster (address, actors, resources per episode, retries).
     """
 
     agents: tuple[str, ...]
@@ -108,6 +120,8 @@ class EvalPlan:
     command: str = "eval"
     env_factory: Callable[[], Any] | None = None
     extra_files: Mapping[str, Any] = field(default_factory=dict)
+    backend: str = "process"
+    ray: RayOptions = field(default_factory=RayOptions)
 
     def __post_init__(self) -> None:
         if not self.agents:
@@ -118,6 +132,8 @@ class EvalPlan:
             raise SemNavError(f"workers must be >= 1, got {self.workers}")
         if self.save_videos < 0:
             raise SemNavError(f"save_videos must be >= 0, got {self.save_videos}")
+        if self.backend not in BACKENDS:
+            raise SemNavError(f"unknown backend {self.backend!r}: one of {', '.join(BACKENDS)}")
         ids = [e.episode_id for e in self.episodes]
         if len(set(ids)) != len(ids):
             raise SemNavError("episode ids repeat")
@@ -298,6 +314,7 @@ def _check_folder(plan: EvalPlan) -> _Prepared:
         "agent_specs": specs,
         "episodes": len(plan.episodes),
         "workers": plan.workers,
+        "backend": plan.backend,
         "save_videos": plan.save_videos,
         "updated": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
     }
@@ -439,6 +456,16 @@ def _run_pool(setup: WorkerSetup, jobs: list[Job], sink: Any, workers: int, max_
             raise SemNavError(f"worker processes died on {deaths_in_a_row} episodes in a row; giving up (see the log)")
 
 
+def _dispatch(plan: EvalPlan, setup: WorkerSetup, jobs: list[Job], sink: Any, session: RaySession | None) -> None:
+    """Run the jobs where the plan says: on the Ray session's actors, in this process, or in a process pool."""
+    if session is not None:
+        session.run(setup, jobs, sink)
+    elif plan.workers == 1 or len(jobs) == 1:
+        _run_serial(setup, jobs, sink)
+    else:
+        _run_pool(setup, jobs, sink, plan.workers)
+
+
 def run_eval(plan: EvalPlan) -> dict[str, Any]:
     """Run (or resume) an evaluation and write its folder (see the module docstring).
 
@@ -448,15 +475,24 @@ def run_eval(plan: EvalPlan) -> dict[str, Any]:
     Raises:
         SemNavError: a config mismatch on resume, a locked (:class:`FolderLocked`) or corrupted
             folder, a folder of another command, a file-system error on the folder, or a fatal
-            error in a worker (no renderer, an agent that cannot be built).
+            error in a worker (no renderer, an agent that cannot be built); with the ``"ray"`` backend,
+            ray not installed (:class:`~semnav.errors.DependencyNotInstalled`) or a cluster that cannot
+            be reached (both before anything is written).
     """
     from tqdm import tqdm
 
+    if plan.backend == "ray":
+        require_ray()
     for name in plan.agents:  # bad names or overrides: one clear error before anything runs
         plan.agent_factory(name, plan.run_config)
     out = Path(plan.out_dir)
-    with lock_folder(out):
+    with lock_folder(out), contextlib.ExitStack() as stack:
         prep = _check_folder(plan)  # everything checked before anything is written
+        session = None
+        if plan.backend == "ray":  # connected before anything is written; not started for a finished run
+            done_before = prep.records.keys(include_errors=not plan.retry_errors)
+            needed = any((a, e.episode_id) not in done_before for e in plan.episodes for a in plan.agents)
+            session = stack.enter_context(ray_session(plan.ray, needed))
         _write_folder(plan, prep)
         rf = RecordFile(out / RECORDS_FILENAME)
         loaded = prep.records
@@ -492,15 +528,13 @@ def run_eval(plan: EvalPlan) -> dict[str, Any]:
                             env_factory=plan.env_factory)
         try:
             if jobs:
-                if plan.workers == 1 or len(jobs) == 1:
-                    _run_serial(setup, jobs, sink)
-                else:
-                    _run_pool(setup, jobs, sink, plan.workers)
+                _dispatch(plan, setup, jobs, sink, session)
         finally:
             bar.close()
+        stack.close()  # the Ray session ends before the report is written
         with folder_errors(out):
             return write_report(out, prep.config["agents"])
 
 
-__all__ = ["EPISODES_FILENAME", "LOCK_FILENAME", "VIDEOS_DIR", "EvalPlan", "FolderLocked", "check_out_dir",
+__all__ = ["BACKENDS", "EPISODES_FILENAME", "LOCK_FILENAME", "VIDEOS_DIR", "EvalPlan", "FolderLocked", "check_out_dir",
            "config_differences", "folder_command", "folder_errors", "lock_folder", "run_eval"]

@@ -1,0 +1,408 @@
+"""Evaluation on a Ray cluster (``semnav eval --backend ray``): the same jobs, records and guarantees as the pool.
+
+:func:`semnav.eval.evaluate.run_eval` builds the jobs, owns ``episodes.jsonl`` and its sink (the only
+writer of records, in the driver) and hands the jobs to :meth:`RaySession.run`, beside its serial and
+process-pool dispatch. Ray is an extra (``pip install "semnav[ray]"``): this module imports it only
+inside :func:`require_ray` and :class:`RaySession`, so importing the module costs nothing.
+
+Actors, not tasks. Each :class:`EvalActor` is one Ray worker process that holds one
+:class:`~semnav.eval.worker.Worker` (one renderer, one GL context, one agent instance per name), built
+once by :func:`~semnav.eval.worker.init_worker` and running jobs through
+:func:`~semnav.eval.worker.run_job`, exactly the code a pool worker runs. A task per episode would
+rebuild the renderer and the agents for every episode. The driver keeps one job in flight per
+actor, gives the next job (in order) to whichever actor is free, and writes each record as it comes
+back; an actor that has not started yet (the cluster has no room for it now, or an autoscaler is
+adding a node) simply gets no job.
+
+How many actors: :attr:`RayOptions.actors` (``--workers N``), or by default as many as the cluster's
+resources fit at the start of the run (its CPUs divided by :attr:`RayOptions.cpus_per_episode`, and
+its GPUs by :attr:`RayOptions.gpus_per_episode` when that is not 0), never more than there are jobs.
+
+A dead actor (its process killed, its node gone, the OOM killer): its job goes back to the front of the
+queue and runs on the next free actor, and a new actor replaces the dead one wherever the cluster has
+room (a dead node offers none). A job whose actor died more than :attr:`RayOptions.max_retries` times
+gets the pool's error record (``"the worker process died while running this episode"``); as in the
+pool, :data:`MAX_EXHAUSTED_IN_A_ROW` such episodes one after the other, or
+:data:`MAX_START_DEATHS_PER_ACTOR` times the actor count of actors dying before they could run
+anything, stop the run with a :class:`~semnav.errors.SemNavError`. A fatal error of a worker (no
+renderer, an agent that cannot be built, a scorer that gave up) stops the run with its one-line message
+and class, as in the pool.
+
+Determinism: an episode's seed depends only on (run seed, agent, episode id) and every agent is reset
+at each episode, so a record does not depend on which actor or node ran it, in what order, or how
+many times its actor died before; only the timing entries of ``extra`` differ between runs.
+
+Lifetimes. Without an address, a new local Ray instance is started (``address="local"``: never one
+found through ``RAY_ADDRESS``) and shut down at the end of the run; a process that already called
+``ray.init`` (a test, a notebook) is used as it is and left running. The actors are killed at the end
+of the run, and at once when it stops on an exception (an interrupt, a termination signal, a full
+disk). A driver killed by SIGKILL takes its actors with it: Ray kills the actors of a job whose driver
+is gone, and a local instance started by the driver shares its fate.
+"""
+
+from __future__ import annotations
+
+import collections
+import contextlib
+import logging
+import math
+import os
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+from types import TracebackType
+from typing import Any
+
+from semnav.errors import DependencyNotInstalled, SemNavError
+from semnav.eval.worker import Job, WorkerSetup, error_record, init_worker, run_job
+
+log = logging.getLogger(__name__)
+
+DIED_MESSAGE = "the worker process died while running this episode"
+"""The error of a job whose actor died more than ``max_retries`` times (the pool's message)."""
+
+MAX_EXHAUSTED_IN_A_ROW = 3
+"""Jobs one after the other that used up their retries (each killed its actor every time) stop the run."""
+
+MAX_START_DEATHS_PER_ACTOR = 3
+"""Actors dying before they ran anything, in a row, per actor of the run, that stop the run."""
+
+NO_ACTOR_WARNING_S = 60.0
+"""Warn when no actor has started after this many seconds (the cluster lacks the resources of one)."""
+
+CLOSE_TIMEOUT_S = 10.0
+"""How long the actors get to close their workers at the end of a run before they are killed (seconds)."""
+
+_POLL_S = 5.0
+"""Longest wait for a result before the driver looks at its actors again (seconds)."""
+
+
+@dataclass(frozen=True)
+class RayOptions:
+    """How ``--backend ray`` uses the cluster.
+
+    Attributes:
+        address: the cluster: ``None`` starts a new local Ray instance for the run, ``"auto"`` connects to
+            the one started on this machine by ``ray start --head``, ``"HOST:PORT"`` to a head node's GCS,
+            ``"ray://HOST:PORT"`` through Ray Client.
+        actors: number of actors (each runs one episode at a time); ``None``: as many as the cluster's
+            resources fit at the start of the run.
+        cpus_per_episode: CPUs reserved by each actor (fractional below 1: several actors share a CPU,
+            for agents that mostly wait on a remote VLM).
+        gpus_per_episode: GPUs reserved by each actor (fractional below 1: several actors share a GPU,
+            e.g. a local detector or VLM in each actor); 0: none.
+        max_retries: times an episode is run again after its actor died while running it; then it gets
+            an error record.
+    """
+
+    address: str | None = None
+    actors: int | None = None
+    cpus_per_episode: float = 1.0
+    gpus_per_episode: float = 0.0
+    max_retries: int = 3
+
+    def __post_init__(self) -> None:
+        if self.actors is not None and self.actors < 1:
+            raise SemNavError(f"the number of Ray actors must be >= 1, got {self.actors}")
+        for name in ("cpus_per_episode", "gpus_per_episode"):
+            v = getattr(self, name)
+            flag = f"--ray-{name.replace('_', '-')}"
+            if not math.isfinite(v) or v < 0:
+                raise SemNavError(f"{flag} must be a finite number >= 0, got {v}")
+            if v > 1 and v != int(v):
+                raise SemNavError(f"{flag} must be a fraction below 1 or a whole number (Ray's rule), got {v}")
+        if self.max_retries < 0:
+            raise SemNavError(f"max_retries must be >= 0, got {self.max_retries}")
+        if self.address is not None and not self.address.strip():
+            raise SemNavError("--ray-address must not be empty")
+
+
+def require_ray() -> Any:
+    """Import and return the ``ray`` module.
+
+    Raises:
+        DependencyNotInstalled: ray is not installed (``pip install "semnav[ray]"``).
+    """
+    try:
+        import ray
+    except ImportError:
+        raise DependencyNotInstalled("--backend ray", "ray", "ray") from None
+    return ray
+
+
+class EvalActor:
+    """One Ray actor: a worker process with its own :class:`~semnav.eval.worker.Worker` (renderer and agents).
+
+    Wrapped with ``ray.remote`` by :class:`RaySession`; the same functions as a pool worker's run inside.
+    """
+
+    def start(self, setup: WorkerSetup) -> dict[str, Any]:
+        """Build this process's worker; return where it runs (``pid``, ``node``: Ray's node id).
+
+        Raises:
+            SemNavError: the worker cannot be built (e.g. no renderer), with the error's one line
+                (a plain SemNavError, which always unpickles in the driver).
+        """
+        try:
+            init_worker(setup)
+        except SemNavError as e:
+            log.error("fatal error in a Ray actor: %s", e)
+            raise SemNavError(str(e)) from None
+        except Exception as e:
+            log.exception("fatal error in a Ray actor")
+            raise SemNavError(f"Ray actor: {type(e).__name__}: {e}") from None
+        import ray
+
+        return {"pid": os.getpid(), "node": ray.get_runtime_context().get_node_id()}
+
+    def run(self, job: Job) -> dict[str, Any]:
+        """Run one job (:func:`~semnav.eval.worker.run_job`): its record dict, an error record if it raised."""
+        return run_job(job)
+
+    def close(self) -> None:
+        """Release the worker's agents and renderer (before the actor is killed)."""
+        from semnav.eval import worker
+
+        if worker._WORKER is not None:
+            worker._WORKER.close()
+            worker._WORKER = None
+
+
+@dataclass
+class _Actor:
+    """The driver's view of one actor."""
+
+    handle: Any
+    started: bool = False
+    where: str = ""
+
+
+class RaySession:
+    """A connection to a Ray cluster for one evaluation; a context manager.
+
+    Entering connects (or starts a local instance) so that a bad address fails before the run folder is
+    written; :meth:`run` runs jobs on actors; leaving kills the actors still alive and shuts Ray down if
+    this session started it.
+
+    Raises:
+        DependencyNotInstalled: ray is not installed.
+        SemNavError: the cluster cannot be reached.
+    """
+
+    def __init__(self, options: RayOptions) -> None:
+        self.options = options
+        self.ray: Any = None
+        self._started_ray = False
+        self._actors: dict[Any, _Actor] = {}  # handle -> state
+
+    # ------------------------------------------------------------------ connection
+    def __enter__(self) -> RaySession:
+        ray = require_ray()
+        self.ray = ray
+        if ray.is_initialized():
+            if self.options.address is not None:
+                log.warning("this process is already connected to Ray: --ray-address %s is not used",
+                            self.options.address)
+            return self
+        address = self.options.address or "local"
+        try:
+            ray.init(address=address, logging_level=logging.WARNING)
+        except (ConnectionError, RuntimeError, ValueError) as e:
+            where = "start a local Ray instance" if address == "local" else f"connect to the Ray cluster at {address}"
+            first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+            raise SemNavError(f"cannot {where}: {first}") from e
+        self._started_ray = True
+        return self
+
+    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
+                 tb: TracebackType | None) -> None:
+        try:
+            self._kill_all()
+        finally:
+            if self._started_ray:
+                self.ray.shutdown()
+                self._started_ray = False
+
+    # ------------------------------------------------------------------ sizing
+    def actor_count(self, jobs: int) -> int:
+        """How many actors a run of ``jobs`` jobs starts (see :attr:`RayOptions.actors`)."""
+        o = self.options
+        res = self.ray.cluster_resources()
+        cpus, gpus = float(res.get("CPU", 0.0)), float(res.get("GPU", 0.0))
+        fits: list[int] = []
+        if o.cpus_per_episode > 0:
+            fits.append(int(cpus / o.cpus_per_episode + 1e-9))
+        if o.gpus_per_episode > 0:
+            fits.append(int(gpus / o.gpus_per_episode + 1e-9))
+        fit = min(fits) if fits else int(cpus)
+        nodes = sum(1 for n in self.ray.nodes() if n.get("Alive"))
+        if o.actors is None:
+            n = max(1, fit)
+            how = "as many as it fits"
+        else:
+            n = o.actors
+            how = "--workers"
+            if n > fit:
+                log.warning("%d Ray actors asked for; the cluster fits %d now: the others wait for room", n, fit)
+        if fit < 1:
+            log.warning("the Ray cluster (%g CPU, %g GPU) has no room for one actor (%g CPU, %g GPU): the run waits "
+                        "until it does (an autoscaler may add a node)", cpus, gpus, o.cpus_per_episode,
+                        o.gpus_per_episode)
+        n = min(n, jobs)
+        log.info("Ray: %d actor(s) (%s; %g CPU, %g GPU each) on %d node(s) with %g CPU, %g GPU", n, how,
+                 o.cpus_per_episode, o.gpus_per_episode, nodes, cpus, gpus)
+        return n
+
+    # ------------------------------------------------------------------ actors
+    def _spawn(self, remote_cls: Any, setup_ref: Any, starting: dict[Any, Any]) -> None:
+        o = self.options
+        handle = remote_cls.options(num_cpus=o.cpus_per_episode, num_gpus=o.gpus_per_episode,
+                                    max_restarts=0, max_task_retries=0).remote()
+        self._actors[handle] = _Actor(handle)
+        starting[handle.start.remote(setup_ref)] = handle
+
+    def _kill(self, handle: Any) -> None:
+        self._actors.pop(handle, None)
+        with contextlib.suppress(Exception):
+            self.ray.kill(handle, no_restart=True)
+
+    def _kill_all(self, close_first: bool = False) -> None:
+        """Kill every actor still alive; with ``close_first`` give them :data:`CLOSE_TIMEOUT_S` to close their workers."""
+        if not self._actors:
+            return
+        if close_first:
+            refs = [a.handle.close.remote() for a in self._actors.values() if a.started]
+            with contextlib.suppress(Exception):
+                self.ray.wait(refs, num_returns=len(refs), timeout=CLOSE_TIMEOUT_S)
+        for handle in list(self._actors):
+            self._kill(handle)
+
+    def _lost_errors(self) -> tuple[type[BaseException], ...]:
+        """The exceptions of ``ray.get`` that mean the actor (or its node, or the result) is gone."""
+        exc = self.ray.exceptions
+        names = ("RayActorError", "WorkerCrashedError", "ObjectLostError", "NodeDiedError")
+        return tuple(getattr(exc, n) for n in names if isinstance(getattr(exc, n, None), type))
+
+    def _fatal(self, e: BaseException) -> BaseException:
+        """The exception to raise for a job or a start that raised in its actor (a fatal error: one line, its class)."""
+        cause = getattr(e, "cause", None)
+        if isinstance(cause, SemNavError):
+            return cause
+        what = f"{type(cause).__name__}: {cause}" if cause is not None else str(e).strip().splitlines()[0]
+        return SemNavError(f"Ray actor: {what}")
+
+    # ------------------------------------------------------------------ dispatch
+    def run(self, setup: WorkerSetup, jobs: list[Job], sink: Callable[[dict[str, Any]], None]) -> None:
+        """Run ``jobs`` on actors and give each record (once per job) to ``sink``, in the driver.
+
+        Raises:
+            SemNavError: a fatal error in an actor (its message and class), or actors dying over and over
+                (see the module docstring).
+        """
+        if not jobs:
+            return
+        ray = self.ray
+        if ray is None:
+            raise RuntimeError("RaySession.run outside its `with` block")
+        lost = self._lost_errors()
+        remote_cls = ray.remote(EvalActor)
+        n = self.actor_count(len(jobs))
+        setup_ref = ray.put(setup)
+        order = {job: i for i, job in enumerate(jobs)}
+        pending: collections.deque[Job] = collections.deque(jobs)
+        deaths: dict[Job, int] = collections.Counter()
+        starting: dict[Any, Any] = {}  # start ref -> handle
+        running: dict[Any, tuple[Any, Job]] = {}  # run ref -> (handle, job)
+        idle: list[Any] = []
+        exhausted_in_a_row = start_deaths_in_a_row = 0
+        t0, warned = time.monotonic(), False
+        try:
+            for _ in range(n):
+                self._spawn(remote_cls, setup_ref, starting)
+            while pending or running:
+                while idle and pending:
+                    handle = idle.pop()
+                    job = pending.popleft()
+                    running[handle.run.remote(job)] = (handle, job)
+                refs = [*starting, *running]
+                ready, _ = ray.wait(refs, num_returns=1, timeout=_POLL_S)
+                if ready:  # everything that is ready now, not only the first
+                    ready, _ = ray.wait(refs, num_returns=len(refs), timeout=0)
+                elif not warned and not any(a.started for a in self._actors.values()) \
+                        and time.monotonic() - t0 > NO_ACTOR_WARNING_S:
+                    warned = True
+                    log.warning("no Ray actor has started in %.0f s: does the cluster have %g CPU and %g GPU free for "
+                                "one?", NO_ACTOR_WARNING_S, self.options.cpus_per_episode,
+                                self.options.gpus_per_episode)
+                for ref in sorted(ready, key=lambda r: order[running[r][1]] if r in running else -1):
+                    if ref in starting:
+                        handle = starting.pop(ref)
+                        try:
+                            where = ray.get(ref)
+                        except ray.exceptions.RayTaskError as e:
+                            raise self._fatal(e) from None
+                        except lost as e:
+                            self._kill(handle)
+                            start_deaths_in_a_row += 1
+                            log.error("a Ray actor died while starting: %s", _first_line(e))
+                            if start_deaths_in_a_row >= MAX_START_DEATHS_PER_ACTOR * n:
+                                raise SemNavError(f"{start_deaths_in_a_row} Ray actors in a row died before running an "
+                                                  "episode; giving up (see the log)") from None
+                            if pending and len(self._actors) < n:
+                                self._spawn(remote_cls, setup_ref, starting)
+                            continue
+                        state = self._actors[handle]
+                        state.started, state.where = True, f"pid {where['pid']} on node {where['node'][:8]}"
+                        log.debug("Ray actor started: %s", state.where)
+                        idle.append(handle)
+                        continue
+                    handle, job = running.pop(ref)
+                    try:
+                        rec = ray.get(ref)
+                    except ray.exceptions.RayTaskError as e:
+                        raise self._fatal(e) from None
+                    except lost as e:
+                        where = self._actors[handle].where if handle in self._actors else "?"
+                        self._kill(handle)
+                        deaths[job] += 1
+                        log.error("a Ray actor (%s) died while running episode %s (agent %s), death %d of this "
+                                  "episode: %s", where, job.spec.episode_id, job.agent, deaths[job], _first_line(e))
+                        if deaths[job] > self.options.max_retries:
+                            log.error("episode %s (agent %s) killed its actor %d times: error record",
+                                      job.spec.episode_id, job.agent, deaths[job])
+                            sink(error_record(job, message=DIED_MESSAGE))
+                            exhausted_in_a_row += 1
+                            if exhausted_in_a_row >= MAX_EXHAUSTED_IN_A_ROW:
+                                raise SemNavError(f"Ray actors died on {exhausted_in_a_row} episodes in a row; giving "
+                                                  "up (see the log)") from None
+                        else:
+                            pending.appendleft(job)
+                        if pending and len(self._actors) < n:
+                            self._spawn(remote_cls, setup_ref, starting)
+                        continue
+                    start_deaths_in_a_row = exhausted_in_a_row = 0
+                    sink(rec)
+                    idle.append(handle)
+        except BaseException:
+            self._kill_all()  # at once: their running jobs are lost, the records so far are kept
+            raise
+        self._kill_all(close_first=True)
+
+
+def _first_line(e: BaseException) -> str:
+    s = str(e).strip()
+    return s.splitlines()[0] if s else type(e).__name__
+
+
+@contextlib.contextmanager
+def ray_session(options: RayOptions, needed: bool = True) -> Iterator[RaySession | None]:
+    """A :class:`RaySession` for a run (``None`` when nothing is ``needed``: no Ray start for a finished run)."""
+    if not needed:
+        yield None
+        return
+    with RaySession(options) as session:
+        yield session
+
+
+__all__ = ["CLOSE_TIMEOUT_S", "DIED_MESSAGE", "MAX_EXHAUSTED_IN_A_ROW", "MAX_START_DEATHS_PER_ACTOR",
+           "NO_ACTOR_WARNING_S", "EvalActor", "RayOptions", "RaySession", "ray_session", "require_ray"]

@@ -294,7 +294,6 @@ class SemNavAgent:
         self._steps = 0
         self.pending.clear()
         self._asked_at: Pose2D | None = None
-        self._last_answer: float | None = None
         self._spin_left = self.embodiment.turns_per_circle if self.config.initial_spin else 0
         self._looked_from: list[NDArray[np.float64]] = []
         self._spin_reason = "initial spin"
@@ -312,7 +311,7 @@ class SemNavAgent:
         self._saw_target_step: int | None = None
         self._collisions = 0
         self._mode = Mode.SPIN
-        self._stats = {"plans": 0, "defers": 0, "blacklists": 0, "score_calls": 0, "scores_late": 0, "scores_reused": 0}
+        self._stats = {"plans": 0, "defers": 0, "blacklists": 0, "score_calls": 0, "scores_late": 0}
         if self.config.selection.rule == "vlfm":
             self._stats["cyclic_skips"] = 0
         self.selector.reset()
@@ -359,12 +358,9 @@ class SemNavAgent:
         score = None
         for ans in self.pending.due(self._steps):
             self.map.fuse_score(ans.payload, ans.score)
-            score = self._last_answer = ans.score
+            score = ans.score
             if ans.step != self._steps:
                 self._stats["scores_late"] += 1
-        if not d.ask and d.reason == "no gain" and sc.reuse and self._last_answer is not None:
-            self.map.fuse_score(view, self._last_answer)
-            self._stats["scores_reused"] += 1
         return score
 
     @property

@@ -45,9 +45,6 @@ class ScoringConfig:
             was asked about from counts as new (a much closer look); in [0, 1), 0: off.
         refresh_m: with ``new_view``, also ask when the camera is this many metres from where it
             last asked (0: off).
-        reuse: with ``new_view``, a frame not asked about for want of gain is fused with the latest
-            answer that came back (its view is mostly one already asked about): the value map moves
-            as it would if the scorer answered that view as it answered the last.
         budget: at most this many calls an episode (0: no limit); any rule.
         in_approach: also ask while walking to a confirmed target (False: the value map is not
             consulted then, so its calls are skipped).
@@ -69,7 +66,6 @@ class ScoringConfig:
     min_gain: float = 0.4
     closer: float = 0.5
     refresh_m: float = 0.0
-    reuse: bool = False
     budget: int = 0
     in_approach: bool = False
     delay_steps: int = 0

@@ -177,30 +177,53 @@ def _eval_cmd(out: Path, n: int, address: str) -> list[str]:
             "--out", str(out), "--episodes", str(n), "--quiet", "--agent", "oracle", *SMALL_SETS]
 
 
-def test_sigkill_of_the_driver_then_rerun_gives_every_episode_once(tmp_path: Path, episodes, ray_cluster) -> None:
-    require_proc()
-    out = tmp_path / "run"
-    n = 16
-    proc = subprocess.Popen(_eval_cmd(out, n, ray_cluster), start_new_session=True, stdout=subprocess.DEVNULL,
-                            stderr=subprocess.DEVNULL)
+def _start_and_wait(out: Path, n: int, address: str, records: int) -> subprocess.Popen:
+    """Start ``semnav eval --backend ray`` in its own session; return once ``records`` records are in."""
+    proc = subprocess.Popen(_eval_cmd(out, n, address), start_new_session=True, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE, text=True)
     rec = out / "episodes.jsonl"
     deadline = time.monotonic() + 90
+    while time.monotonic() < deadline and proc.poll() is None:
+        if rec.exists() and rec.read_bytes().count(b"\n") >= records:
+            break
+        time.sleep(0.02)
+    return proc
+
+
+def test_sigterm_then_sigkill_of_the_driver_then_rerun_gives_every_episode_once(tmp_path: Path, episodes,
+                                                                                ray_cluster) -> None:
+    require_proc()
+    out = tmp_path / "run"
+    rec = out / "episodes.jsonl"
+    n = 24
+    # SIGTERM: the run stops the way Ctrl-C stops it (Ray's own SIGTERM handler does not take over)
+    proc = _start_and_wait(out, n, ray_cluster, 3)
     try:
-        while time.monotonic() < deadline and proc.poll() is None:
-            if rec.exists() and rec.read_bytes().count(b"\n") >= 3:
-                break
-            time.sleep(0.02)
+        proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=60)
     finally:
-        os.killpg(proc.pid, signal.SIGKILL)
-        proc.wait()
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+    assert proc.returncode == 128 + signal.SIGTERM, err
+    assert "semnav: terminated by SIGTERM; re-run the same command to resume" in err
+    after_term = rec.read_bytes().count(b"\n")
+    assert 3 <= after_term < n, "the signal should land mid-run"
+    assert wait_gone(_actors(), 30) == []
+
+    # SIGKILL of the driver, with nothing of ours to clean up: Ray kills the actors of a dead driver
+    proc = _start_and_wait(out, n, ray_cluster, after_term + 3)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.communicate()
     done = rec.read_bytes().count(b"\n")
-    assert 3 <= done < n, "the kill should land mid-run"
-    assert wait_gone(_actors(), 30) == []  # Ray kills the actors of a dead driver
+    assert after_term + 3 <= done < n, "the kill should land mid-run"
+    assert wait_gone(_actors(), 30) == []
+
     r = subprocess.run(_eval_cmd(out, n, ray_cluster), capture_output=True, text=True, timeout=180)
     assert r.returncode == 0, r.stderr
     rows = lines(out)
     assert sorted(d["episode_id"] for d in rows) == [f"s0-{i:05d}" for i in range(n)]  # every episode exactly once
     assert all("error" not in d and d["success"] for d in rows)
     assert json.loads((out / "summary.json").read_text())["agents"]["oracle"]["episodes"] == n
-    assert "| oracle | 16 | 0 | 1.000 [1.000, 1.000]" in r.stdout
+    assert f"| oracle | {n} | 0 | 1.000 [1.000, 1.000]" in r.stdout
     assert "resuming" in r.stderr

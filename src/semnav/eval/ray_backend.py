@@ -205,12 +205,12 @@ class RaySession:
                             self.options.address)
             return self
         address = self.options.address or "local"
-        try:
-            ray.init(address=address, logging_level=logging.WARNING)
-        except (ConnectionError, RuntimeError, ValueError) as e:
-            where = "start a local Ray instance" if address == "local" else f"connect to the Ray cluster at {address}"
-            first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
-            raise SemNavError(f"cannot {where}: {first}") from e
+        with _signal_handlers_kept():
+            try:
+                ray.init(address=address, logging_level=logging.WARNING)
+            except (ConnectionError, RuntimeError, ValueError) as e:
+                where = "start a local Ray instance" if address == "local" else f"connect to the Ray cluster at {address}"
+                raise SemNavError(f"cannot {where}: {_first_line(e)}") from e
         self._started_ray = True
         return self
 
@@ -387,6 +387,37 @@ class RaySession:
             self._kill_all()  # at once: their running jobs are lost, the records so far are kept
             raise
         self._kill_all(close_first=True)
+
+
+KEPT_SIGNALS: tuple[str, ...] = ("SIGINT", "SIGTERM", "SIGHUP")
+"""Signals whose Python handlers :class:`RaySession` puts back after ``ray.init`` (names; absent ones skipped)."""
+
+
+@contextlib.contextmanager
+def _signal_handlers_kept() -> Iterator[None]:
+    """Put this process's Python signal handlers back after the block.
+
+    ``ray.init`` installs a native handler for SIGTERM (it logs a stack trace and ends the process) over
+    Python's, so the CLI's SIGTERM would no longer stop the run the way SIGINT does (actors killed,
+    exit status 143, re-run to resume); re-installing the Python handler that was there undoes that.
+    """
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    before = {}
+    for name in KEPT_SIGNALS:
+        sig = getattr(signal, name, None)
+        if sig is not None:
+            before[sig] = signal.getsignal(sig)
+    try:
+        yield
+    finally:
+        for sig, handler in before.items():
+            if handler is not None:
+                signal.signal(sig, handler)
 
 
 def _first_line(e: BaseException) -> str:

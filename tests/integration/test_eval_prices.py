@@ -18,7 +18,7 @@ def test_eval_and_report_price_the_scorer_calls(tmp_path: Path, capsys) -> None:
     prices.write_text(json.dumps({"currency": "USD", "*": {"per_call": 0.01}}), encoding="utf-8")
     out = tmp_path / "run"
     rc = main(["eval", "--out", str(out), "--episodes", "2", "--agent", "semnav", "--quiet", "--prices", str(prices),
-               *SMALL_SETS])
+               "--set", "agent.scoring.rule=new_view", *SMALL_SETS])
     assert rc == 0
     assert json.loads((out / "prices.json").read_text())["*"]["per_call"] == 0.01
     u = json.loads((out / "summary.json").read_text())["agents"]["semnav"]["vlm_usage"]

@@ -14,11 +14,14 @@ steps (any scorer: it makes the effect of latency measurable with the instant st
 
 Rules (``agent.scoring.rule``):
 
-* ``new_view`` (default of every VLM-scored preset but ``semnav-paper`` and ``semnav-authors``):
-  ask when the gain is at least ``min_gain``, at most ``budget`` times an episode, not while
-  approaching a confirmed target (``in_approach``), and, with background calls, not while
-  ``max_in_flight`` calls are out.
-* ``every``: ask about every ``score_every``-th frame (``agent.score_every``; 1 is the paper).
+* ``every`` (the default): ask about every ``score_every``-th frame (``agent.score_every``; 1 is the
+  paper's schedule).
+* ``new_view``: ask when the gain is at least ``min_gain`` (or ``closer``, ``refresh_m``), and not while
+  approaching a confirmed target (``in_approach``). On 200 episodes it sends 0.22 calls per step for
+  an SPL 0.025 lower than ``every`` (``docs/vlm-economy.md``), so it is not the default.
+
+With either rule: at most ``budget`` calls an episode, and with background calls no new call while
+``max_in_flight`` are out (the frame is skipped: a slow endpoint never builds up a queue).
 """
 
 from __future__ import annotations
@@ -39,7 +42,7 @@ class ScoringConfig:
     """When to ask the scorer and when its answers are fused (see the module docstring).
 
     Attributes:
-        rule: ``"new_view"`` or ``"every"``.
+        rule: ``"every"`` or ``"new_view"``.
         min_gain: with ``new_view``, ask when the view's gain is at least this, in (0, 1].
         closer: with ``new_view``, a cell seen from at most this share of the shortest distance it
             was asked about from counts as new (a much closer look); in [0, 1), 0: off.
@@ -58,11 +61,12 @@ class ScoringConfig:
             trajectory depends on the latency); ``"exact"``: at exactly ``delay_steps`` after its
             frame, waiting for it if it is late (reproducible: the same answers at the same steps
             for any latency below ``delay_steps`` steps).
-        max_in_flight: with background calls, at most this many unanswered calls (a frame that
-            would be asked about meanwhile is not; its gain is still there at the next step).
+        max_in_flight: with background calls, at most this many unanswered calls, any rule (a
+            frame that would be asked about meanwhile is not; with ``new_view`` its gain is still
+            there at the next step).
     """
 
-    rule: str = "new_view"
+    rule: str = "every"
     min_gain: float = 0.4
     closer: float = 0.5
     refresh_m: float = 0.0
@@ -123,7 +127,7 @@ def decide(config: ScoringConfig, step: int, score_every: int, calls: int, in_fl
         gain: the view's gain (:meth:`~semnav.mapping.value.ValueMap.gain`); needed by ``new_view``.
         moved_m: metres from the camera's position at the last call (inf before the first).
 
-    >>> decide(ScoringConfig(), 3, 1, 0, 0, False, False, 0.8)
+    >>> decide(ScoringConfig(rule="new_view"), 3, 1, 0, 0, False, False, 0.8)
     ScoreDecision(ask=True, reason='new view', gain=0.8)
     >>> decide(ScoringConfig(budget=2), 3, 1, 2, 0, False, False, 0.8).reason
     'budget'
@@ -132,12 +136,12 @@ def decide(config: ScoringConfig, step: int, score_every: int, calls: int, in_fl
         return ScoreDecision(False, "not every")
     if config.budget and calls >= config.budget:
         return ScoreDecision(False, "budget")
+    if background and in_flight >= config.max_in_flight:
+        return ScoreDecision(False, "in flight", gain)
     if config.rule == "every":
         return ScoreDecision(True, "every")
     if approaching and not config.in_approach:
         return ScoreDecision(False, "approach")
-    if background and in_flight >= config.max_in_flight:
-        return ScoreDecision(False, "in flight", gain)
     if gain is None:
         raise ValueError("the new_view rule needs the view's gain")
     if gain >= config.min_gain:

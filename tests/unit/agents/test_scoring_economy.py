@@ -18,6 +18,7 @@ from semnav.sim.houses import HouseList
 
 SIM = replace(SimConfig(), width=160, height=120)
 LOWRES = {"map": {"depth_stride": 2}}
+NEW = {"scoring": {"rule": "new_view"}}
 
 
 @pytest.fixture(scope="module")
@@ -42,7 +43,7 @@ def _spec(env, xy=(2.0, 0.8), yaw=math.pi, cat="bed") -> EpisodeSpec:
 def test_the_new_view_rule_asks_far_less_than_every_step_and_still_finds_the_bed(env) -> None:
     every = run_episode(env, make_agent("semnav", SIM.embodiment, {**LOWRES, "scoring": {"rule": "every"}}),
                         _spec(env), "every")
-    new = run_episode(env, make_agent("semnav", SIM.embodiment, LOWRES), _spec(env), "new")
+    new = run_episode(env, make_agent("semnav", SIM.embodiment, {**LOWRES, **NEW}), _spec(env), "new")
     assert every.extra["vlm_usage"]["calls"] == every.steps
     assert new.success and every.success
     assert new.extra["vlm_usage"]["calls"] <= 0.5 * new.steps
@@ -72,7 +73,7 @@ def _steps(env, agent, n: int):
 
 
 def test_a_skipped_frame_still_updates_the_obstacle_map_and_the_frontiers(env) -> None:
-    agent = make_agent("semnav", SIM.embodiment, LOWRES)
+    agent = make_agent("semnav", SIM.embodiment, {**LOWRES, **NEW})
     steps = _steps(env, agent, 40)
     skipped = [k for k, (called, _) in enumerate(steps) if not called and k > 0]
     assert skipped, "every frame was scored"
@@ -109,9 +110,8 @@ def test_a_late_answer_is_fused_into_the_view_it_was_asked_about(env) -> None:
     assert np.array_equal(confs[3] > 0, expected)
 
 
-def test_delay_zero_every_step_is_the_paper_schedule(env) -> None:
-    """``rule=every`` without delay asks about every frame and fuses each answer in its own step."""
-    agent = make_agent("semnav", SIM.embodiment, {**LOWRES, "scoring": {"rule": "every"}})
+def test_the_default_asks_about_every_frame_and_fuses_each_answer_in_its_own_step(env) -> None:
+    agent = make_agent("semnav", SIM.embodiment, LOWRES)
     steps = _steps(env, agent, 15)
     assert all(called == 1 for called, _ in steps)
     assert all(rec.score is not None for _, rec in steps)

@@ -83,7 +83,7 @@ def test_answers_that_never_come_leave_the_prior_and_the_episode_goes_on(env, ch
                                                                           monkeypatch: pytest.MonkeyPatch) -> None:
     e, spec = env
     chat_server.default = Reply(content="0.9", delay_s=30.0)  # far beyond the episode
-    agent = _agent(chat_server, monkeypatch, max_in_flight=2)
+    agent = _agent(chat_server, monkeypatch, rule="new_view", max_in_flight=2)
     steps: list = []
     run_episode(e, agent, spec, "never", on_step=lambda o, i, a, r: steps.append(r) if r is not None else None)
     agent.close()

@@ -37,7 +37,7 @@ class Counting:
 
 
 def test_decide_follows_each_rule() -> None:
-    new = ScoringConfig()
+    new = ScoringConfig(rule="new_view")
     assert decide(new, 0, 1, 0, 0, False, False, 0.9).ask
     assert decide(new, 0, 1, 0, 0, False, False, 0.1).reason == "no gain"
     assert decide(new, 0, 1, 0, 0, True, False, 0.9).reason == "approach"
@@ -45,8 +45,10 @@ def test_decide_follows_each_rule() -> None:
     assert decide(new, 0, 1, 0, 4, False, True, 0.9).reason == "in flight"
     assert decide(new, 0, 1, 0, 4, False, False, 0.9).ask  # in flight counts only for background calls
     assert decide(new, 3, 2, 0, 0, False, False, 0.9).reason == "not every"
-    every = ScoringConfig(rule="every")
+    every = ScoringConfig()
+    assert every.rule == "every"
     assert [decide(every, s, 3, 0, 0, True, False, None).ask for s in range(6)] == [True, False, False] * 2
+    assert decide(every, 0, 1, 0, 4, False, True, None).reason == "in flight"  # no queue behind a slow endpoint
     with pytest.raises(ValueError, match="gain"):
         decide(new, 0, 1, 0, 0, False, False, None)
 
@@ -175,7 +177,7 @@ def test_background_copies_the_frame() -> None:
 
 
 def test_refresh_asks_again_after_the_camera_moved_far_enough() -> None:
-    cfg = ScoringConfig(refresh_m=1.5)
+    cfg = ScoringConfig(rule="new_view", refresh_m=1.5)
     assert decide(cfg, 0, 1, 0, 0, False, False, 0.0, moved_m=1.0).reason == "no gain"
     assert decide(cfg, 0, 1, 0, 0, False, False, 0.0, moved_m=1.6).reason == "moved"
-    assert decide(ScoringConfig(), 0, 1, 0, 0, False, False, 0.0, moved_m=99.0).reason == "no gain"
+    assert decide(ScoringConfig(rule="new_view"), 0, 1, 0, 0, False, False, 0.0, moved_m=99.0).reason == "no gain"

@@ -115,6 +115,12 @@ class HabitatAgent(habitat.Agent):  # type: ignore[name-defined]
         self.target = None
         self.last_record = None
 
+    def close(self) -> None:
+        """Stop the wrapped agent's background work (a remote scorer's calls in flight), if it has any."""
+        close = getattr(self.agent, "close", None)
+        if callable(close):
+            close()
+
     def target_of(self, observations: Mapping[str, Any]) -> str:
         """The category name of an observation's ``objectgoal``.
 

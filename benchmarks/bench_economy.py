@@ -5,8 +5,13 @@ Two agents run the same procedural episodes with ``OpenAIVLMScorer`` pointed at 
 with a likelihood that is a fixed function of the image bytes:
 
 * ``every-sync``: the paper's schedule, one call per step, each answered before the step goes on
-  (``scoring.rule=every``, ``scoring.background=off``);
-* ``new-view-bg``: the ``new_view`` rule with background calls (the default for a remote scorer).
+  (``scoring.rule=every``, ``scoring.background=off``; the ``semnav-paper`` preset);
+* ``every-bg``: every frame asked about, calls in the background (the ``semnav`` default with ``openai``;
+  at most ``max_in_flight`` calls out, so a frame is skipped while they are);
+* ``new-view-bg``: the ``new_view`` rule with background calls.
+
+The server's answers are a hash of the image, not a judgement of it: the SPL figures say nothing about the
+rules' quality (``docs/vlm-economy.md`` has those), only the wall times and call counts do.
 
 Run: ``semnav bench economy [--episodes 3] [--latency-s 1.0] [--width 640 --height 480]`` (prints JSON:
 per agent, wall seconds per episode, steps, calls per step, SR and SPL, and the wall-time ratio).
@@ -36,8 +41,10 @@ from semnav.sim.houses import ProceduralHouses
 
 AGENTS: dict[str, dict[str, Any]] = {
     "every-sync": {"rule": "every", "background": "off"},
-    "new-view-bg": {},
+    "every-bg": {"rule": "every"},
+    "new-view-bg": {"rule": "new_view"},
 }
+"""Scoring settings (``agent.scoring.*``) of the agents compared; ``background`` is ``auto``: on for ``openai``."""
 
 
 def _server(latency_s: float) -> ThreadingHTTPServer:
@@ -112,8 +119,9 @@ def bench_economy(episodes: int = 3, latency_s: float = 1.0, width: int = 640, h
         env.close()
         srv.shutdown()
         srv.server_close()
-    a, b = out["agents"]["every-sync"], out["agents"]["new-view-bg"]
-    out["wall_time_ratio"] = round(a["wall_s_per_episode"] / max(b["wall_s_per_episode"], 1e-9), 2)
+    base = out["agents"]["every-sync"]["wall_s_per_episode"]
+    out["wall_time_ratio"] = {name: round(base / max(a["wall_s_per_episode"], 1e-9), 2)
+                              for name, a in out["agents"].items() if name != "every-sync"}
     return out
 
 

@@ -73,6 +73,7 @@ SCORER_TABLE = "semnav.scoring.registry:SCORERS"
 PLANNER_TABLE = "semnav.planning.registry:PLANNERS"
 DETECTOR_TABLE = "semnav.perception:DETECTORS"
 GOAL_POINT_TABLE = "semnav.perception:GOAL_POINTS"
+VERIFIER_TABLE = "semnav.perception:VERIFIERS"
 CONTROLLER_TABLE = "semnav.navigation:CONTROLLERS"
 
 
@@ -89,6 +90,13 @@ class SemNavConfig:
         detector: ``ground_truth`` (simulator) or ``ultralytics`` (YOLO + SAM, extra ``detect``).
         goal_point: goal-point extractor (``closest``).
         controller: local controller (``fmm``).
+        verifier: detection verification (:mod:`semnav.perception.verify`): ``none``, ``sim`` (the
+            simulator's stand-in for a yes/no VLM question about the crop), ``openai``. Asked when a
+            goal is first confirmed and before STOP; the goal is rejected while its place has more
+            "no" than "yes" answers.
+        verify_bans_after: a place (within the tracker's ``associate_m``) whose "no" answers outnumber
+            its "yes" answers by this many is banned for the episode (a persistent false positive is
+            not walked back to); a single "no" only rejects the goal (it may come back).
         tracker: goal tracking across frames.
         map: the agent's map.
         use_values: write scores into the value map (False: every frontier has the prior, and the
@@ -140,6 +148,8 @@ class SemNavConfig:
     detector: Choice = choice_field(DETECTOR_TABLE, "detector", "ground_truth")
     goal_point: Choice = choice_field(GOAL_POINT_TABLE, "goal point extractor", "closest")
     controller: Choice = choice_field(CONTROLLER_TABLE, "controller", "fmm")
+    verifier: Choice = choice_field(VERIFIER_TABLE, "verifier", "none")
+    verify_bans_after: int = 2
     tracker: TrackerConfig = field(default_factory=TrackerConfig)
     map: MapConfig = field(default_factory=MapConfig)
     use_values: bool = True
@@ -166,6 +176,8 @@ class SemNavConfig:
     def __post_init__(self) -> None:
         if not (self.stop_radius_m > 0 and self.grid_cell_m > 0 and self.waypoint_tolerance_m > 0):
             raise ValueError("stop_radius_m, grid_cell_m and waypoint_tolerance_m must be > 0 metres")
+        if self.verify_bans_after < 1:
+            raise ValueError(f"verify_bans_after must be >= 1, got {self.verify_bans_after}")
         if self.plan_every < 1 or self.score_every < 1 or self.escape_after_collisions < 1:
             raise ValueError("plan_every, score_every and escape_after_collisions must be >= 1")
         if self.last_looks < 0 or self.frontier_failures < 1:
@@ -182,7 +194,7 @@ _VLFM_VALUE_MAP = {"confidence_floor": 0.25, "decision_threshold": 0.35}
 _PLAIN_STOP = {"stop_rule": "distance", "tracker": {"min_hits": 1}}
 
 VARIANTS: dict[str, dict[str, Any]] = {
-    "semnav": {"planner": {"name": "lsp"}},
+    "semnav": {"planner": {"name": "lsp"}, "verifier": {"name": "sim"}},
     "semnav-paper": {
         "planner": {"name": "lsp", "success_cost": 3.0, "exploration_cost": 6.0, "cap": 16, "hysteresis_m": 0.0},
         "plan_every": 1, "score_every": 1, "scoring": {"rule": "every", "background": "off"}, "map": {"value": {"read_radius_m": 0.0}},
@@ -194,7 +206,7 @@ VARIANTS: dict[str, dict[str, Any]] = {
         "scoring": {"rule": "every", "background": "off"},
         "map": {"value": {**_VLFM_VALUE_MAP, "read": "median_nonzero", "unscored_prior": 0.0}}, **_PLAIN_STOP,
     },
-    "semnav-greedy": {"planner": {"name": "greedy", "hysteresis": 0.0}},
+    "semnav-greedy": {"planner": {"name": "greedy", "hysteresis": 0.0}, "verifier": {"name": "sim"}},
     "vlfm": {
         "planner": {"name": "greedy", "hysteresis": 0.0}, "plan_every": 1,
         "selection": {"rule": "vlfm", "acyclic": True}, "map": {"value": dict(_VLFM_VALUE_MAP)}, **_PLAIN_STOP,
@@ -257,6 +269,7 @@ class SemNavAgent:
                                    else build_part(DETECTOR_TABLE, "detector", cfg.detector))
         self.planner: Planner = planner if planner is not None else build_part(PLANNER_TABLE, "planner", cfg.planner)
         self.goal_points = build_part(GOAL_POINT_TABLE, "goal point extractor", cfg.goal_point)
+        self.verifier = build_part(VERIFIER_TABLE, "verifier", cfg.verifier)
         self.follower = build_part(CONTROLLER_TABLE, "controller", cfg.controller, embodiment)
         self.map = EpisodeMap(self.camera, cfg.map, agent_radius_m=embodiment.agent_radius_m)
         self.tracker = GoalTracker(cfg.tracker)
@@ -267,7 +280,7 @@ class SemNavAgent:
         self.pending: PendingScores[ViewWedge] = PendingScores(
             self.scorer, sc.delay_steps, self.background_scoring, exact=sc.deliver == "exact",
             max_workers=sc.max_in_flight)
-        needs = any(getattr(p, "needs_labels", False) for p in (self.scorer, self.detector))
+        needs = any(getattr(p, "needs_labels", False) for p in (self.scorer, self.detector, self.verifier))
         self.privileged: frozenset[str] = frozenset({"labels"}) if needs else frozenset()
         factor = cfg.grid_cell_m / cfg.map.resolution_m
         if abs(factor - round(factor)) > 1e-6 or round(factor) < 1:
@@ -312,10 +325,15 @@ class SemNavAgent:
         self._deferred: dict[int, int] = {}  # frontier id -> step until which it is not considered
         self._failures: dict[int, int] = {}  # frontier id -> failed attempts (stuck, escapes)
         self._redetect = 0  # re-detect turns at the approach's end
+        self._verified: set[int] = set()  # tracker goal ids the verifier said yes (or nothing) about
+        self._no_votes: list[tuple[NDArray[np.float64], int]] = []  # place, "no" minus "yes" answers about it
+        self._frame_dets: list[tuple[NDArray[np.float64], Any]] = []  # this frame's (goal point, detection)
+        self._frame: tuple[NDArray[np.uint8], Any] | None = None  # this frame's rgb and labels
         self._saw_target_step: int | None = None
         self._collisions = 0
         self._mode = Mode.SPIN
-        self._stats = {"plans": 0, "defers": 0, "blacklists": 0, "score_calls": 0, "scores_late": 0}
+        self._stats = {"plans": 0, "defers": 0, "blacklists": 0, "score_calls": 0, "scores_late": 0,
+                       "verify_calls": 0, "verify_rejects": 0, "verify_bans": 0}
         if self.config.selection.rule == "vlfm":
             self._stats["cyclic_skips"] = 0
         self.selector.reset()
@@ -398,15 +416,73 @@ class SemNavAgent:
         depth_m = self.camera.denormalize_depth(obs.depth[..., 0])
         pts, hts = [], []
         heights_of = getattr(self.goal_points, "height_range", None)
+        self._frame_dets = []
+        self._frame = (obs.rgb, labels)
         for d in dets:
             p = self.goal_points.extract(d.mask, depth_m, self.camera, pose)
             if p is not None:
                 pts.append(p)
                 hts.append(heights_of(d.mask, depth_m, self.camera) if heights_of is not None else None)
+                self._frame_dets.append((p, d))
         seen = self.tracker.update(pts, pose, self.camera, hts, occluded=lambda p, h: not self._in_sight(p, pose.xy, h))
         if pts and self._saw_target_step is None:
             self._saw_target_step = self._steps
+        goal_id = self.tracker.goal_id
+        if seen and goal_id is not None and goal_id not in self._verified and not self._verify():
+            return False
         return seen
+
+    def _verify(self) -> bool:
+        """Ask the verifier about the active goal's detection in this frame; False: the goal was
+        rejected, because the "no" answers about its place now outnumber the "yes" ones (banned once
+        they do by ``verify_bans_after``).
+
+        Without a detection of the goal in this frame (nothing to crop) nothing is asked.
+        """
+        goal, goal_id = self.tracker.point, self.tracker.goal_id
+        if goal is None or goal_id is None or not getattr(self.verifier, "asks", False) or self._frame is None:
+            return True
+        near = [(float(np.linalg.norm(p - goal)), i) for i, (p, _) in enumerate(self._frame_dets)]
+        near = [x for x in near if x[0] <= self.tracker.config.associate_m]
+        if not near:
+            return True
+        det = self._frame_dets[min(near)[1]][1]
+        rgb, labels = self._frame
+        self._stats["verify_calls"] += 1
+        answer = self.verifier.verify(rgb, det.box, self.target, labels)
+        if answer is None:
+            self._verified.add(goal_id)
+            return True
+        radius = self.tracker.config.associate_m
+        vote = -1 if answer else 1
+        for k, (place, n) in enumerate(self._no_votes):
+            if float(np.linalg.norm(place - goal)) < radius:
+                self._no_votes[k] = (place, n + vote)
+                break
+        else:
+            self._no_votes.append((goal.copy(), vote))
+            k = len(self._no_votes) - 1
+        if self._no_votes[k][1] <= 0:  # yes, or no after as many yes about the place: kept
+            self._verified.add(goal_id)
+            return True
+        self._stats["verify_rejects"] += 1
+        if self._no_votes[k][1] >= self.config.verify_bans_after:
+            self._stats["verify_bans"] += 1
+            log.debug("goal %s: the verifier said no again; banned", goal)
+            self.tracker.ban()
+        else:
+            log.debug("goal %s: the verifier said no; rejected", goal)
+            self.tracker.reject()
+        self.follower.reset()
+        return False
+
+    def _stop(self, why: str) -> tuple[Action, str] | None:
+        """STOP, after the verifier's second look (None: it said no, the goal is gone)."""
+        self._verified.discard(self.tracker.goal_id or -1)
+        if not self._verify():
+            return None
+        self._mode = Mode.STOP
+        return Action.STOP, why
 
     def _turn_toward(self, bearing: float) -> Action:
         return Action.TURN_LEFT if bearing >= 0 else Action.TURN_RIGHT
@@ -452,19 +528,16 @@ class SemNavAgent:
         bearing = wrap_angle(math.atan2(goal[1] - pose.y, goal[0] - pose.x) - pose.yaw)
         heights = self.tracker.heights
         if dist <= cfg.stop_radius_m and cfg.stop_rule == "distance":  # the paper's and VLFM's stop
-            self._mode = Mode.STOP
-            return Action.STOP, "goal within stop radius"
+            return self._stop("goal within stop radius")
         if dist <= cfg.stop_radius_m:
             if in_view(goal, pose, self.camera, margin=0.0, heights=heights):
                 if seen and self.tracker.ready_to_stop():
-                    self._mode = Mode.STOP
-                    return Action.STOP, "goal within stop radius and in view"
+                    return self._stop("goal within stop radius and in view")
             elif (in_view(goal, pose, self.camera, margin=0.0) and self.tracker.ready_to_stop()
                   and self._in_sight(goal, pose.xy, heights)):
                 # in front but above or below the view (a wall-mounted tv from under it): its last
                 # close views detected it, and nothing on the map stands between
-                self._mode = Mode.STOP
-                return Action.STOP, "goal within stop radius, out of the vertical view"
+                return self._stop("goal within stop radius, out of the vertical view")
             if not in_view(goal, pose, self.camera, margin=0.05):
                 return (Action.TURN_LEFT if bearing > 0 else Action.TURN_RIGHT), "turn toward the goal"
         frame = self.map.frame
@@ -493,8 +566,7 @@ class SemNavAgent:
                 return self._turn_toward(bearing), "re-detect"
             self._redetect = 0
             if dist <= cfg.stop_radius_m + 0.05 and self.tracker.hits >= 2 * self.tracker.config.min_hits:
-                self._mode = Mode.STOP
-                return Action.STOP, "goal within stop radius, not re-detected after a full look"
+                return self._stop("goal within stop radius, not re-detected after a full look")
             status = NavStatus.STUCK
         log.debug("goal %s %s: rejected", goal, status.value)
         self.tracker.reject()

@@ -279,6 +279,9 @@ def run_episode(env: ObjectNavEnv | Any, agent: Agent, spec: EpisodeSpec, agent_
             extra["vlm_usage"] = {k: v - (usage0 or {}).get(k, 0) for k, v in u1.items()}
     elif stats.usage is not None:
         extra["vlm_usage"] = stats.usage
+    confused = getattr(getattr(agent, "detector", None), "reported_confusions", None)
+    if confused:  # distractor instances the detector reported as the target (persistent confusions)
+        extra["confusions_reported"] = sorted(int(i) for i in confused)
     model = getattr(getattr(getattr(agent, "scorer", None), "config", None), "model", None)
     if "vlm_usage" in extra and isinstance(model, str):
         extra["vlm_model"] = model  # for the price table (semnav.eval.cost)

@@ -17,3 +17,11 @@ GOAL_POINTS: dict[str, str] = {
     "closest": "semnav.perception.goal_point:ClosestPointExtractor",
 }
 """Registered goal-point extractors: ``closest`` (the object point nearest the agent, from mask + depth)."""
+
+VERIFIERS: dict[str, str] = {
+    "none": "semnav.perception.verify:NoVerifier",
+    "sim": "semnav.perception.verify:SimVerifier",
+    "openai": "semnav.perception.verify:OpenAIVerifier",
+}
+"""Registered detection verifiers (:mod:`semnav.perception.verify`): ``none``, ``sim`` (the simulator's
+stand-in) and ``openai`` (a yes/no question to an OpenAI-compatible VLM, extra ``vlm``)."""

@@ -219,6 +219,7 @@ class GoalTracker:
         self._next_id = 1
         self.rejected: list[NDArray[np.float64]] = []
         self._revival: list[int] = []  # per rejected point: consecutive frames with a detection there
+        self.banned: list[NDArray[np.float64]] = []
 
     @property
     def point(self) -> NDArray[np.float64] | None:
@@ -325,6 +326,7 @@ class GoalTracker:
         """Drop detections at rejected points, unless one is seen ``revive_after`` frames in a row
         (a real target that was only intermittently visible earlier): then it is tracked again."""
         cfg = self.config
+        points = [p for p in points if all(np.linalg.norm(p[0] - b) >= cfg.associate_m for b in self.banned)]
         keep: list[_Obs] = []
         seen: set[int] = set()
         for p in points:
@@ -353,6 +355,14 @@ class GoalTracker:
             self._active = None
 
     def reject(self) -> None:
-        """Drop the active goal and ignore detections near it from now on."""
+        """Drop the active goal and ignore detections near it from now on (unless seen
+        ``revive_after`` frames in a row)."""
         if self._active is not None:
             self._drop(self._active, reject=True)
+
+    def ban(self) -> None:
+        """Drop the active goal and ignore detections within ``associate_m`` of it for the rest of
+        the episode, however often they come (a verified false positive)."""
+        if self._active is not None:
+            self.banned.append(self._active.point.copy())
+            self._drop(self._active, reject=False)

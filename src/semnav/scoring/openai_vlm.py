@@ -54,7 +54,7 @@ import os
 import sqlite3
 import threading
 from collections import deque
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from types import ModuleType
@@ -522,10 +522,47 @@ class OpenAIVLMScorer:
             self._fatal = err
         raise err
 
+    def ask(self, rgb: NDArray[np.uint8], prompt: str, parse: Callable[[str], float | None],
+            fallback: float, what: str = "a usable answer") -> float:
+        """Ask the model ``prompt`` about an image and parse its answer (e.g. a yes/no question).
+
+        The same client, cache, retries, usage counters and failure window as :meth:`score`; the
+        cache key includes the prompt, so answers to different questions never mix.
+
+        Args:
+            rgb: (H, W, 3) uint8 image (e.g. a crop).
+            prompt: the full question text.
+            parse: answer text -> value, or None when it holds no usable answer.
+            fallback: returned after a failure or an unparsable answer.
+            what: what a usable answer holds, for messages ("a yes or no").
+        """
+        check_rgb(rgb)
+        self._raise_if_fatal()
+        self._usage.add(calls=1)
+        try:
+            value, fell_back = self._answer(rgb, prompt, parse, fallback, what)
+        except VLMEndpointError as e:
+            self._usage.add(failures=1)
+            self._set_fatal(e)
+            raise
+        except Exception as e:  # anything else: the fallback, never an exception into the agent
+            self._usage.add(failures=1)
+            self._last_failure = f"unexpected {type(e).__name__}"
+            log.warning("VLM question failed unexpectedly (%s); returning fallback %.3f", type(e).__name__, fallback)
+            value, fell_back = fallback, True
+        self._count(fell_back)
+        return value
+
     def _score(self, rgb: NDArray[np.uint8], target: str) -> tuple[float, bool]:
         """The likelihood, and whether it is the fallback (a failure or a parse failure)."""
         c = self.config
-        prompt = format_prompt(target, c.prompt_template)
+        return self._answer(rgb, format_prompt(target, c.prompt_template), parse_likelihood, c.fallback,
+                            "a single likelihood")
+
+    def _answer(self, rgb: NDArray[np.uint8], prompt: str, parse: Callable[[str], float | None],
+                fallback: float, what: str) -> tuple[float, bool]:
+        """The parsed answer to ``prompt`` about ``rgb``, and whether it is the fallback."""
+        c = self.config
         jpeg = encode_jpeg(rgb, c.max_image_side, c.jpeg_quality)
         key = cache_key(c.endpoint, c.model, prompt, jpeg)
         cached = self._cache_get(key)
@@ -533,22 +570,21 @@ class OpenAIVLMScorer:
             self._usage.add(cache_hits=1)
             if cached.value is None:
                 self._usage.add(parse_failures=1)
-                self._last_failure = "a cached answer without a single likelihood"
-                return c.fallback, True
+                self._last_failure = f"a cached answer without {what}"
+                return fallback, True
             return cached.value, False
         answer = self._request(prompt, jpeg)
         if answer is None:
             self._usage.add(failures=1)
-            return c.fallback, True
-        value = parse_likelihood(answer)
+            return fallback, True
+        value = parse(answer)
         self._cache_put(key, answer, value)
         if value is None:
             self._usage.add(parse_failures=1)
-            self._last_failure = "an answer without a single likelihood"
-            log.warning(
-                "VLM answer holds no single likelihood: %r; returning fallback %.3f", answer[:80], c.fallback
-            )
-            return c.fallback, True
+            self._last_failure = f"an answer without {what}"
+            log.warning("VLM answer holds no %s: %r; returning fallback %.3f", what.split(" ", 1)[-1], answer[:80],
+                        fallback)
+            return fallback, True
         return value, False
 
     def _cache_get(self, key: str) -> Any:

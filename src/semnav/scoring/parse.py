@@ -113,3 +113,22 @@ def parse_likelihood(text: str | None) -> float | None:
     if any(abs(v - first) > _AGREE for v in values[1:]):
         return None
     return first
+
+
+_YES = re.compile(r"^\W*(yes|yeah|yep|true)\b", re.IGNORECASE)
+_NO = re.compile(r"^\W*(no|nope|false)\b", re.IGNORECASE)
+
+
+def parse_yes_no(text: str | None) -> float | None:
+    """1.0 for an answer that starts with yes, 0.0 for one that starts with no, else None.
+
+    >>> parse_yes_no("Yes."), parse_yes_no("no, it is a chair"), parse_yes_no("Maybe")
+    (1.0, 0.0, None)
+    """
+    if not text:
+        return None
+    if _YES.match(text):
+        return 1.0
+    if _NO.match(text):
+        return 0.0
+    return None

@@ -187,7 +187,7 @@ class OpenAIVerifier:
 
     def usage(self) -> VLMUsage:
         """The client's usage counters (questions only: this client is not the frontier scorer's)."""
-        return self.client.usage()  # type: ignore[no-any-return]
+        return self.client.usage()
 
     def verify(self, rgb: NDArray[np.uint8], box: tuple[int, int, int, int], target: str,
                labels: LabelFrames | None = None) -> bool | None:

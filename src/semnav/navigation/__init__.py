@@ -8,7 +8,9 @@ from semnav.navigation.controller import ControllerConfig, NavStatus, PathFollow
 
 CONTROLLERS: dict[str, str] = {
     "fmm": "semnav.navigation.controller:PathFollower",
+    "pointnav": "semnav.navigation.pointnav:PointNavController",
 }
-"""Registered local controllers: ``fmm`` (descends the planner's fast-marching distance field)."""
+"""Registered local controllers: ``fmm`` (descends the planner's fast-marching distance field) and
+``pointnav`` (VLFM's learned point-goal policy toward a point along that field's path, extra ``pointnav``)."""
 
 __all__ = ["CONTROLLERS", "ControllerConfig", "NavStatus", "PathFollower"]

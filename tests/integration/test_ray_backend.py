@@ -66,6 +66,23 @@ def test_backend_ray_without_ray_says_which_extra(tmp_path: Path, capsys, monkey
     assert not out.exists()  # refused before the folder was made
 
 
+def test_an_address_nothing_listens_on_is_one_line_and_writes_nothing(tmp_path: Path) -> None:
+    pytest.importorskip("ray")
+    import socket
+
+    with socket.socket() as sock:  # a port that was free a moment ago: nothing listens there
+        sock.bind(("127.0.0.1", 0))
+        port = sock.getsockname()[1]
+    out = tmp_path / "x"
+    r = subprocess.run([sys.executable, "-m", "semnav.cli", "eval", "--backend", "ray", "--ray-address",
+                        f"127.0.0.1:{port}", "--out", str(out), "--agent", "oracle", "--episodes", "1", *SMALL_SETS],
+                       capture_output=True, text=True, timeout=120)  # in its own process: not connected to Ray yet
+    assert r.returncode == 2, r.stderr
+    last = r.stderr.strip().splitlines()[-1]
+    assert last.startswith(f"semnav: error: cannot connect to the Ray cluster at 127.0.0.1:{port}: "), r.stderr
+    assert not (out / "config.json").exists() and not (out / "episodes.jsonl").exists()
+
+
 # ----------------------------------------------------------------------------- runs on a local Ray instance
 @pytest.fixture(scope="module")
 def episodes() -> tuple[EpisodeSpec, ...]:

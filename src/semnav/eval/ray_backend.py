@@ -205,12 +205,17 @@ class RaySession:
                             self.options.address)
             return self
         address = self.options.address or "local"
+        _probe(address)
         with _signal_handlers_kept():
             try:
                 ray.init(address=address, logging_level=logging.WARNING)
             except (ConnectionError, RuntimeError, ValueError) as e:
-                where = "start a local Ray instance" if address == "local" else f"connect to the Ray cluster at {address}"
-                raise SemNavError(f"cannot {where}: {_first_line(e)}") from e
+                if address == "local":
+                    raise SemNavError(f"cannot start a local Ray instance: {_first_line(e)}") from e
+                if address == "auto" and isinstance(e, ConnectionError):
+                    raise SemNavError("--ray-address auto: no Ray cluster runs on this machine (start one with "
+                                      "`ray start --head`, or give --ray-address HOST:PORT)") from e
+                raise SemNavError(f"cannot connect to the Ray cluster at {address}: {_first_line(e)}") from e
         self._started_ray = True
         return self
 
@@ -389,6 +394,33 @@ class RaySession:
         self._kill_all(close_first=True)
 
 
+PROBE_TIMEOUT_S = 10.0
+"""How long a ``HOST:PORT`` address gets to accept a TCP connection before the run is refused (seconds)."""
+
+
+def _probe(address: str) -> None:
+    """Refuse a ``HOST:PORT`` address that accepts no TCP connection within :data:`PROBE_TIMEOUT_S`.
+
+    ``ray.init`` itself retries an unreachable GCS for minutes; ``auto``, ``local`` and ``ray://`` addresses
+    are left to Ray.
+
+    Raises:
+        SemNavError: nothing listens there (or the host cannot be resolved).
+    """
+    import socket
+
+    host, sep, port = address.rpartition(":")
+    if not sep or not host or "://" in address or not port.isdigit():
+        return
+    host = host.strip("[]")  # [IPv6]:PORT
+    try:
+        socket.create_connection((host, int(port)), timeout=PROBE_TIMEOUT_S).close()
+    except OSError as e:
+        why = e.strerror or str(e) or type(e).__name__
+        raise SemNavError(f"cannot connect to the Ray cluster at {address}: {why} (is `ray start --head` running "
+                          "there, and is the port open?)") from None
+
+
 KEPT_SIGNALS: tuple[str, ...] = ("SIGINT", "SIGTERM", "SIGHUP")
 """Signals whose Python handlers :class:`RaySession` puts back after ``ray.init`` (names; absent ones skipped)."""
 
@@ -435,5 +467,5 @@ def ray_session(options: RayOptions, needed: bool = True) -> Iterator[RaySession
         yield session
 
 
-__all__ = ["CLOSE_TIMEOUT_S", "DIED_MESSAGE", "MAX_EXHAUSTED_IN_A_ROW", "MAX_START_DEATHS_PER_ACTOR",
-           "NO_ACTOR_WARNING_S", "EvalActor", "RayOptions", "RaySession", "ray_session", "require_ray"]
+__all__ = ["CLOSE_TIMEOUT_S", "DIED_MESSAGE", "KEPT_SIGNALS", "MAX_EXHAUSTED_IN_A_ROW", "MAX_START_DEATHS_PER_ACTOR",
+           "NO_ACTOR_WARNING_S", "PROBE_TIMEOUT_S", "EvalActor", "RayOptions", "RaySession", "ray_session", "require_ray"]

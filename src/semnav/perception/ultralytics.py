@@ -27,6 +27,13 @@ file builds an untrained model), or model objects injected. A SAM file must keep
 file name (``mobile_sam.pt``, ``sam_b.pt``, ``sam2_t.pt``, ...): ultralytics picks the
 architecture from it.
 
+Open vocabulary (``open_vocabulary=True``): with a YOLO-World file (``yolov8s-world.pt``,
+``yolov8s-worldv2.pt``, ... ; ultralytics builds a YOLO-World model from a file name containing
+``-world``), the vocabulary is set to the target's natural name with ``model.set_classes([name])``
+whenever the target changes (class 0 is then the target), so any category can be looked for: MP3D's
+21, a robot's own. ``set_classes`` encodes the name with YOLO-World's CLIP text encoder, which
+ultralytics fetches on first use unless it is cached.
+
 The plumbing (class mapping, reading the ``Results`` fields, filtering, mask resizing, conversion
 to detections) lives in the module-level functions below, which take numpy arrays shaped like the
 ``Results`` fields and run without ultralytics.
@@ -93,6 +100,9 @@ class UltralyticsDetectorConfig:
         iou: IoU threshold of YOLO's non-maximum suppression, in (0, 1].
         device: torch device string for both models ("cpu", "cuda:0", ...).
         imgsz: YOLO inference size in pixels (long side; ultralytics rounds it to its stride).
+        open_vocabulary: the YOLO model is a YOLO-World (open-vocabulary) model: its vocabulary is
+            set to the target's natural name (``model.set_classes``) instead of looking the target up
+            among fixed COCO classes. VLFM keeps open-vocabulary detections above 0.4.
     """
 
     yolo_weights: str | None = None
@@ -102,6 +112,7 @@ class UltralyticsDetectorConfig:
     iou: float = 0.7
     device: str = "cpu"
     imgsz: int = 640
+    open_vocabulary: bool = False
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.confidence <= 1.0:
@@ -402,6 +413,7 @@ class UltralyticsDetector:
         self.yolo = yolo_model
         self.sam = sam_model
         self._class_ids: dict[str, int | None] = {}
+        self._vocabulary: str | None = None
 
     def class_id(self, target: str) -> int | None:
         """The YOLO class id of ``target``, cached; None when the model cannot detect it.
@@ -410,7 +422,15 @@ class UltralyticsDetector:
         ``sink``, ``tv_monitor``'s cousins, ...) is looked up by its natural name
         (:func:`~semnav.scoring.prompt.natural_name`) among the model's class names; a category the
         model has no class for is never detected (the agent finds it by the VLM's scores alone).
+
+        With ``open_vocabulary``, the model's vocabulary becomes the target's natural name alone
+        (``set_classes``, when the target changes) and the id is 0.
+
+        Raises:
+            ConfigError: ``open_vocabulary`` with a model that has no ``set_classes`` (not YOLO-World).
         """
+        if self.config.open_vocabulary:
+            return self._vocabulary_id(target)
         if target not in self._class_ids:
             if target in COCO_CLASS_NAME:
                 self._class_ids[target] = coco_class_id(target, getattr(self.yolo, "names", None))
@@ -426,6 +446,20 @@ class UltralyticsDetector:
                 if not found:
                     log.warning("the YOLO model has no class for %r: it will not be detected", target)
         return self._class_ids[target]
+
+    def _vocabulary_id(self, target: str) -> int:
+        from semnav.scoring.prompt import natural_name
+
+        name = natural_name(target)
+        if self._vocabulary != name:
+            set_classes = getattr(self.yolo, "set_classes", None)
+            if not callable(set_classes):
+                raise ConfigError("open_vocabulary needs a YOLO-World model (e.g. yolov8s-world.pt): "
+                                  f"{type(self.yolo).__name__} has no set_classes")
+            set_classes([name])
+            self._vocabulary = name
+            log.info("YOLO-World vocabulary set to [%r]", name)
+        return 0
 
     def detect(self, rgb: NDArray[np.uint8], target: str, labels: LabelFrames | None = None) -> list[Detection]:
         """Detect ``target`` in an (H, W, 3) uint8 RGB image; ``labels`` are ignored.

@@ -436,3 +436,97 @@ def test_status_comes_from_the_field_and_a_new_goal_resets_the_policy(tmp_path: 
     ctl.note_collision(pose)
     ctl.start_episode()
     assert policy.resets == resets + 2 and ctl.goal_key is None
+
+
+# ----------------------------------------------------------------------------- in an episode
+
+
+class _Bearing:
+    """A stand-in policy that steers by the goal vector alone: turn toward phi, else forward."""
+
+    def reset(self) -> None:
+        pass
+
+    def act(self, depth01: np.ndarray, rho: float, phi: float) -> int:
+        if abs(phi) > math.radians(20.0):
+            return int(Action.TURN_LEFT if phi > 0 else Action.TURN_RIGHT)
+        return int(Action.MOVE_FORWARD)
+
+    def taken(self, action: int) -> None:
+        pass
+
+
+def _observing(agent: Any) -> Any:
+    """The agent, calling ``controller.observe(depth_m, pose)`` before each step's decision (the call
+    SemNavAgent.act makes, if it does not yet)."""
+    act = agent.act
+
+    def wrapped(obs: Any, privileged: Any = None) -> Any:
+        agent.follower.observe(agent.camera.denormalize_depth(obs.depth[..., 0]), obs.pose)
+        return act(obs, privileged)
+
+    agent.act = wrapped
+    return agent
+
+
+def _sim_env(max_steps: int) -> Any:
+    pytest.importorskip("moderngl")
+    from dataclasses import replace
+
+    from tests.houses import two_room_house
+
+    from semnav.errors import RendererUnavailable
+    from semnav.sim.env import ObjectNavEnv, SimConfig
+    from semnav.sim.episodes import EpisodeSpec
+    from semnav.sim.houses import HouseList
+
+    sim = replace(SimConfig(), width=160, height=120, max_steps=max_steps)
+    env = ObjectNavEnv(HouseList([two_room_house()]), sim)
+    spec = EpisodeSpec("t", "two-room", (2.0, 0.8), math.pi, "bed", 0.0)
+    try:
+        env.reset(options={"episode": spec})
+    except RendererUnavailable as err:
+        env.close()
+        pytest.skip(str(err))
+    return env, sim, replace(spec, geodesic_distance=env.task_for(spec).goal("bed").distance_at(np.array((2.0, 0.8))))
+
+
+@needs_torch
+def test_an_episode_steered_by_the_goal_vector_alone_succeeds(torch: Any, tmp_path: Path) -> None:
+    from semnav.agents import make_agent
+    from semnav.eval.runner import run_episode
+
+    env, sim, spec = _sim_env(300)
+    try:
+        f = tmp_path / "pointnav_weights.pth"
+        _random_weights(torch, f)
+        agent = make_agent("semnav", sim.embodiment, {"map": {"depth_stride": 2},
+                                                       "controller": {"name": "pointnav", "weights": str(f)}})
+        assert isinstance(agent.follower, PointNavController)
+        agent.follower.policy = _Bearing()  # type: ignore[assignment]
+        rec = run_episode(env, _observing(agent), spec, "semnav")
+    finally:
+        env.close()
+    counts = agent.follower.counts
+    assert rec.success, (rec, counts)
+    assert counts["policy"] > 10 and counts["fallback_no_depth"] == 0
+
+
+@needs_torch
+def test_the_real_network_drives_an_episode(torch: Any, tmp_path: Path) -> None:
+    from semnav.agents import make_agent
+    from semnav.eval.runner import run_episode
+
+    env, sim, spec = _sim_env(30)
+    try:
+        f = tmp_path / "pointnav_weights.pth"
+        _random_weights(torch, f)
+        agent = make_agent("semnav", sim.embodiment, {"map": {"depth_stride": 2},
+                                                       "controller": {"name": "pointnav", "weights": str(f)}})
+        rec = run_episode(env, _observing(agent), spec, "semnav")
+    finally:
+        env.close()
+    counts = agent.follower.counts
+    assert 1 <= rec.steps <= 30
+    assert counts["policy"] + counts["fallback_stop"] + counts["fallback_blocked"] > 0  # the network was asked
+    assert counts["fallback_no_depth"] == 0

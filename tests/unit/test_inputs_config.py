@@ -214,7 +214,8 @@ def _mappings(draw: st.DrawFn) -> tuple[type, str, dict[str, Any]]:
     cls, where = draw(st.sampled_from(CLASSES))
     fields = [f for f in dataclasses.fields(cls) if f.init]
     data: dict[str, Any] = {}
-    for f in draw(st.lists(st.sampled_from(fields), max_size=4, unique_by=lambda f: f.name)):
+    chosen = draw(st.lists(st.sampled_from(fields), max_size=4, unique_by=lambda f: f.name)) if fields else []
+    for f in chosen:  # (a config with no fields, such as the ``none`` verifier's, gets only unknown keys)
         spec = f.metadata.get("choice")
         if spec is not None and draw(st.booleans()):
             name = draw(st.sampled_from([*load_attr(spec[0]), "nope"]))

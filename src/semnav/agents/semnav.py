@@ -346,6 +346,9 @@ class SemNavAgent:
         self._check_collision(pose)
         self.map.update(obs)
         score = self._score(obs, labels)
+        observe = getattr(self.follower, "observe", None)
+        if observe is not None:  # a learned controller (pointnav) acts on the depth image too
+            observe(self.camera.denormalize_depth(obs.depth[..., 0]), pose)
         seen = self._detect(obs, pose, labels)
         action, hint = self._decide(pose, seen)
         self._steps += 1

@@ -57,8 +57,9 @@ def env() -> Iterator[ObjectNavEnv]:
     e.close()
 
 
-def agent_for(env: ObjectNavEnv, url: str, **scorer: Any) -> Any:
-    return make_agent("semnav", env.embodiment, {"scorer": {"name": "openai", "base_url": url, **scorer}})
+def agent_for(env: ObjectNavEnv, url: str, background: str = "auto", **scorer: Any) -> Any:
+    return make_agent("semnav", env.embodiment, {"scorer": {"name": "openai", "base_url": url, **scorer},
+                                                 "scoring": {"background": background}})
 
 
 def failing(fails: Callable[[int], bool]) -> Callable[[dict[str, Any]], Reply]:
@@ -73,14 +74,19 @@ def failing(fails: Callable[[int], bool]) -> Callable[[dict[str, Any]], Reply]:
     return reply
 
 
-def test_wrong_key_stops_the_episode_at_the_first_score(env, episode, server: ChatServer) -> None:
+@pytest.mark.parametrize("background", ["off", "on"])
+def test_wrong_key_stops_the_episode_at_the_first_score(env, episode, server: ChatServer, background: str) -> None:
     server.default = Reply(status=401)
-    agent = agent_for(env, server.url)
+    agent = agent_for(env, server.url, background=background)
     t0 = time.monotonic()
     with pytest.raises(VLMEndpointError, match=r"rejected the API key \(HTTP 401"):
         run_episode(env, agent, episode, "semnav")
+    agent.close()
     assert time.monotonic() - t0 < 10.0
-    assert server.count == 1
+    if background == "off":
+        assert server.count == 1
+    else:  # the calls already in flight when the first answer came back, at most max_in_flight
+        assert 1 <= server.count <= agent.config.scoring.max_in_flight
 
 
 def test_closed_port_stops_the_episode_at_once(env, episode) -> None:

@@ -356,9 +356,10 @@ class SemNavAgent:
         self._last_pose = pose
         return action, self._record(score, hint)
 
-    def close(self) -> None:
-        """Stop background scoring (calls not started are cancelled); the agent can still be reset."""
-        self.pending.close()
+    def close(self, wait: bool = False) -> None:
+        """Stop background scoring (calls not started are cancelled; ``wait``: until the running ones
+        end); the agent can still be reset."""
+        self.pending.close(wait)
 
     def _score(self, obs: Observation, labels: Any) -> float | None:
         """Ask the scorer about this frame if the rule says so; fuse every answer due now into the

@@ -19,8 +19,10 @@ Faults that no retry can cure stop the run instead of turning every score into t
 
 * HTTP 401 / 403 (the key), HTTP 404 (no such model, or a wrong ``base_url``) and a connection
   that cannot be opened (refused, unresolvable host) raise :class:`~semnav.errors.VLMEndpointError`
-  at once, after one request: the ``openai`` client does not retry 4xx, and this module's HTTP
-  client turns a connect error into one the ``openai`` client passes through unretried.
+  at once, after one request (with the agent's background calls, ``agent.scoring.background``,
+  the calls already in flight are sent too, at most ``max_in_flight``): the ``openai`` client
+  does not retry 4xx, and this module's HTTP client turns a connect error into one the
+  ``openai`` client passes through unretried.
 * When more than ``max_failure_rate`` of ``failure_window`` calls (default 20 % of 50) returned
   the fallback (failures and parse failures together, counted over the last ``failure_window``
   calls), the call raises :class:`~semnav.errors.VLMFailureRateExceeded`. The count is against

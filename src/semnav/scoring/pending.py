@@ -128,11 +128,12 @@ class PendingScores(Generic[P]):
             log.debug("%d score request(s) dropped unanswered", n)
         return n
 
-    def close(self) -> None:
-        """Drop the requests and stop the thread pool (without waiting for running calls)."""
+    def close(self, wait: bool = False) -> None:
+        """Drop the requests and stop the thread pool; ``wait``: until the calls already running end
+        (their answers still reach the scorer's cache)."""
         self.clear()
         if self._pool is not None:
-            self._pool.shutdown(wait=False, cancel_futures=True)
+            self._pool.shutdown(wait=wait, cancel_futures=True)
             self._pool = None
 
     def __getstate__(self) -> dict[str, Any]:

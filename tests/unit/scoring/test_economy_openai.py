@@ -54,13 +54,17 @@ def test_a_rerun_sends_no_request_when_the_cache_has_every_answer(env, chat_serv
                                                                    monkeypatch: pytest.MonkeyPatch, scoring) -> None:
     e, spec = env
     chat_server.default = hashed_reply
-    first = run_episode(e, _agent(chat_server, monkeypatch, cache_dir=tmp_path, **scoring), spec, "a")
+    agent = _agent(chat_server, monkeypatch, cache_dir=tmp_path, **scoring)
+    first = run_episode(e, agent, spec, "a")
+    agent.close(wait=True)  # a call still out at the end of the episode lands in the cache too
     sent = chat_server.count
-    assert sent == first.extra["vlm_usage"]["requests"] > 0
-    again = run_episode(e, _agent(chat_server, monkeypatch, cache_dir=tmp_path, **scoring), spec, "a")
+    assert sent == agent.scorer.usage().requests > 0
+    second = _agent(chat_server, monkeypatch, cache_dir=tmp_path, **scoring)
+    again = run_episode(e, second, spec, "a")
+    second.close(wait=True)
     assert chat_server.count == sent  # not one request
-    u = again.extra["vlm_usage"]
-    assert u["requests"] == 0 and u["cache_hits"] == u["calls"] == first.extra["vlm_usage"]["calls"]
+    u = second.scorer.usage()
+    assert u.requests == 0 and u.cache_hits == u.calls == agent.scorer.usage().calls
     assert again.extra["trajectory"] == first.extra["trajectory"]
 
 

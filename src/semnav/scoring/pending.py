@@ -115,25 +115,28 @@ class PendingScores(Generic[P]):
         return out
 
     def clear(self) -> int:
-        """Drop every request not handed out (a new episode); calls not started are cancelled.
+        """Drop every request not handed out (a new episode). Calls not started are cancelled,
+        except with ``exact`` delivery: there they still run, so that their answers reach the
+        scorer's cache and a re-run of the episode is answered from it without a request.
 
         Returns:
             How many requests were dropped (calls already running finish, their answers unused).
         """
         n = len(self._queue)
         for req in self._queue:
-            req.future.cancel()
+            if not self.exact:
+                req.future.cancel()
         self._queue.clear()
         if n:
             log.debug("%d score request(s) dropped unanswered", n)
         return n
 
     def close(self, wait: bool = False) -> None:
-        """Drop the requests and stop the thread pool; ``wait``: until the calls already running end
+        """Drop the requests and stop the thread pool; ``wait``: until every call sent has ended
         (their answers still reach the scorer's cache)."""
         self.clear()
         if self._pool is not None:
-            self._pool.shutdown(wait=wait, cancel_futures=True)
+            self._pool.shutdown(wait=wait, cancel_futures=not (wait or self.exact))
             self._pool = None
 
     def __getstate__(self) -> dict[str, Any]:

@@ -438,26 +438,9 @@ class OpenAIVLMScorer:
             VLMFailureRateExceeded: this call took the fallbacks over ``max_failure_rate``.
             Other model, network and parsing problems never raise.
         """
-        check_rgb(rgb)
-        self._raise_if_fatal()
-        self._usage.add(calls=1)
-        try:
-            value, fell_back = self._score(rgb, target)
-        except VLMEndpointError as e:
-            self._usage.add(failures=1)
-            self._set_fatal(e)
-            raise
-        except Exception as e:  # anything else: the fallback, never an exception into the agent
-            self._usage.add(failures=1)
-            self._last_failure = f"unexpected {type(e).__name__}"
-            log.warning(
-                "VLM scoring failed unexpectedly (%s); returning fallback %.3f",
-                type(e).__name__,
-                self.config.fallback,
-            )
-            value, fell_back = self.config.fallback, True
-        self._count(fell_back)
-        return value
+        c = self.config
+        return self.ask(rgb, format_prompt(target, c.prompt_template), parse_likelihood, c.fallback,
+                        "a single likelihood")
 
     def score_batch(
         self,
@@ -550,16 +533,10 @@ class OpenAIVLMScorer:
         except Exception as e:  # anything else: the fallback, never an exception into the agent
             self._usage.add(failures=1)
             self._last_failure = f"unexpected {type(e).__name__}"
-            log.warning("VLM question failed unexpectedly (%s); returning fallback %.3f", type(e).__name__, fallback)
+            log.warning("VLM call failed unexpectedly (%s); returning fallback %.3f", type(e).__name__, fallback)
             value, fell_back = fallback, True
         self._count(fell_back)
         return value
-
-    def _score(self, rgb: NDArray[np.uint8], target: str) -> tuple[float, bool]:
-        """The likelihood, and whether it is the fallback (a failure or a parse failure)."""
-        c = self.config
-        return self._answer(rgb, format_prompt(target, c.prompt_template), parse_likelihood, c.fallback,
-                            "a single likelihood")
 
     def _answer(self, rgb: NDArray[np.uint8], prompt: str, parse: Callable[[str], float | None],
                 fallback: float, what: str) -> tuple[float, bool]:

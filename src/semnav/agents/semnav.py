@@ -346,10 +346,11 @@ class SemNavAgent:
         self._check_collision(pose)
         self.map.update(obs)
         score = self._score(obs, labels)
+        depth_m = self.camera.denormalize_depth(obs.depth[..., 0])
         observe = getattr(self.follower, "observe", None)
         if observe is not None:  # a learned controller (pointnav) acts on the depth image too
-            observe(self.camera.denormalize_depth(obs.depth[..., 0]), pose)
-        seen = self._detect(obs, pose, labels)
+            observe(depth_m, pose)
+        seen = self._detect(obs, depth_m, pose, labels)
         action, hint = self._decide(pose, seen)
         self._steps += 1
         self._last_action = action
@@ -415,9 +416,9 @@ class SemNavAgent:
         if self._last_action == Action.MOVE_FORWARD:
             self._collision_streak = 0
 
-    def _detect(self, obs: Observation, pose: Pose2D, labels: Any) -> bool:
+    def _detect(self, obs: Observation, depth_m: NDArray[np.float32], pose: Pose2D, labels: Any) -> bool:
+        """Detect the target, track its goal point (``depth_m``: (H, W) metres), and verify a new goal."""
         dets = self.detector.detect(obs.rgb, self.target, labels)
-        depth_m = self.camera.denormalize_depth(obs.depth[..., 0])
         pts, hts = [], []
         heights_of = getattr(self.goal_points, "height_range", None)
         self._frame_dets = []

@@ -372,10 +372,9 @@ class SemNavAgent:
         assert view is not None
         sc = cfg.scoring
         vm = self.map.value_map
-        gain = vm.gain(view, sc.closer) if sc.rule == "new_view" and self._steps % cfg.score_every == 0 else None
         moved = math.inf if self._asked_at is None else self._asked_at.distance_to(view.pose)
         d = decide(sc, self._steps, cfg.score_every, self._stats["score_calls"], len(self.pending),
-                   self.tracker.confirmed, self.background_scoring, gain, moved)
+                   self.tracker.confirmed, self.background_scoring, lambda: vm.gain(view, sc.closer), moved)
         if d.ask:
             self._asked_at = view.pose
             if sc.rule == "new_view":

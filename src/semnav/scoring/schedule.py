@@ -27,6 +27,7 @@ With either rule: at most ``budget`` calls an episode, and with background calls
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 SCORING_RULES = ("new_view", "every")
@@ -113,7 +114,8 @@ class ScoreDecision:
 
 
 def decide(config: ScoringConfig, step: int, score_every: int, calls: int, in_flight: int,
-           approaching: bool, background: bool, gain: float | None, moved_m: float = 0.0) -> ScoreDecision:
+           approaching: bool, background: bool, gain: float | Callable[[], float] | None,
+           moved_m: float = 0.0) -> ScoreDecision:
     """Apply ``config`` to one frame.
 
     Args:
@@ -124,7 +126,8 @@ def decide(config: ScoringConfig, step: int, score_every: int, calls: int, in_fl
         in_flight: calls sent and not yet fused.
         approaching: the agent walks to a confirmed target.
         background: calls run in the background (``max_in_flight`` applies).
-        gain: the view's gain (:meth:`~semnav.mapping.value.ValueMap.gain`); needed by ``new_view``.
+        gain: the view's gain (:meth:`~semnav.mapping.value.ValueMap.gain`), or a function that
+            measures it (called only when the rule gets that far); needed by ``new_view``.
         moved_m: metres from the camera's position at the last call (inf before the first).
 
     >>> decide(ScoringConfig(rule="new_view"), 3, 1, 0, 0, False, False, 0.8)
@@ -137,13 +140,15 @@ def decide(config: ScoringConfig, step: int, score_every: int, calls: int, in_fl
     if config.budget and calls >= config.budget:
         return ScoreDecision(False, "budget")
     if background and in_flight >= config.max_in_flight:
-        return ScoreDecision(False, "in flight", gain)
+        return ScoreDecision(False, "in flight")
     if config.rule == "every":
         return ScoreDecision(True, "every")
     if approaching and not config.in_approach:
         return ScoreDecision(False, "approach")
     if gain is None:
         raise ValueError("the new_view rule needs the view's gain")
+    if callable(gain):
+        gain = float(gain())
     if gain >= config.min_gain:
         return ScoreDecision(True, "new view", gain)
     if config.refresh_m > 0.0 and moved_m >= config.refresh_m:

@@ -181,3 +181,15 @@ def test_refresh_asks_again_after_the_camera_moved_far_enough() -> None:
     assert decide(cfg, 0, 1, 0, 0, False, False, 0.0, moved_m=1.0).reason == "no gain"
     assert decide(cfg, 0, 1, 0, 0, False, False, 0.0, moved_m=1.6).reason == "moved"
     assert decide(ScoringConfig(rule="new_view"), 0, 1, 0, 0, False, False, 0.0, moved_m=99.0).reason == "no gain"
+
+
+def test_the_gain_is_measured_only_when_the_rule_needs_it() -> None:
+    def never() -> float:
+        raise AssertionError("gain measured")
+
+    new = ScoringConfig(rule="new_view", budget=1)
+    assert decide(new, 0, 1, 1, 0, False, False, never).reason == "budget"
+    assert decide(new, 0, 1, 0, 0, True, False, never).reason == "approach"
+    assert decide(new, 0, 1, 0, 4, False, True, never).reason == "in flight"
+    assert decide(ScoringConfig(), 0, 1, 0, 0, False, False, never).reason == "every"
+    assert decide(new, 0, 1, 0, 0, False, False, lambda: 0.7) == decide(new, 0, 1, 0, 0, False, False, 0.7)

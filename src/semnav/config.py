@@ -19,12 +19,15 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
+import json
 import math
 import numbers
+import os
 import types
 import typing
 from collections.abc import Mapping
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, TypeVar, cast
 
 import yaml
@@ -282,6 +285,28 @@ def from_mapping(cls: type[T], data: Mapping[str, Any], where: str = "") -> T:
         return cls(**kwargs)
     except (TypeError, ValueError, ArithmeticError) as e:  # the config's own checks (ConfigError included)
         raise _wrap_post_init(e, where or cls.__name__, fields) from e
+
+
+def read_config_file(path: str | os.PathLike[str], what: str) -> Any:
+    """The parsed contents of a settings file: JSON for a ``.json`` name, YAML otherwise (None when empty).
+
+    Args:
+        path: the file.
+        what: what the file is, for messages (``"agents file"``, ``"price table"``).
+
+    Raises:
+        ConfigError: ``"<path>: cannot read the <what> (<reason>)"`` or ``"<path>: not valid JSON|YAML (<reason>)"``.
+    """
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except OSError as e:
+        raise ConfigError(f"{p}: cannot read the {what} ({e.strerror or e})") from None
+    as_json = p.suffix == ".json"
+    try:
+        return json.loads(text) if as_json else yaml.safe_load(text)
+    except (ValueError, yaml.YAMLError) as e:
+        raise ConfigError(f"{p}: not valid {'JSON' if as_json else 'YAML'} ({str(e).splitlines()[0]})") from None
 
 
 def parse_overrides(items: list[str]) -> dict[str, Any]:

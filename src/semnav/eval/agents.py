@@ -24,9 +24,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
-
-from semnav.config import merge, parse_overrides, suggest, to_dict
+from semnav.config import merge, parse_overrides, read_config_file, suggest, to_dict
 from semnav.datatypes import Embodiment
 from semnav.errors import ConfigError
 from semnav.interfaces import Agent
@@ -116,12 +114,7 @@ def load_agents_file(path: str | Path) -> list[AgentSpec]:
         ConfigError: unreadable file, bad structure, unknown entry key.
     """
     p = Path(path)
-    try:
-        data = yaml.safe_load(p.read_text(encoding="utf-8"))
-    except OSError as e:
-        raise ConfigError(f"{p}: cannot read the agents file ({e.strerror or e})") from None
-    except yaml.YAMLError as e:
-        raise ConfigError(f"{p}: not valid YAML ({str(e).splitlines()[0]})") from None
+    data = read_config_file(p, "agents file")
     if not isinstance(data, Mapping) or not data:
         raise ConfigError(f"{p}: expected a mapping of label -> {{variant, set}}")
     out = []

@@ -25,9 +25,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import yaml
-
-from semnav.config import from_mapping
+from semnav.config import from_mapping, read_config_file
 from semnav.errors import ConfigError
 
 PRICES_JSON = "prices.json"
@@ -113,16 +111,7 @@ def load_prices(path: str | Path) -> PriceTable:
     Raises:
         ConfigError: no such file, unreadable, or not a valid table.
     """
-    p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as e:
-        raise ConfigError(f"--prices {path}: {e.strerror or e}") from None
-    try:
-        data = json.loads(text) if p.suffix == ".json" else yaml.safe_load(text)
-    except (ValueError, yaml.YAMLError) as e:
-        raise ConfigError(f"--prices {path}: not valid {'JSON' if p.suffix == '.json' else 'YAML'} "
-                          f"({str(e).splitlines()[0]})") from None
+    data = read_config_file(path, "price table")
     return PriceTable.from_mapping(data if data is not None else {}, f"--prices {path}")
 
 

@@ -101,11 +101,12 @@ def _vlm_usage(recs: Sequence[EpisodeRecord], prices: PriceTable | None = None) 
         costs, unpriced, models = [], 0, set()
         for r, u in strict_zip(with_usage, us):
             model = (r.extra or {}).get("vlm_model")
-            price = prices.price_of(model if isinstance(model, str) else None)
+            name = model if isinstance(model, str) else None
+            price = prices.price_of(name)
             if price is None:
                 unpriced += 1
                 continue
-            models.add(model if isinstance(model, str) else ANY_MODEL)
+            models.add(name or ANY_MODEL)
             costs.append(price.cost(u))
         if costs:
             out["cost"] = {"currency": prices.currency, "total": round(sum(costs), 6),

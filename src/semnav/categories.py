@@ -146,12 +146,8 @@ NATURAL_NAMES: dict[str, str] = {
     "tv_monitor": "tv",
     "sofa": "couch",
 }
-"""Natural-language names used in VLM prompts (tv_monitor -> "tv", sofa -> "couch")."""
-
-
-def is_target(category: str) -> bool:
-    """Return whether ``category`` is one of the six ObjectNav targets."""
-    return category in GOAL_ID
+"""Natural-language name of each target: the name VLM prompts use (tv_monitor -> "tv", sofa -> "couch")
+and the class name of the COCO detectors (as in ultralytics' ``coco.yaml``)."""
 
 
 def goal_id(category: str) -> int:

@@ -54,21 +54,11 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
-from semnav.categories import TARGET_CATEGORIES
+from semnav.categories import NATURAL_NAMES, TARGET_CATEGORIES
 from semnav.datatypes import Detection, LabelFrames
 from semnav.errors import ConfigError, DependencyNotInstalled
 
 log = logging.getLogger(__name__)
-
-COCO_CLASS_NAME: dict[str, str] = {
-    "chair": "chair",
-    "bed": "bed",
-    "plant": "potted plant",
-    "toilet": "toilet",
-    "tv_monitor": "tv",
-    "sofa": "couch",
-}
-"""COCO class name (as in ultralytics' ``coco.yaml``) of each ObjectNav target category."""
 
 COCO80_CLASS_ID: dict[str, int] = {
     "chair": 56,
@@ -78,7 +68,8 @@ COCO80_CLASS_ID: dict[str, int] = {
     "toilet": 61,
     "tv": 62,
 }
-"""Index of those COCO names in the standard 80-class COCO order (used when a model has no names)."""
+"""Index of the COCO names of :data:`~semnav.categories.NATURAL_NAMES` in the standard 80-class COCO
+order (used when a model has no names)."""
 
 
 @dataclass(frozen=True)
@@ -199,9 +190,9 @@ def coco_class_id(target: str, names: Mapping[int, str] | Sequence[str] | None) 
     >>> coco_class_id("sofa", None)
     57
     """
-    if target not in COCO_CLASS_NAME:
+    if target not in NATURAL_NAMES:
         raise ValueError(f"unknown target {target!r}; expected one of {TARGET_CATEGORIES}")
-    coco = COCO_CLASS_NAME[target]
+    coco = NATURAL_NAMES[target]
     table = class_table(names)
     for cid in sorted(table):
         if table[cid] == coco:
@@ -432,7 +423,7 @@ class UltralyticsDetector:
         if self.config.open_vocabulary:
             return self._vocabulary_id(target)
         if target not in self._class_ids:
-            if target in COCO_CLASS_NAME:
+            if target in NATURAL_NAMES:
                 self._class_ids[target] = coco_class_id(target, getattr(self.yolo, "names", None))
             else:
                 from semnav.scoring.prompt import natural_name

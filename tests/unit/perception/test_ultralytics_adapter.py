@@ -13,10 +13,10 @@ from typing import Any
 import numpy as np
 import pytest
 
+from semnav.categories import NATURAL_NAMES
 from semnav.errors import ConfigError, DependencyNotInstalled
 from semnav.interfaces import Detector
 from semnav.perception.ultralytics import (
-    COCO_CLASS_NAME,
     UltralyticsDetector,
     UltralyticsDetectorConfig,
     box_masks,
@@ -94,7 +94,7 @@ def test_local_weights_refuses_names_that_are_not_files(tmp_path: Path, monkeypa
 
 def test_coco_class_id_maps_every_target_by_name() -> None:
     expected = {"chair": 56, "sofa": 57, "plant": 58, "bed": 59, "toilet": 61, "tv_monitor": 62}
-    assert {t: coco_class_id(t, COCO80_NAMES) for t in COCO_CLASS_NAME} == expected
+    assert {t: coco_class_id(t, COCO80_NAMES) for t in NATURAL_NAMES} == expected
     assert {t: COCO80[expected[t]] for t in expected} == {
         "chair": "chair", "sofa": "couch", "plant": "potted plant", "bed": "bed", "toilet": "toilet", "tv_monitor": "tv"
     }

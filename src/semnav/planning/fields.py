@@ -159,14 +159,6 @@ class NavGrid:
         dist[gl] = 0.0
         return DistanceField(self, dist)
 
-    def field_to_points(self, xy: ArrayLike) -> DistanceField:
-        """The distance field to the coarse cells of the given points ((k, 2) metres)."""
-        gl = np.zeros(self.frame.shape, dtype=np.bool_)
-        c = self.cell(np.asarray(xy, dtype=np.float64).reshape(-1, 2))
-        ok = self.frame.contains(c)
-        gl[c[ok, 0], c[ok, 1]] = True
-        return self.field(gl)
-
 
 @dataclass(frozen=True, eq=False)
 class DistanceField:
@@ -179,11 +171,6 @@ class DistanceField:
 
     grid: NavGrid
     dist: NDArray[np.float64]
-
-    @property
-    def reachable_any(self) -> bool:
-        """Whether any cell has a finite distance (the goal exists)."""
-        return bool(np.isfinite(self.dist).any())
 
     def at(self, xy: ArrayLike) -> NDArray[np.float64]:
         """Distances in metres at episode-frame points (..., 2); inf outside the grid."""

@@ -329,11 +329,6 @@ class VisibilityScene:
         self.config = config
         self.boxes = house_boxes(house)
 
-    @staticmethod
-    def from_house(house: House, config: VisibilityConfig = VisibilityConfig()) -> VisibilityScene:
-        """The scene of ``house``."""
-        return VisibilityScene(house, config)
-
     def occluders_for(self, obj: HouseObject) -> BoxSet:
         """Every box except the parts of ``obj`` itself."""
         return self.boxes.subset(self.boxes.owner != obj.instance_id)

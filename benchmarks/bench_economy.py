@@ -33,8 +33,8 @@ from typing import Any
 import numpy as np
 
 from semnav.agents import make_agent
-from semnav.eval.metrics import spl
 from semnav.eval.runner import run_episode
+from semnav.outcomes.metrics import spl
 from semnav.sim.env import ObjectNavEnv, SimConfig
 from semnav.sim.episodes import sample_episodes
 from semnav.sim.houses import ProceduralHouses

@@ -490,10 +490,10 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
 def _write_demo_episode(out: Path, row: dict[str, Any], written: list[Path]) -> None:
     """Write ``episode.json`` of the demo's record and print it and the demo's outputs."""
-    from semnav.eval.failures import classify
-    from semnav.eval.metrics import EpisodeRecord
     from semnav.eval.records import RECORDS_FILENAME
     from semnav.eval.report import CONFIG_JSON, PLOTS_DIR, SUMMARY_JSON, SUMMARY_MD, write_json
+    from semnav.outcomes.failures import classify
+    from semnav.outcomes.metrics import EpisodeRecord
 
     rec = EpisodeRecord.from_json(row)
     extra = rec.extra or {}

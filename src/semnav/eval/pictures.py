@@ -18,11 +18,11 @@ from pathlib import Path
 
 from semnav.config import from_mapping
 from semnav.errors import SemNavError
-from semnav.eval.failures import classify_row
-from semnav.eval.metrics import EpisodeRecord
 from semnav.eval.records import RECORDS_FILENAME, RecordFile, is_error
 from semnav.eval.report import CONFIG_JSON
 from semnav.outcomes.agent_map import AGENT_MAP_KEY
+from semnav.outcomes.failures import classify_row
+from semnav.outcomes.metrics import EpisodeRecord
 
 log = logging.getLogger(__name__)
 

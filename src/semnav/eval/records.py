@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 
 from semnav.errors import SemNavError
-from semnav.eval.metrics import EpisodeRecord
+from semnav.outcomes.metrics import EpisodeRecord
 
 log = logging.getLogger(__name__)
 

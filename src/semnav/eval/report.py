@@ -2,7 +2,7 @@
 
 Per agent: SR, SPL, SoftSPL and final distance to goal (metres) as means with percentile bootstrap
 intervals (:mod:`semnav.eval.stats`), the same per target category, failure modes
-(:mod:`semnav.eval.failures`), every failed episode with its outcome and the agent's stop reason, VLM usage when records carry it, and, with several agents, paired
+(:mod:`semnav.outcomes.failures`), every failed episode with its outcome and the agent's stop reason, VLM usage when records carry it, and, with several agents, paired
 comparisons (per-episode differences ``other - reference`` over the episodes both completed, with
 paired bootstrap intervals) for every pair in the run's agent order.
 
@@ -33,10 +33,10 @@ import numpy as np
 from semnav._compat import strict_zip
 from semnav.errors import SemNavError
 from semnav.eval.cost import ANY_MODEL, PRICES_JSON, PriceTable, run_prices
-from semnav.eval.failures import FAILURE_MODES, FailureConfig, classify_row, stop_cause
-from semnav.eval.metrics import EpisodeRecord, soft_spl, spl
 from semnav.eval.records import RECORDS_FILENAME, RecordFile, is_error
 from semnav.eval.stats import BootstrapConfig, bootstrap_ci, paired_difference_ci
+from semnav.outcomes.failures import FAILURE_MODES, FailureConfig, classify_row, stop_cause
+from semnav.outcomes.metrics import EpisodeRecord, soft_spl, spl
 
 log = logging.getLogger(__name__)
 
@@ -272,7 +272,7 @@ def summary_markdown(summary: Mapping[str, Any]) -> str:
                     [[a, c, cs["episodes"]] + [_fmt(cs[k], 2 if k == "distance_to_goal" else 3) for k, _ in _METRICS]
                      for a, s in agents.items() for c, cs in s["per_category"].items()])
     lines += ["", "## Outcomes (failure modes)", "", "Count (share of all episodes, errors included); rules in "
-              "`semnav.eval.failures`.", ""]
+              "`semnav.outcomes.failures`.", ""]
     lines += _table(["agent"] + list(FAILURE_MODES),
                     [[a] + [f"{s['failure_modes'][m]['count']} ({100 * (s['failure_modes'][m]['fraction'] or 0):.0f}%)"
                             for m in FAILURE_MODES] for a, s in agents.items()])

@@ -44,10 +44,10 @@ import numpy as np
 
 from semnav.categories import SEMANTIC_ID
 from semnav.datatypes import Mode, Observation, Privileged, StepRecord
-from semnav.eval.metrics import EpisodeRecord
 from semnav.eval.records import append_record, to_jsonable
 from semnav.interfaces import Agent
 from semnav.outcomes.agent_map import AGENT_MAP_KEY, LAYER_NAMES, encode_snapshot
+from semnav.outcomes.metrics import EpisodeRecord
 from semnav.sim.env import ObjectNavEnv
 from semnav.sim.episodes import EpisodeSpec
 

@@ -13,8 +13,8 @@ from semnav.agents import agent_keys, make_agent
 from semnav.agents.semnav import SemNavAgent
 from semnav.datatypes import Embodiment, Mode, Observation, Privileged, StepRecord
 from semnav.errors import ConfigError, DependencyNotInstalled
-from semnav.eval.metrics import spl
 from semnav.eval.runner import run_episode
+from semnav.outcomes.metrics import spl
 from semnav.sim.env import ObjectNavEnv, SimConfig
 from semnav.sim.episodes import SamplerConfig, sample_episodes
 from semnav.sim.houses import ProceduralHouses

@@ -12,7 +12,6 @@ import pytest
 
 from semnav._compat import strict_zip
 from semnav.datatypes import FrontierInfo, Mode, StepRecord
-from semnav.eval.metrics import EpisodeRecord
 from semnav.eval.records import RecordFile
 from semnav.eval.runner import _StepStats, map_snapshot
 from semnav.mapping.grid import GridFrame
@@ -25,6 +24,7 @@ from semnav.outcomes.agent_map import (
     pack_layer,
     unpack_layer,
 )
+from semnav.outcomes.metrics import EpisodeRecord
 
 
 @dataclass(frozen=True)

@@ -6,8 +6,15 @@ import math
 
 import pytest
 
-from semnav.eval.failures import FAILURE_MODES, FailureConfig, classify, classify_row, is_stuck, stop_cause
-from semnav.eval.metrics import EpisodeRecord
+from semnav.outcomes.failures import (
+    FAILURE_MODES,
+    FailureConfig,
+    classify,
+    classify_row,
+    is_stuck,
+    stop_cause,
+)
+from semnav.outcomes.metrics import EpisodeRecord
 
 
 def rec(success: bool = False, stopped: bool = True, d: float = 5.0, steps: int = 100, **extra) -> EpisodeRecord:

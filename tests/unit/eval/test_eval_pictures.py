@@ -11,8 +11,8 @@ import pytest
 
 from semnav._compat import strict_zip
 from semnav.datatypes import FrontierInfo, Mode, StepRecord
-from semnav.eval.metrics import EpisodeRecord
 from semnav.mapping.grid import GridFrame
+from semnav.outcomes.metrics import EpisodeRecord
 from semnav.sim.house import House
 from semnav.viz.topdown import (
     EpisodeTopDown,

@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from semnav.errors import SemNavError
-from semnav.eval.metrics import EpisodeRecord
 from semnav.eval.records import RecordFile, is_error, record_key, to_jsonable
+from semnav.outcomes.metrics import EpisodeRecord
 
 
 def row(i: int, agent: str = "a") -> dict:

@@ -22,8 +22,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from semnav.errors import SemNavError
-from semnav.eval.metrics import EpisodeRecord
 from semnav.eval.records import REQUIRED_FIELDS, RecordFile, record_key
+from semnav.outcomes.metrics import EpisodeRecord
 
 SETTINGS = settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 

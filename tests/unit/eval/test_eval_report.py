@@ -9,9 +9,9 @@ from pathlib import Path
 import pytest
 
 from semnav.errors import SemNavError
-from semnav.eval.metrics import EpisodeRecord
 from semnav.eval.records import RecordFile
 from semnav.eval.report import build_summary, strip_timing, summary_markdown, write_report
+from semnav.outcomes.metrics import EpisodeRecord
 
 
 def r(i: int, agent: str, success: bool, cat: str = "bed", p: float = 5.0, d: float = 0.0, **extra) -> dict:

@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-from semnav.eval.metrics import EpisodeRecord, soft_spl, spl, summarize
+from semnav.outcomes.metrics import EpisodeRecord, soft_spl, spl, summarize
 
 
 def rec(success: bool, geo: float, p: float, d: float) -> EpisodeRecord:

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from semnav.eval.metrics import EpisodeRecord
 from semnav.eval.records import RecordFile
 from semnav.eval.report import build_summary, summary_markdown, write_report
+from semnav.outcomes.metrics import EpisodeRecord
 
 
 def rec(i: int, agent: str, failures: int = 0, parse_failures: int = 0, calls: int = 100) -> dict:

@@ -28,13 +28,16 @@ import typing
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, TypeVar, cast
+from typing import TYPE_CHECKING, Any, TypeVar
 
 import yaml
 
 from semnav._compat import type_hints
 from semnav.errors import ConfigError
 from semnav.redact import redact_url
+
+if TYPE_CHECKING:
+    from semnav.registry import Kind
 
 T = TypeVar("T")
 
@@ -59,51 +62,17 @@ class Choice:
     config: Any
 
 
-def choice_field(table: str, what: str, default: str) -> Any:
-    """A dataclass field holding a :class:`Choice` from the registry ``table``.
+def choice_field(kind: Kind, default: str) -> Any:
+    """A dataclass field holding a :class:`Choice` of ``kind`` (:mod:`semnav.registry`).
 
     Args:
-        table: ``"module:ATTR"`` of a name -> ``"module:Class"`` registry whose classes have a
-            ``config_cls`` frozen dataclass.
-        what: the kind of part, for messages (``"scorer"``).
+        kind: the kind of part (``"scorer"``); its classes have a ``config_cls`` frozen dataclass.
         default: the default name (built with its config's defaults).
     """
-    return dataclasses.field(default_factory=lambda: build_choice(table, what, {"name": default}, what),
-                             metadata={"choice": (table, what, default)})
+    from semnav.registry import choose
 
-
-def choice_config_class(table: str, what: str, name: str) -> type:
-    """The ``config_cls`` of ``name`` in the registry ``table`` (imports that part's module only)."""
-    from semnav.registry import load_attr, lookup
-
-    cls = lookup(load_attr(table), name, what)
-    cfg_cls = getattr(cls, "config_cls", None)
-    if cfg_cls is None:
-        raise TypeError(f"{what} {name!r} ({cls.__name__}) has no config_cls")
-    return cast(type, cfg_cls)
-
-
-def build_choice(table: str, what: str, value: Any, where: str, default: str | None = None) -> Choice:
-    """A :class:`Choice` from a mapping ``{"name": ..., **fields}`` (or a bare name string).
-
-    Raises:
-        ConfigError: unknown name (naming the nearest), unknown field or bad value.
-    """
-    if isinstance(value, Choice):
-        return value
-    if isinstance(value, str):
-        value = {"name": value}
-    if not isinstance(value, Mapping):
-        raise ConfigError(f"{where}: expected a name or a mapping with 'name', got {value!r}")
-    data = dict(value)
-    name = data.pop("name", default)
-    if not isinstance(name, str) or not name:
-        raise ConfigError(f"{where}: needs a 'name' (a registered {what})")
-    try:
-        cfg_cls = choice_config_class(table, what, name)
-    except ConfigError as e:  # an unknown name: say which key holds it
-        raise ConfigError(f"{where}: {e}") from None
-    return Choice(name, from_mapping(cfg_cls, data, where))
+    return dataclasses.field(default_factory=lambda: choose(kind, {"name": default}),
+                             metadata={"choice": (kind, default)})
 
 
 def suggest(key: str, valid: list[str]) -> str:
@@ -278,7 +247,9 @@ def from_mapping(cls: type[T], data: Mapping[str, Any], where: str = "") -> T:
             raise ConfigError(f"unknown config key {name!r}{_suggest(str(key), list(fields))}")
         spec = fields[key].metadata.get("choice")
         if spec is not None:
-            kwargs[key] = build_choice(spec[0], spec[1], value, name, spec[2])
+            from semnav.registry import choose
+
+            kwargs[key] = choose(spec[0], value, name, spec[1])
         else:
             kwargs[key] = _coerce(value, hints[key], name)
     try:

@@ -25,11 +25,11 @@ from semnav._compat import type_hints
 from semnav.agents.oracle import OracleConfig
 from semnav.agents.semnav import SemNavConfig
 from semnav.cli import RunConfig, main
-from semnav.config import Choice, choice_config_class, from_mapping, parse_overrides, to_dict
+from semnav.config import Choice, from_mapping, parse_overrides, to_dict
 from semnav.datatypes import CameraSpec, Embodiment
 from semnav.errors import ConfigError, SemNavError
 from semnav.planning.lsp import LSPConfig
-from semnav.registry import load_attr
+from semnav.registry import lookup, table
 from semnav.sim.env import SimConfig
 from semnav.sim.episodes import SamplerConfig
 
@@ -52,8 +52,8 @@ def _config_classes() -> list[tuple[type, str]]:
         for f in dataclasses.fields(cls):
             spec = f.metadata.get("choice")
             if spec is not None:
-                for name in load_attr(spec[0]):
-                    walk(choice_config_class(spec[0], spec[1], name), f"{where}.{f.name}")
+                for name in table(spec[0]):
+                    walk(lookup(spec[0], name).config_cls, f"{where}.{f.name}")
             elif dataclasses.is_dataclass(hints[f.name]):
                 walk(hints[f.name], f"{where}.{f.name}")
 
@@ -218,8 +218,8 @@ def _mappings(draw: st.DrawFn) -> tuple[type, str, dict[str, Any]]:
     for f in chosen:  # (a config with no fields, such as the ``none`` verifier's, gets only unknown keys)
         spec = f.metadata.get("choice")
         if spec is not None and draw(st.booleans()):
-            name = draw(st.sampled_from([*load_attr(spec[0]), "nope"]))
-            sub = [g.name for g in dataclasses.fields(choice_config_class(spec[0], spec[1], name))] if name != "nope" else []
+            name = draw(st.sampled_from([*table(spec[0]), "nope"]))
+            sub = [g.name for g in dataclasses.fields(lookup(spec[0], name).config_cls)] if name != "nope" else []
             data[f.name] = {"name": name, **draw(st.dictionaries(st.sampled_from([*sub, "bogus"]), _VALUES, max_size=2))}
         else:
             data[f.name] = draw(_VALUES)

@@ -32,8 +32,8 @@ import pytest
 
 import semnav
 from semnav._compat import annotation_ast, eval_annotation, strict_zip, type_hints
-from semnav.config import choice_config_class, from_mapping
-from semnav.registry import load_attr
+from semnav.config import from_mapping
+from semnav.registry import lookup, names, table
 
 ROOT = Path(__file__).resolve().parents[2]
 SRC = ROOT / "src"
@@ -81,7 +81,6 @@ def test_strict_zip_takes_arrays_and_mixed_arguments() -> None:
 def _config_classes() -> list[type]:
     """Every config dataclass the config layer reads: the run config tree, each agent's config,
     every part a :class:`~semnav.config.Choice` field may name, and every dataclass nested in them."""
-    from semnav.agents import AGENT_CONFIGS
     from semnav.cli import RunConfig
 
     out: list[type] = []
@@ -99,14 +98,14 @@ def _config_classes() -> list[type]:
         for f in dataclasses.fields(cls):
             spec = f.metadata.get("choice")
             if spec is not None:
-                for name in load_attr(spec[0]):
-                    walk(choice_config_class(spec[0], spec[1], name))
+                for name in table(spec[0]):
+                    walk(lookup(spec[0], name).config_cls)
             for c in nested(hints[f.name]):
                 walk(c)
 
     walk(RunConfig)
-    for spec in AGENT_CONFIGS.values():
-        walk(load_attr(spec))
+    for name in names("agent"):
+        walk(lookup("agent", name).config_cls)
     return out
 
 

@@ -1,67 +1,81 @@
-"""Agents and their registry: a plain table of name -> "module:attr" factory.
+"""Agents and their table (the ``agent`` kind of :mod:`semnav.registry`).
 
-Every factory takes ``(embodiment, overrides)``: the :class:`~semnav.datatypes.Embodiment` of the
-env (camera, step, turn, radius) and a nested mapping of config overrides (``--set agent.<key>=...``),
-and returns an object following :class:`semnav.interfaces.Agent`. :data:`AGENT_CONFIGS` names the
-config class of each, so a run can tell which ``agent.*`` keys an agent accepts.
+:data:`AGENTS` is generated: every SemNav variant of :data:`~semnav.agents.variants.VARIANTS` is the
+class :class:`~semnav.agents.semnav.SemNavAgent` with that variant's overrides as its base, plus the
+``oracle``. Every agent class has a ``config_cls`` (its top-level fields are the ``agent.*`` keys it
+takes) and ``from_config(config, embodiment, name)``, so an agent is built like every part
+(:func:`semnav.registry.build`) from a config made of its variant's overrides and the run's
+(:func:`agent_config`).
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
+from semnav.agents.variants import VARIANTS
 from semnav.datatypes import Embodiment
 
-AGENTS: dict[str, str] = {
-    "semnav": "semnav.agents.semnav:make_semnav",
-    "semnav-paper": "semnav.agents.semnav:make_semnav_paper",
-    "semnav-authors": "semnav.agents.semnav:make_semnav_authors",
-    "semnav-greedy": "semnav.agents.semnav:make_semnav_greedy",
-    "vlfm": "semnav.agents.semnav:make_vlfm",
-    "frontier": "semnav.agents.semnav:make_frontier",
-    "oracle": "semnav.agents.oracle:make_oracle",
-}
+if TYPE_CHECKING:
+    from semnav.interfaces import Agent
 
-AGENT_CONFIGS: dict[str, str] = {
-    "semnav": "semnav.agents.semnav:SemNavConfig",
-    "semnav-paper": "semnav.agents.semnav:SemNavConfig",
-    "semnav-authors": "semnav.agents.semnav:SemNavConfig",
-    "semnav-greedy": "semnav.agents.semnav:SemNavConfig",
-    "vlfm": "semnav.agents.semnav:SemNavConfig",
-    "frontier": "semnav.agents.semnav:SemNavConfig",
-    "oracle": "semnav.agents.oracle:OracleConfig",
-}
-"""The config class of each registered agent (its top-level fields are the ``agent.*`` keys it takes)."""
+SEMNAV_AGENT = "semnav.agents.semnav:SemNavAgent"
+"""The class of every variant of :data:`~semnav.agents.variants.VARIANTS`."""
+
+AGENTS: dict[str, str] = {**dict.fromkeys(VARIANTS, SEMNAV_AGENT), "oracle": "semnav.agents.oracle:OracleAgent"}
+"""Registered agents: name -> ``"module:Class"`` (imported when built)."""
 
 DEFAULT_AGENT = "semnav"
 
 
-def make_agent(name: str, embodiment: Embodiment | None = None, overrides: Mapping[str, Any] | None = None) -> Any:
+def agent_config(name: str, overrides: Mapping[str, Any] | None = None) -> Any:
+    """The config of agent ``name``: its variant's overrides, then ``overrides``, over its config class's defaults.
+
+    Old override spellings of SemNav (``scorer=openai``, ``openai.*``, ``nav.*``, ...) are translated
+    with a one-line deprecation warning (see :mod:`semnav.agents.legacy`).
+
+    Raises:
+        ConfigError: an unknown agent (naming the nearest), key or value.
+    """
+    from semnav.config import from_mapping, merge
+    from semnav.registry import lookup
+
+    cls = lookup("agent", name)
+    over = dict(overrides or {})
+    base = VARIANTS.get(name, {})
+    if name in VARIANTS:
+        from semnav.agents.legacy import upgrade_overrides
+
+        over = upgrade_overrides(over, base)
+    return from_mapping(cls.config_cls, merge(base, over), "agent")
+
+
+def make_agent(name: str, embodiment: Embodiment | None = None, overrides: Mapping[str, Any] | None = None,
+               label: str | None = None) -> Agent:
     """Build the agent registered as ``name`` (unknown names: ConfigError naming the nearest).
 
     Args:
         name: a key of :data:`AGENTS`.
         embodiment: the env's robot; default :class:`~semnav.datatypes.Embodiment` (habitat ObjectNav).
         overrides: nested config overrides.
+        label: the agent's name in records (default ``name``).
     """
-    from semnav.registry import lookup
+    from semnav.config import Choice
+    from semnav.registry import build
 
     if embodiment is not None and not isinstance(embodiment, Embodiment):
         raise TypeError(f"make_agent needs an Embodiment (env.embodiment), got {type(embodiment).__name__}")
-    return lookup(AGENTS, name, "agent")(embodiment or Embodiment(), dict(overrides or {}))
+    return build("agent", Choice(name, agent_config(name, overrides)), embodiment or Embodiment(), label or name)
 
 
 def agent_keys(name: str) -> frozenset[str]:
     """The top-level ``agent.*`` keys agent ``name`` accepts (old spellings included for SemNav)."""
     import dataclasses
 
-    from semnav.registry import load_attr, lookup
+    from semnav.registry import lookup
 
-    lookup(AGENTS, name, "agent")
-    cls = load_attr(AGENT_CONFIGS[name])
-    keys = {f.name for f in dataclasses.fields(cls)}
-    if AGENT_CONFIGS[name].endswith(":SemNavConfig"):
+    keys = {f.name for f in dataclasses.fields(lookup("agent", name).config_cls)}
+    if AGENTS[name] == SEMNAV_AGENT:
         from semnav.agents.legacy import PLANNER_SECTIONS, SCORER_SECTIONS
 
         keys |= {*SCORER_SECTIONS, *PLANNER_SECTIONS, "nav", "goal", "geodesic"}

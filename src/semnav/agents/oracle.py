@@ -13,9 +13,8 @@ from __future__ import annotations
 import heapq
 import logging
 import math
-from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import ClassVar
 
 import numpy as np
 
@@ -50,6 +49,15 @@ class OracleAgent:
 
     name = "oracle"
     privileged: frozenset[str] = frozenset({"goal", "pose", "collided"})
+
+    config_cls: ClassVar[type[OracleConfig]] = OracleConfig
+
+    @classmethod
+    def from_config(cls, config: OracleConfig, embodiment: Embodiment, name: str = "oracle") -> OracleAgent:
+        """The registry's constructor (:func:`semnav.registry.build`): the oracle of ``config`` for ``embodiment``."""
+        agent = cls(embodiment, config)
+        agent.name = name
+        return agent
 
     def __init__(self, embodiment: Embodiment | None = None, config: OracleConfig = OracleConfig()) -> None:
         self.embodiment = embodiment if embodiment is not None else Embodiment()
@@ -142,10 +150,3 @@ class OracleAgent:
             actions.append(Action.MOVE_FORWARD)
             cur = heading
         return actions
-
-
-def make_oracle(embodiment: Embodiment, overrides: Mapping[str, Any] | None = None) -> OracleAgent:
-    """Registry factory: ``overrides`` set :class:`OracleConfig`."""
-    from semnav.config import from_mapping
-
-    return OracleAgent(embodiment, from_mapping(OracleConfig, dict(overrides or {}), "agent"))

@@ -10,9 +10,8 @@ Modes (:class:`~semnav.datatypes.Mode`, in every :class:`~semnav.datatypes.StepR
 * ``stop``: STOP was sent (goal reached, or no frontier left and nothing detected).
 
 Parts are chosen by name (``agent.<part>.name=...``), each from its registry with its own config:
-``scorer`` (:data:`semnav.scoring.SCORERS`), ``planner`` (:data:`semnav.planning.registry.PLANNERS`),
-``detector`` and ``goal_point`` (:data:`semnav.perception.DETECTORS`, :data:`~semnav.perception.GOAL_POINTS`)
-and ``controller`` (:data:`semnav.navigation.CONTROLLERS`). Step, turn, radius and camera come from
+``scorer``, ``planner``, ``detector``, ``goal_point``, ``verifier`` and ``controller`` (the tables of
+:mod:`semnav.registry`). Step, turn, radius and camera come from
 the :class:`~semnav.datatypes.Embodiment` the agent is built with.
 
 One grid per planning step: the frontier planner's distances and the follower's path come from the
@@ -32,9 +31,8 @@ from __future__ import annotations
 
 import logging
 import math
-from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -63,19 +61,11 @@ from semnav.perception.goal_point import GoalTracker, TrackerConfig, in_view, mi
 from semnav.planning.base import FrontierCandidates, Planner
 from semnav.planning.fields import NavGrid, frontier_fields, goal_disk
 from semnav.planning.selection import FrontierSelector, SelectionConfig, ranking
-from semnav.registry import check_name, load_attr, lookup
+from semnav.registry import build
 from semnav.scoring.pending import PendingScores
 from semnav.scoring.schedule import ScoringConfig, decide
 
 log = logging.getLogger(__name__)
-
-SCORER_TABLE = "semnav.scoring.registry:SCORERS"
-PLANNER_TABLE = "semnav.planning.registry:PLANNERS"
-DETECTOR_TABLE = "semnav.perception:DETECTORS"
-GOAL_POINT_TABLE = "semnav.perception:GOAL_POINTS"
-VERIFIER_TABLE = "semnav.perception:VERIFIERS"
-CONTROLLER_TABLE = "semnav.navigation:CONTROLLERS"
-
 
 STOP_RULES = ("confirmed", "distance")
 
@@ -143,12 +133,12 @@ class SemNavConfig:
         unreachable_retry_steps: a frontier unreachable on the current map is set aside this many steps.
     """
 
-    scorer: Choice = choice_field(SCORER_TABLE, "scorer", "sim")
-    planner: Choice = choice_field(PLANNER_TABLE, "planner", "lsp")
-    detector: Choice = choice_field(DETECTOR_TABLE, "detector", "ground_truth")
-    goal_point: Choice = choice_field(GOAL_POINT_TABLE, "goal point extractor", "closest")
-    controller: Choice = choice_field(CONTROLLER_TABLE, "controller", "fmm")
-    verifier: Choice = choice_field(VERIFIER_TABLE, "verifier", "none")
+    scorer: Choice = choice_field("scorer", "sim")
+    planner: Choice = choice_field("planner", "lsp")
+    detector: Choice = choice_field("detector", "ground_truth")
+    goal_point: Choice = choice_field("goal_point", "closest")
+    controller: Choice = choice_field("controller", "fmm")
+    verifier: Choice = choice_field("verifier", "none")
     verify_bans_after: int = 2
     tracker: TrackerConfig = field(default_factory=TrackerConfig)
     map: MapConfig = field(default_factory=MapConfig)
@@ -190,61 +180,6 @@ class SemNavConfig:
             raise ValueError(f"need margin_cost >= 1 and comfort_m >= 0, got {self.margin_cost}, {self.comfort_m}")
 
 
-_VLFM_VALUE_MAP = {"confidence_floor": 0.25, "decision_threshold": 0.35}
-_PLAIN_STOP = {"stop_rule": "distance", "tracker": {"min_hits": 1}}
-
-VARIANTS: dict[str, dict[str, Any]] = {
-    "semnav": {"planner": {"name": "lsp"}, "verifier": {"name": "sim"}},
-    "semnav-paper": {
-        "planner": {"name": "lsp", "success_cost": 3.0, "exploration_cost": 6.0, "cap": 16, "hysteresis_m": 0.0},
-        "plan_every": 1, "score_every": 1, "scoring": {"rule": "every", "background": "off"}, "map": {"value": {"read_radius_m": 0.0}},
-        **_PLAIN_STOP,
-    },
-    "semnav-authors": {
-        "planner": {"name": "lsp", "success_cost": 1.0, "exploration_cost": 1.0, "cap": 16, "hysteresis_m": 0.0},
-        "plan_every": 1, "selection": {"rule": "vlfm", "acyclic": True},
-        "scoring": {"rule": "every", "background": "off"},
-        "map": {"value": {**_VLFM_VALUE_MAP, "read": "median_nonzero", "unscored_prior": 0.0}}, **_PLAIN_STOP,
-    },
-    "semnav-greedy": {"planner": {"name": "greedy", "hysteresis": 0.0}, "verifier": {"name": "sim"}},
-    "vlfm": {
-        "planner": {"name": "greedy", "hysteresis": 0.0}, "plan_every": 1,
-        "selection": {"rule": "vlfm", "acyclic": True}, "map": {"value": dict(_VLFM_VALUE_MAP)}, **_PLAIN_STOP,
-    },
-    "frontier": {"planner": {"name": "nearest"}, "use_values": False, "scorer": {"name": "constant"}},
-}
-"""Named compositions (see the README and ``docs/fidelity.md``): overrides applied to :class:`SemNavConfig` defaults.
-
-* ``semnav``: our best default: LSP over the value map (R_S 3 m, R_E 6 m). It differs from
-  ``semnav-paper`` in what the paper does not state: at most 14 frontiers in the exact planner (the
-  best by Smith's ratio), the current target kept unless another plan is 0.5 m cheaper, a re-plan
-  every 4 steps (and when the target goes), P_S the maximum V within 0.5 m of the waypoint, and a
-  confirmed stop (goal in view and re-detected, not only within 0.9 m). Every frame is scored
-  (``scoring.rule=every``); a remote scorer's calls run in the background (``scoring.background=auto``)
-  and their answers are fused into the views they are about when they come.
-* ``semnav-paper``: everything the paper states and nothing it does not: LSP with R_S 3 / R_E 6 over all
-  frontiers up to 16 (the exact DP's 100 ms step budget, ``benchmarks/bench_planner.py``; beyond 16 the
-  16 best by Smith's ratio), re-planned every step with no stickiness, every frame scored and each
-  answer awaited (``scoring.background=off``), P_S read at the frontier's waypoint cell, STOP when the
-  goal point is within 0.9 m.
-* ``semnav-authors``: the authors' public code (arnabGMU/vlfm_LSP): LSP with R_S = R_E = 1 (its
-  defaults), VLFM's confidence floor 0.25 and 0.35 decision threshold, P_S the median of the non-zero V,
-  VLFM's value stickiness (+0.01) and acyclic enforcer over the LSP ordering, re-planned every step,
-  every frame scored and each answer awaited, STOP within 0.9 m.
-* ``semnav-greedy``: highest P_S on ``semnav``'s value map, no stickiness (the paper's ablation).
-* ``vlfm``: VLFM's rule (bdaiinstitute/vlfm ``itm_policy.py``): the highest value, kept while its value
-  + 0.01 exceeds its value when chosen, the acyclic enforcer, VLFM's confidence floor and threshold,
-  re-planned every step, STOP within 0.9 m (with our scorer and detector, not BLIP-2 and YOLO).
-* ``frontier``: nearest frontier, no semantics (classical frontier exploration).
-"""
-
-
-def build_part(table: str, what: str, choice: Choice, *args: Any) -> Any:
-    """Build the part ``choice.name`` of the registry ``table`` with ``cls.from_config(config, *args)``."""
-    cls = lookup(load_attr(table), choice.name, what)
-    return cls.from_config(choice.config, *args)
-
-
 class SemNavAgent:
     """The SemNav agent (see module docstring).
 
@@ -255,6 +190,13 @@ class SemNavAgent:
         name: agent name for records.
     """
 
+    config_cls: ClassVar[type[SemNavConfig]] = SemNavConfig
+
+    @classmethod
+    def from_config(cls, config: SemNavConfig, embodiment: Embodiment, name: str = "semnav") -> SemNavAgent:
+        """The registry's constructor (:func:`semnav.registry.build`): the agent of ``config`` for ``embodiment``."""
+        return cls(embodiment, config, name=name)
+
     def __init__(self, embodiment: Embodiment, config: SemNavConfig | None = None, scorer: FrontierScorer | None = None,
                  detector: Detector | None = None, planner: Planner | None = None, name: str = "semnav") -> None:
         if not isinstance(embodiment, Embodiment):
@@ -264,13 +206,13 @@ class SemNavAgent:
         self.camera = embodiment.camera
         self.config = cfg
         self.name = name
-        self.scorer: FrontierScorer = scorer if scorer is not None else build_part(SCORER_TABLE, "scorer", cfg.scorer)
+        self.scorer: FrontierScorer = scorer if scorer is not None else build("scorer", cfg.scorer)
         self.detector: Detector = (detector if detector is not None
-                                   else build_part(DETECTOR_TABLE, "detector", cfg.detector))
-        self.planner: Planner = planner if planner is not None else build_part(PLANNER_TABLE, "planner", cfg.planner)
-        self.goal_points = build_part(GOAL_POINT_TABLE, "goal point extractor", cfg.goal_point)
-        self.verifier = build_part(VERIFIER_TABLE, "verifier", cfg.verifier)
-        self.follower = build_part(CONTROLLER_TABLE, "controller", cfg.controller, embodiment)
+                                   else build("detector", cfg.detector))
+        self.planner: Planner = planner if planner is not None else build("planner", cfg.planner)
+        self.goal_points = build("goal_point", cfg.goal_point)
+        self.verifier = build("verifier", cfg.verifier)
+        self.follower = build("controller", cfg.controller, embodiment)
         self.map = EpisodeMap(self.camera, cfg.map, agent_radius_m=embodiment.agent_radius_m)
         self.tracker = GoalTracker(cfg.tracker)
         self.selector = FrontierSelector(cfg.selection)
@@ -780,50 +722,3 @@ class SemNavAgent:
             map=self.map.snapshot(),
             extra=extra,
         )
-
-
-def make_variant(name: str, embodiment: Embodiment, overrides: Mapping[str, Any] | None = None,
-                 label: str | None = None) -> SemNavAgent:
-    """Build a named variant (see :data:`VARIANTS`) with extra ``overrides`` on top.
-
-    Old override spellings (``scorer=openai``, ``openai.*``, ``nav.*``, ...) are translated with a
-    one-line deprecation warning (see :mod:`semnav.agents.legacy`).
-    """
-    from semnav.agents.legacy import upgrade_overrides
-    from semnav.config import from_mapping, merge
-
-    check_name(VARIANTS, name, "agent variant")
-    base = VARIANTS[name]
-    over = upgrade_overrides(dict(overrides or {}), base)
-    cfg = from_mapping(SemNavConfig, merge(base, over), "agent")
-    return SemNavAgent(embodiment, cfg, name=label or name)
-
-
-def make_semnav(embodiment: Embodiment, overrides: Mapping[str, Any] | None = None) -> SemNavAgent:
-    """SemNav: LSP over the value map."""
-    return make_variant("semnav", embodiment, overrides)
-
-
-def make_semnav_greedy(embodiment: Embodiment, overrides: Mapping[str, Any] | None = None) -> SemNavAgent:
-    """SemNav-Greedy: highest P_S on the same value map."""
-    return make_variant("semnav-greedy", embodiment, overrides)
-
-
-def make_vlfm(embodiment: Embodiment, overrides: Mapping[str, Any] | None = None) -> SemNavAgent:
-    """VLFM's rule: greedy on value with its stickiness and acyclic enforcer."""
-    return make_variant("vlfm", embodiment, overrides)
-
-
-def make_semnav_paper(embodiment: Embodiment, overrides: Mapping[str, Any] | None = None) -> SemNavAgent:
-    """SemNav as the paper states it (see :data:`VARIANTS`)."""
-    return make_variant("semnav-paper", embodiment, overrides)
-
-
-def make_semnav_authors(embodiment: Embodiment, overrides: Mapping[str, Any] | None = None) -> SemNavAgent:
-    """SemNav as the authors' public code runs it (see :data:`VARIANTS`)."""
-    return make_variant("semnav-authors", embodiment, overrides)
-
-
-def make_frontier(embodiment: Embodiment, overrides: Mapping[str, Any] | None = None) -> SemNavAgent:
-    """Classical nearest-frontier exploration, no semantics."""
-    return make_variant("frontier", embodiment, overrides)

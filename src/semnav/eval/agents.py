@@ -142,11 +142,11 @@ def resolve_specs(specs: Sequence[AgentSpec], global_overrides: Mapping[str, Any
             ``agent.*`` key that no agent of the run accepts.
     """
     from semnav.agents import AGENTS
-    from semnav.registry import check_name
+    from semnav.registry import WHAT, check_name
 
     out: dict[str, dict[str, Any]] = {}
     for s in specs:
-        check_name(AGENTS, s.variant, "agent")
+        check_name(AGENTS, s.variant, WHAT["agent"])
         if s.label in out:
             raise ConfigError(f"agent label {s.label!r} is given twice")
         out[s.label] = s.as_dict()
@@ -211,23 +211,16 @@ def build_agent(label: str, run_config: Any = None) -> Agent:
     from semnav.agents import make_agent
 
     variant, over = label_overrides(label, run_config)
-    agent = make_agent(variant, run_embodiment(run_config), over)
-    if hasattr(agent, "name"):
-        try:
-            agent.name = label
-        except AttributeError:
-            pass
-    return agent
+    return make_agent(variant, run_embodiment(run_config), over, label)
 
 
 def check_agent_names(names: list[str]) -> None:
     """Raise ConfigError (with a suggestion) for the first name that is not registered."""
     from semnav.agents import AGENTS
-    from semnav.registry import lookup
+    from semnav.registry import WHAT, check_name
 
     for n in names:
-        if n not in AGENTS:
-            lookup(AGENTS, n, "agent")
+        check_name(AGENTS, n, WHAT["agent"])
 
 
 __all__ = ["AgentFactory", "AgentSpec", "agent_overrides", "build_agent", "check_agent_names", "check_global_keys",

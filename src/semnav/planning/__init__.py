@@ -1,4 +1,6 @@
-"""Frontier choice: LSP expected cost (exact DP), greedy and nearest baselines; geodesic distances."""
+"""Frontier choice: LSP expected cost (exact DP), greedy and nearest baselines; geodesic distances.
+
+The planners are registered in :data:`semnav.registry.PLANNERS`."""
 
 from __future__ import annotations
 
@@ -7,10 +9,8 @@ from semnav.planning.geodesic import DistanceMatrix, GeodesicConfig, geodesic_di
 from semnav.planning.greedy import GreedyConfig, GreedyPlanner
 from semnav.planning.lsp import LSPConfig, LSPPlan, LSPPlanner, expected_cost, lsp_plan
 from semnav.planning.nearest import NearestConfig, NearestFrontierPlanner
-from semnav.planning.registry import PLANNERS, make_planner
 
 __all__ = [
-    "PLANNERS",
     "DistanceMatrix",
     "FrontierCandidates",
     "GeodesicConfig",
@@ -27,5 +27,4 @@ __all__ = [
     "geodesic_distances",
     "geodesic_path",
     "lsp_plan",
-    "make_planner",
 ]

@@ -1,6 +1,7 @@
 """Frontier scorers: image (+ target) -> likelihood in [0, 1] of finding the target that way.
 
-Implementations (registered in :data:`SCORERS`, built with :func:`make_scorer`):
+Implementations (registered in :data:`semnav.registry.SCORERS`, built with
+:func:`semnav.registry.make` ``("scorer", name, mapping)``):
 
 * ``"sim"``: :class:`~semnav.scoring.sim_semantic.SimSemanticScorer`, the default on the embedded
   simulator, a stand-in for a VLM that judges the ground-truth labels of the visible pixels.
@@ -19,18 +20,13 @@ from __future__ import annotations
 from semnav.interfaces import FrontierScorer
 from semnav.scoring.parse import parse_likelihood
 from semnav.scoring.prompt import DEFAULT_PROMPT_TEMPLATE, format_prompt, natural_name
-from semnav.scoring.registry import SCORERS, make_scorer, scorer_class, scorer_config_class
 from semnav.scoring.usage import VLMUsage
 
 __all__ = [
     "DEFAULT_PROMPT_TEMPLATE",
-    "SCORERS",
     "FrontierScorer",
     "VLMUsage",
     "format_prompt",
-    "make_scorer",
     "natural_name",
     "parse_likelihood",
-    "scorer_class",
-    "scorer_config_class",
 ]

@@ -21,7 +21,6 @@ from semnav.config import from_mapping
 from semnav.datatypes import Action, Embodiment, Pose2D
 from semnav.errors import ConfigError, DependencyNotInstalled
 from semnav.mapping.grid import GridFrame
-from semnav.navigation import CONTROLLERS
 from semnav.navigation.controller import NavStatus, PathFollower
 from semnav.navigation.pointnav import (
     OPTIONAL_KEYS,
@@ -33,7 +32,7 @@ from semnav.navigation.pointnav import (
     normalize_depth,
 )
 from semnav.planning.fields import NavGrid, frontier_fields, goal_disk
-from semnav.registry import load_attr, lookup
+from semnav.registry import CONTROLLERS, load_attr, lookup
 
 HAVE_TORCH = importlib.util.find_spec("torch") is not None
 needs_torch = pytest.mark.skipif(not HAVE_TORCH, reason="torch (extra 'pointnav') is not installed")
@@ -155,7 +154,7 @@ def test_layout_matches_vlfm_and_habitat_baselines() -> None:
 
 
 def test_registered_under_its_name() -> None:
-    assert lookup(CONTROLLERS, "pointnav", "controller") is PointNavController
+    assert lookup("controller", "pointnav") is PointNavController
     assert load_attr(CONTROLLERS["pointnav"]).config_cls is PointNavConfig
 
 

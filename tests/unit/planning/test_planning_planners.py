@@ -7,7 +7,6 @@ import pytest
 
 from semnav.errors import ConfigError, NoFrontiers
 from semnav.planning import (
-    PLANNERS,
     DistanceMatrix,
     FrontierCandidates,
     GreedyConfig,
@@ -17,8 +16,8 @@ from semnav.planning import (
     NearestConfig,
     NearestFrontierPlanner,
     Planner,
-    make_planner,
 )
+from semnav.registry import PLANNERS, make
 
 
 def _candidates(ids, prob, robot, between):
@@ -136,13 +135,13 @@ def test_candidates_from_reachable_drop_unreachable():
 
 def test_registry_builds_each_planner_with_its_config():
     assert set(PLANNERS) == {"lsp", "greedy", "nearest"}
-    lsp = make_planner("lsp", {"success_cost": "2.5", "cap": 10})
+    lsp = make("planner", "lsp", {"success_cost": "2.5", "cap": 10})
     assert isinstance(lsp, LSPPlanner) and lsp.config == LSPConfig(success_cost=2.5, cap=10)
-    assert isinstance(make_planner("greedy"), GreedyPlanner)
-    assert make_planner("nearest", {"hysteresis_m": 1}).config == NearestConfig(hysteresis_m=1.0)
+    assert isinstance(make("planner", "greedy"), GreedyPlanner)
+    assert make("planner", "nearest", {"hysteresis_m": 1}).config == NearestConfig(hysteresis_m=1.0)
     with pytest.raises(ConfigError, match="did you mean 'lsp'"):
-        make_planner("lps")
+        make("planner", "lps")
     with pytest.raises(ConfigError, match="did you mean 'hysteresis_m'"):
-        make_planner("lsp", {"hysteresis": 1.0})
+        make("planner", "lsp", {"hysteresis": 1.0})
     with pytest.raises(ConfigError):
-        make_planner("lsp", {"eps": 0.7})
+        make("planner", "lsp", {"eps": 0.7})

@@ -226,9 +226,9 @@ def test_threshold_settings_are_config_fields_and_checked() -> None:
 
 
 def test_make_scorer_takes_the_threshold_settings(chat_server: ChatServer) -> None:
-    from semnav.scoring.registry import make_scorer
+    from semnav.registry import make
 
-    scorer = make_scorer("openai", {"base_url": chat_server.url, "max_failure_rate": 0.5, "failure_window": 20})
+    scorer = make("scorer", "openai", {"base_url": chat_server.url, "max_failure_rate": 0.5, "failure_window": 20})
     assert isinstance(scorer, OpenAIVLMScorer)
     assert (scorer.config.max_failure_rate, scorer.config.failure_window) == (0.5, 20)
 

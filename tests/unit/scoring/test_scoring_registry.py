@@ -1,4 +1,4 @@
-"""The scorer registry, make_scorer, ConstantScorer, usage snapshots and import hygiene."""
+"""The scorer table of the registry, make("scorer", ...), ConstantScorer, usage snapshots and import hygiene."""
 
 from __future__ import annotations
 
@@ -11,7 +11,8 @@ from tests.unit.scoring.chat_server import TEST_KEY, ChatServer, Reply
 
 from semnav.errors import ConfigError, DependencyNotInstalled
 from semnav.interfaces import FrontierScorer
-from semnav.scoring import SCORERS, VLMUsage, make_scorer, scorer_class, scorer_config_class
+from semnav.registry import SCORERS, lookup, make
+from semnav.scoring import VLMUsage
 from semnav.scoring.constant import ConstantConfig, ConstantScorer
 from semnav.scoring.openai_vlm import OpenAIVLMConfig, OpenAIVLMScorer
 from semnav.scoring.sim_semantic import SimSemanticConfig, SimSemanticScorer
@@ -24,29 +25,29 @@ def test_registry_table_names_module_attrs() -> None:
     assert SCORERS["sim"] == "semnav.scoring.sim_semantic:SimSemanticScorer"
     assert SCORERS["openai"] == "semnav.scoring.openai_vlm:OpenAIVLMScorer"
     assert SCORERS["blip2"] == "semnav.scoring.blip2_itm:Blip2ITMScorer"
-    assert scorer_class("constant") is ConstantScorer
-    assert scorer_config_class("sim") is SimSemanticConfig
-    assert scorer_config_class("openai") is OpenAIVLMConfig
+    assert lookup("scorer", "constant") is ConstantScorer
+    assert lookup("scorer", "sim").config_cls is SimSemanticConfig
+    assert lookup("scorer", "openai").config_cls is OpenAIVLMConfig
 
 
-def test_make_scorer_builds_from_a_mapping() -> None:
-    s = make_scorer("sim", {"noise_sigma": "0.05", "seed": 3, "invert": "true"})
+def test_make_a_scorer_builds_from_a_mapping() -> None:
+    s = make("scorer", "sim", {"noise_sigma": "0.05", "seed": 3, "invert": "true"})
     assert isinstance(s, SimSemanticScorer) and isinstance(s, FrontierScorer)
     assert s.config == SimSemanticConfig(noise_sigma=0.05, seed=3, invert=True)
-    c = make_scorer("constant", {"value": 0.2})
+    c = make("scorer", "constant", {"value": 0.2})
     assert c.score(RGB, "bed") == 0.2
-    assert isinstance(make_scorer("sim"), SimSemanticScorer)
+    assert isinstance(make("scorer", "sim"), SimSemanticScorer)
 
 
-def test_make_scorer_rejects_unknown_names_keys_and_values() -> None:
+def test_make_a_scorer_rejects_unknown_names_keys_and_values() -> None:
     with pytest.raises(ConfigError, match="did you mean 'sim'"):
-        make_scorer("simm")
+        make("scorer", "simm")
     with pytest.raises(ConfigError, match="noise_sigma"):
-        make_scorer("sim", {"noise_sigm": 0.1})
+        make("scorer", "sim", {"noise_sigm": 0.1})
     with pytest.raises(ConfigError):
-        make_scorer("sim", {"temperature": 0})
+        make("scorer", "sim", {"temperature": 0})
     with pytest.raises(ConfigError, match="api_key"):  # keys are never config values
-        make_scorer("openai", {"api_key": TEST_KEY})
+        make("scorer", "openai", {"api_key": TEST_KEY})
 
 
 def test_make_openai_scorer_reads_the_key_from_the_environment(
@@ -54,20 +55,19 @@ def test_make_openai_scorer_reads_the_key_from_the_environment(
 ) -> None:
     monkeypatch.setenv("OPENAI_API_KEY", TEST_KEY)
     chat_server.default = Reply(content="0.35")
-    s = make_scorer(
-        "openai", {"model": "m", "base_url": chat_server.url, "max_image_side": 64, "image_detail": "low"}
+    s = make("scorer", "openai", {"model": "m", "base_url": chat_server.url, "max_image_side": 64, "image_detail": "low"}
     )
     assert isinstance(s, OpenAIVLMScorer) and isinstance(s, FrontierScorer)
     assert s.score(RGB, "bed") == pytest.approx(0.35)
     assert chat_server.requests[0].headers["authorization"] == f"Bearer {TEST_KEY}"
     with pytest.raises(ConfigError):
-        make_scorer("openai", {"image_detail": "medium"})
+        make("scorer", "openai", {"image_detail": "medium"})
 
 
 def test_blip2_without_its_extra_names_it(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setitem(sys.modules, "transformers", None)
     with pytest.raises(DependencyNotInstalled, match=r"semnav\[blip2\]"):
-        make_scorer("blip2")
+        make("scorer", "blip2")
 
 
 def test_constant_scorer_counts_calls_and_validates() -> None:
@@ -97,7 +97,7 @@ def test_usage_snapshots_add_subtract_and_reject_typos() -> None:
 def test_importing_scoring_pulls_in_no_optional_dependency() -> None:
     code = (
         "import sys, semnav, semnav.scoring, semnav.scoring.openai_vlm, semnav.scoring.blip2_itm, "
-        "semnav.scoring.sim_semantic, semnav.scoring.registry\n"
+        "semnav.scoring.sim_semantic, semnav.registry, semnav.cli\n"
         "bad = [m for m in ('openai', 'transformers', 'torch', 'httpx2') if m in sys.modules]\n"
         "assert not bad, bad\n"
     )

@@ -9,8 +9,9 @@ Sources of observations (640 x 480 depth, Habitat conventions):
 
 * ``sim``: the embedded simulator (:class:`semnav.sim.env.ObjectNavEnv`), a procedural house of
   150-200 m^2 toured along ground-truth shortest paths to random goals (:class:`HouseTour`);
-* ``synthetic``: :func:`semnav.mapping.synthetic.grid_house` (a 19.5 m square house of 3 x 3 rooms
-  with doors and furniture) with ray-cast depth, an agent spinning once then walking its ring.
+* ``synthetic``: :func:`tests.synthetic.grid_house` (a 19.5 m square house of 3 x 3 rooms with doors
+  and furniture; a test fixture of the source checkout) with ray-cast depth, an agent spinning once
+  then walking its ring.
 
 ``bench_mapping(frames)`` takes any iterable of :class:`~semnav.datatypes.Observation`, so other
 episode sources can be fed in. Bar: median <= 15 ms per step on one core, aim 10 ms.
@@ -23,8 +24,10 @@ import json
 import math
 import os
 import platform
+import sys
 import time
 from collections.abc import Generator, Iterable, Iterator
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -32,7 +35,6 @@ import numpy as np
 from semnav.datatypes import Action, CameraSpec, Observation
 from semnav.errors import RendererUnavailable
 from semnav.mapping import EpisodeMap, MapConfig
-from semnav.mapping.synthetic import grid_house, loop_poses, make_observation, render_depth
 
 BAR_MS = 15.0
 AIM_MS = 10.0
@@ -106,7 +108,12 @@ def bench_mapping(
 
 
 def synthetic_episode(steps: int = 300, camera: CameraSpec | None = None, seed: int = 0) -> Iterator[Observation]:
-    """Observations of a walk around :func:`grid_house` (ray-cast depth, exact poses)."""
+    """Observations of a walk around :func:`tests.synthetic.grid_house` (ray-cast depth, exact poses)."""
+    root = str(Path(__file__).resolve().parents[1])  # the checkout, whose tests/ holds the fixture
+    if root not in sys.path:
+        sys.path.append(root)
+    from tests.synthetic import grid_house, loop_poses, make_observation, render_depth
+
     cam = camera or CameraSpec()
     scene = grid_house(seed=seed)
     for pose in loop_poses(steps):

@@ -26,7 +26,7 @@ convert, instead of turning every pixel invalid without a word:
   converted: the unit of integer depth is the sensor's convention (millimetres for most, 0.1 mm
   or 0.25 mm for others), and a wrong guess would build a wrong map silently. Convert once where
   the sensor is read: ``normalize_depth(depth_mm / 1000.0, camera)``
-  (:func:`semnav.mapping.synthetic.normalize_depth`, Habitat's rule);
+  (:func:`normalize_depth`, Habitat's rule);
 * finite values above 1: metres (or millimetres as floats) where normalised depth is expected.
 """
 
@@ -48,7 +48,7 @@ MAX_RANGE_THRESHOLD = 1.0 - 1e-6
 DEPTH_TOLERANCE = 1e-3
 
 _CONVERT = ("the map takes depth normalised to [0, 1] over [min_depth, max_depth] = [{lo:g}, {hi:g}] m "
-            "(Habitat's convention); convert metres with semnav.mapping.synthetic.normalize_depth(depth_m, camera)")
+            "(Habitat's convention); convert metres with semnav.mapping.projection.normalize_depth(depth_m, camera)")
 
 
 def check_depth(depth: NDArray[Any], camera: CameraSpec) -> None:
@@ -74,6 +74,18 @@ def check_depth(depth: NDArray[Any], camera: CameraSpec) -> None:
     if finite.size and float(finite.max()) > 1.0 + DEPTH_TOLERANCE:
         raise ValueError(f"depth values reach {float(finite.max()):.4g}, above 1 (metres where normalised depth "
                          f"is expected?): {hint}")
+
+
+def normalize_depth(metric: NDArray[np.floating[Any]], camera: CameraSpec) -> NDArray[np.float32]:
+    """Metric Z-depth (H, W) -> Habitat-normalised (H, W, 1) float32.
+
+    Like Habitat's depth sensor: clipped to [min_depth, max_depth] then scaled to [0, 1]; readings
+    nearer than ``min_depth`` become 0 (invalid), at or beyond ``max_depth`` (or inf) become 1.
+    """
+    z = np.asarray(metric, dtype=np.float64)
+    d = (np.clip(z, camera.min_depth, camera.max_depth) - camera.min_depth) / (camera.max_depth - camera.min_depth)
+    d = np.where(z < camera.min_depth, 0.0, d)
+    return d.astype(np.float32)[:, :, None]
 
 
 @dataclass(frozen=True, eq=False)

@@ -79,9 +79,10 @@ def test_a_high_wall_mounted_tv_is_approached_and_stopped_at(env) -> None:
 def test_a_goal_behind_a_wall_is_approached_from_its_own_side() -> None:
     """A tv (1.0-1.5 m) on the far face of a wall 0.5 m ahead: the approach cells within reach of the
     goal point on the near side are cut off by the wall's height column; only far-side cells see it."""
+    from tests.synthetic import Box, BoxScene, render_depth
+
     from semnav.agents.semnav import SemNavAgent, SemNavConfig
     from semnav.datatypes import Pose2D
-    from semnav.mapping.synthetic import Box, BoxScene, render_depth
 
     agent = SemNavAgent(SIM.embodiment, SemNavConfig())
     agent.reset("tv_monitor")

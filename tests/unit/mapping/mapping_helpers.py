@@ -5,10 +5,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from tests.synthetic import BoxScene, render_depth
 
 from semnav.datatypes import CameraSpec, Pose2D
 from semnav.mapping import EpisodeMap, MapConfig
-from semnav.mapping.synthetic import BoxScene, render_depth
 
 CAMERA = CameraSpec()  # Habitat ObjectNav: 640x480, hfov 79 deg, 0.88 m, 0.5-5.0 m
 

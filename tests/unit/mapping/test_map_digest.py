@@ -13,10 +13,10 @@ import hashlib
 import math
 
 import numpy as np
+from tests.synthetic import BoxScene, grid_house, loop_poses, render_depth
 
 from semnav.datatypes import CameraSpec, Pose2D
 from semnav.mapping import EpisodeMap, MapConfig
-from semnav.mapping.synthetic import BoxScene, grid_house, loop_poses, render_depth
 
 CAMERA = CameraSpec(width=320, height=240)
 STEPS = 150

@@ -6,13 +6,13 @@ import math
 
 import numpy as np
 import pytest
+from tests.synthetic import Box, BoxScene, grid_house, loop_poses, make_observation, render_depth
 from tests.unit.mapping.mapping_helpers import CAMERA, at, cell_centres
 
 from semnav.config import from_mapping
 from semnav.datatypes import Pose2D
 from semnav.errors import ConfigError
 from semnav.mapping import EpisodeMap, MapConfig
-from semnav.mapping.synthetic import Box, BoxScene, grid_house, loop_poses, make_observation, render_depth
 
 WALL = BoxScene((Box(2.01, -5.0, 2.11, 5.0),))
 

@@ -6,13 +6,13 @@ import math
 
 import numpy as np
 import pytest
+from tests.synthetic import Box, BoxScene
 from tests.unit.mapping.mapping_helpers import at, cell_centres, map_of, spin
 
 from semnav.datatypes import Pose2D
 from semnav.mapping.explored import column_ranges, footprint, visible_wedge
 from semnav.mapping.grid import GridFrame
 from semnav.mapping.projection import ProjectedDepth
-from semnav.mapping.synthetic import Box, BoxScene
 
 
 def _projected(range_m: np.ndarray, valid: np.ndarray, height: np.ndarray) -> ProjectedDepth:

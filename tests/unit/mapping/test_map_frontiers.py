@@ -6,13 +6,13 @@ import math
 
 import numpy as np
 import pytest
+from tests.synthetic import Box, BoxScene, render_depth
 from tests.unit.mapping.mapping_helpers import CAMERA, map_of, spin
 
 from semnav.datatypes import Pose2D
 from semnav.mapping import FrontierConfig, FrontierTracker, GridFrame
 from semnav.mapping.frontiers import frontier_mask, order_segment, split_segments
 from semnav.mapping.grid import Window
-from semnav.mapping.synthetic import Box, BoxScene, render_depth
 
 RES = 0.05
 SQ2 = math.sqrt(2.0)

@@ -17,21 +17,20 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
+from tests.synthetic import (
+    Box,
+    BoxScene,
+    make_observation,
+    render_depth,
+    render_metric_depth,
+)
 from tests.unit.mapping.mapping_helpers import CAMERA
 
 from semnav.config import from_mapping
 from semnav.datatypes import CameraSpec, Pose2D
 from semnav.errors import ConfigError
 from semnav.mapping import EpisodeMap, MapConfig
-from semnav.mapping.projection import DEPTH_TOLERANCE, check_depth
-from semnav.mapping.synthetic import (
-    Box,
-    BoxScene,
-    make_observation,
-    normalize_depth,
-    render_depth,
-    render_metric_depth,
-)
+from semnav.mapping.projection import DEPTH_TOLERANCE, check_depth, normalize_depth
 
 WALL = BoxScene((Box(2.01, -5.0, 2.11, 5.0),))
 START = Pose2D(0.0, 0.0, 0.0)

@@ -6,13 +6,14 @@ import math
 
 import numpy as np
 import pytest
+from tests.synthetic import Box, BoxScene, render_depth, render_metric_depth
 from tests.unit.mapping.mapping_helpers import CAMERA, at, cell_centres, map_of
 
 from semnav.datatypes import CameraSpec, Pose2D
 from semnav.mapping import DepthProjector, EpisodeMap, ExploredConfig, MapConfig, ObstacleConfig
 from semnav.mapping.grid import GridFrame
 from semnav.mapping.obstacle import ObstacleMap, disk_kernel
-from semnav.mapping.synthetic import Box, BoxScene, normalize_depth, render_depth, render_metric_depth
+from semnav.mapping.projection import normalize_depth
 
 NO_FOOTPRINT = MapConfig(explored=ExploredConfig(mark_footprint=False))
 # A wall 2 m ahead, with a floor. Its face is at 2.01 m so that it falls robustly in the cell

@@ -6,13 +6,13 @@ import math
 
 import numpy as np
 import pytest
+from tests.synthetic import BoxScene
 from tests.unit.mapping.mapping_helpers import CAMERA, at, map_of
 
 from semnav.datatypes import Frontier, Pose2D
 from semnav.mapping import MapConfig, ValueMap, ValueMapConfig
 from semnav.mapping.explored import visible_wedge
 from semnav.mapping.grid import GridFrame
-from semnav.mapping.synthetic import BoxScene
 from semnav.mapping.value import fuse, view_confidence
 
 HFOV = CAMERA.hfov

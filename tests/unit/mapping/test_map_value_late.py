@@ -6,13 +6,13 @@ import math
 
 import numpy as np
 import pytest
+from tests.synthetic import Box, BoxScene, render_depth
 from tests.unit.mapping.mapping_helpers import CAMERA
 
 from semnav.datatypes import Pose2D
 from semnav.mapping import EpisodeMap, MapConfig
 from semnav.mapping.explored import ViewWedge
 from semnav.mapping.grid import GridFrame
-from semnav.mapping.synthetic import Box, BoxScene, render_depth
 from semnav.mapping.value import view_confidence
 
 ROOM = BoxScene((Box(-30.0, 3.0, 30.0, 3.1), Box(-30.0, -3.1, 30.0, -3.0), Box(29.0, -3.0, 29.1, 3.0)))

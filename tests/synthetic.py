@@ -1,5 +1,8 @@
 """Synthetic depth: exact ray casting of axis-aligned boxes over a floor, for tests and benchmarks.
 
+A test fixture, not part of the package: import it as ``tests.synthetic`` (the tests run with the
+repository root on the path; ``benchmarks/bench_mapping.py`` puts it there).
+
 Scenes are given directly in the agent's **episode frame** (x forward at the start, y left, z up,
 metres; floor at z = 0). The camera follows :mod:`semnav.mapping.projection` exactly (pinhole,
 pixel centres at ``u + 0.5``, pitch 0, ``height_m`` above the floor, Z-depth), so maps built from
@@ -7,7 +10,7 @@ these images have hand-checkable answers.
 
 Also here: :func:`grid_house`, a 3 x 3 grid of rooms with doors and furniture, and
 :func:`loop_poses`, a walk around its outer ring with Habitat's discrete actions (0.25 m steps,
-30 deg turns), used by the mapping benchmark until the embedded simulator is hooked in.
+30 deg turns), used by the mapping tests and by ``semnav bench mapping --source synthetic``.
 """
 
 from __future__ import annotations
@@ -21,6 +24,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from semnav.datatypes import CameraSpec, Observation, Pose2D
+from semnav.mapping.projection import normalize_depth
 
 
 @dataclass(frozen=True)
@@ -113,18 +117,6 @@ def render_metric_depth(
         hit = np.where(lo <= hi, lo, np.inf)
         depth[:, u0:u1] = np.minimum(depth[:, u0:u1], hit)
     return depth.astype(np.float32)
-
-
-def normalize_depth(metric: NDArray[np.floating[Any]], camera: CameraSpec) -> NDArray[np.float32]:
-    """Metric Z-depth (H, W) -> Habitat-normalised (H, W, 1) float32.
-
-    Like Habitat's depth sensor: clipped to [min_depth, max_depth] then scaled to [0, 1]; readings
-    nearer than ``min_depth`` become 0 (invalid), at or beyond ``max_depth`` (or inf) become 1.
-    """
-    z = np.asarray(metric, dtype=np.float64)
-    d = (np.clip(z, camera.min_depth, camera.max_depth) - camera.min_depth) / (camera.max_depth - camera.min_depth)
-    d = np.where(z < camera.min_depth, 0.0, d)
-    return d.astype(np.float32)[:, :, None]
 
 
 def render_depth(scene: BoxScene, camera: CameraSpec, pose: Pose2D) -> NDArray[np.float32]:

@@ -47,8 +47,8 @@ SCORERS: dict[str, str] = {
 
 PLANNERS: dict[str, str] = {
     "lsp": "semnav.planning.lsp:LSPPlanner",
-    "greedy": "semnav.planning.greedy:GreedyPlanner",
-    "nearest": "semnav.planning.nearest:NearestFrontierPlanner",
+    "greedy": "semnav.planning.ranked:GreedyPlanner",
+    "nearest": "semnav.planning.ranked:NearestFrontierPlanner",
 }
 """Frontier planners: ``lsp`` (SemNav), ``greedy`` (SemNav-Greedy, VLFM), ``nearest`` (classical)."""
 

@@ -6,9 +6,14 @@ from __future__ import annotations
 
 from semnav.planning.base import FrontierCandidates, PlanDecision, Planner
 from semnav.planning.geodesic import DistanceMatrix, GeodesicConfig, geodesic_distances, geodesic_path
-from semnav.planning.greedy import GreedyConfig, GreedyPlanner
 from semnav.planning.lsp import LSPConfig, LSPPlan, LSPPlanner, expected_cost, lsp_plan
-from semnav.planning.nearest import NearestConfig, NearestFrontierPlanner
+from semnav.planning.ranked import (
+    GreedyConfig,
+    GreedyPlanner,
+    NearestConfig,
+    NearestFrontierPlanner,
+    RankedPlanner,
+)
 
 __all__ = [
     "DistanceMatrix",
@@ -23,6 +28,7 @@ __all__ = [
     "NearestFrontierPlanner",
     "PlanDecision",
     "Planner",
+    "RankedPlanner",
     "expected_cost",
     "geodesic_distances",
     "geodesic_path",

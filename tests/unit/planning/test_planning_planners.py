@@ -16,6 +16,7 @@ from semnav.planning import (
     NearestConfig,
     NearestFrontierPlanner,
     Planner,
+    RankedPlanner,
 )
 from semnav.registry import PLANNERS, make
 
@@ -145,3 +146,34 @@ def test_registry_builds_each_planner_with_its_config():
         make("planner", "lsp", {"hysteresis": 1.0})
     with pytest.raises(ConfigError):
         make("planner", "lsp", {"eps": 0.7})
+
+
+def test_greedy_and_nearest_are_one_ranked_planner_keyed_by_config():
+    """Both registry names build the one ranked planner; the config alone sets the key and its margin."""
+    greedy, nearest = make("planner", "greedy", {"hysteresis": 0.0}), make("planner", "nearest", {"hysteresis_m": 0.0})
+    assert isinstance(greedy, RankedPlanner) and isinstance(nearest, RankedPlanner)
+    assert type(greedy).choose is type(nearest).choose is RankedPlanner.choose
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        m = int(rng.integers(1, 7))
+        prob = rng.choice([0.1, 0.4, 0.7], size=m)  # few values: ties are common
+        dist = rng.choice([1.0, 2.5, 4.0], size=m)
+        cands = _candidates(np.arange(m) + 100, prob, dist, np.full((m, m), 1.0))
+        # the rules written out: first index of the best (P_S, -distance) / (-distance, P_S)
+        by_p = max(range(m), key=lambda i: (prob[i], -dist[i], -i))
+        by_d = max(range(m), key=lambda i: (-dist[i], prob[i], -i))
+        g, n = greedy.choose(cands), nearest.choose(cands)
+        assert (g.index, g.value_name, g.lower_is_better) == (by_p, "probability", False)
+        assert (n.index, n.value_name, n.lower_is_better) == (by_d, "distance_m", True)
+        np.testing.assert_array_equal(g.values, prob)
+        np.testing.assert_array_equal(n.values, dist)
+    assert RankedPlanner(NearestConfig()).choose(_candidates([1, 2], [0.9, 0.1], [5.0, 1.0], np.ones((2, 2)))).frontier_id == 2
+
+
+def test_ranked_reasons_name_the_key():
+    cands = _candidates([1, 2], [0.50, 0.53], [3.0, 2.7], np.full((2, 2), 2.0))
+    assert GreedyPlanner().choose(cands).reason == "highest P_S 0.530 at 2.70 m"
+    assert GreedyPlanner().choose(cands, 1).reason == "kept current target 1: P_S 0.500 within 0.050 of the best 0.530"
+    assert NearestFrontierPlanner().choose(cands).reason == "nearest frontier at 2.70 m"
+    assert (NearestFrontierPlanner().choose(cands, 1).reason
+            == "kept current target 1: 3.00 m, within 0.50 m of the nearest 2.70 m")

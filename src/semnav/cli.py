@@ -405,9 +405,14 @@ def cmd_report(args: argparse.Namespace) -> int:
                 from semnav.eval.pictures import draw_topdowns
 
                 written += draw_topdowns(run_dir, args.topdown)
+            if args.html:
+                from semnav.eval.run_page import write_run_page
+
+                written.append(write_run_page(run_dir, summary))
     except FolderLocked:
-        if args.topdown:
-            raise SemNavError(f"{run_dir}: another semnav run is writing to this folder; draw --topdown when it has finished") from None
+        if args.topdown or args.html:
+            raise SemNavError(f"{run_dir}: another semnav run is writing to this folder; draw --topdown or --html "
+                              "when it has finished") from None
         return _report_running(run_dir)
     print((run_dir / SUMMARY_MD).read_text(encoding="utf-8"))
     for p in written:
@@ -715,6 +720,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="price table (JSON or YAML) for the cost estimate; replaces the folder's prices.json")
     r.add_argument("--topdown", type=int, default=0, metavar="N",
                    help="also draw top-down PNGs of the first N episodes of each outcome per agent")
+    r.add_argument("--html", action="store_true",
+                   help="also write the run page DIR/report/index.html (offline: summary, plots, a sortable table of "
+                        "every episode, each failure's top-down picture and video)")
     r.set_defaults(func=cmd_report)
 
     d = sub.add_parser("demo", help="one episode in a procedural house; writes a video, a top-down PNG and a summary")

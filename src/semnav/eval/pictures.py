@@ -14,7 +14,9 @@ from __future__ import annotations
 
 import json
 import logging
+from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 from semnav.config import from_mapping
 from semnav.errors import SemNavError
@@ -37,47 +39,65 @@ def draw_topdowns(run_dir: Path, per_outcome: int = 1) -> list[Path]:
     Raises:
         SemNavError: no ``config.json`` / ``episodes.jsonl``, or the houses cannot be rebuilt.
     """
-    from semnav.eval.sources import house_source_from_identity
-    from semnav.sim.env import SimConfig
-    from semnav.sim.episodes import HouseTask
-    from semnav.viz.episode import save_topdown
-
     run_dir = Path(run_dir)
-    cfg_path = run_dir / CONFIG_JSON
-    if not cfg_path.is_file():
-        raise SemNavError(f"{run_dir}: no {CONFIG_JSON}; cannot rebuild the houses for top-down pictures")
-    cfg = json.loads(cfg_path.read_text(encoding="utf-8"))
-    sim = from_mapping(SimConfig, (cfg.get("run") or {}).get("sim") or {})
-    houses = house_source_from_identity(cfg.get("source") or {})
     rows = RecordFile(run_dir / RECORDS_FILENAME).load(repair=False).rows
     chosen: dict[tuple[str, str], list[dict]] = {}
     for d in sorted((d for d in rows if not is_error(d)), key=lambda d: (str(d["agent"]), str(d["episode_id"]))):
         key = (str(d["agent"]), classify_row(d))
         if len(chosen.setdefault(key, [])) < per_outcome:
             chosen[key].append(d)
+    picked = [(d, run_dir / TOPDOWN_DIR / agent / f"{d['episode_id']}_{outcome}.png")
+              for (agent, outcome), ds in sorted(chosen.items()) for d in ds]
+    return draw_episodes(run_dir, picked)
+
+
+def draw_episodes(run_dir: Path, rows: Sequence[tuple[Mapping[str, Any], Path]]) -> list[Path]:
+    """Draw the top-down PNG of each given episode record of a run folder to the path beside it.
+
+    Args:
+        run_dir: the run folder (its ``config.json`` rebuilds the houses and the success regions).
+        rows: (episode record dict, PNG path) pairs; error records are skipped.
+
+    Returns:
+        The paths written, in the order given.
+
+    Raises:
+        SemNavError: no ``config.json``, or the houses cannot be rebuilt.
+    """
+    from semnav.eval.sources import house_source_from_identity
+    from semnav.sim.env import SimConfig
+    from semnav.sim.episodes import HouseTask
+    from semnav.viz.episode import save_topdown
+
+    cfg_path = Path(run_dir) / CONFIG_JSON
+    if not cfg_path.is_file():
+        raise SemNavError(f"{run_dir}: no {CONFIG_JSON}; cannot rebuild the houses for top-down pictures")
+    cfg = json.loads(cfg_path.read_text(encoding="utf-8"))
+    sim = from_mapping(SimConfig, (cfg.get("run") or {}).get("sim") or {})
+    houses = house_source_from_identity(cfg.get("source") or {})
     tasks: dict[str, HouseTask] = {}
     written: list[Path] = []
     without_map = 0
-    for (agent, outcome), ds in sorted(chosen.items()):
-        for d in ds:
-            rec = EpisodeRecord.from_json(d)
-            if rec.house_id not in tasks:
-                tasks[rec.house_id] = HouseTask(houses.get(rec.house_id), sim.occupancy, sim.camera_height,
-                                                sim.success_distance)
-            task = tasks[rec.house_id]
-            try:
-                goal = task.goal(rec.object_category)
-            except SemNavError as e:
-                log.warning("%s: %s", rec.episode_id, e)
-                goal = None
-            path = run_dir / TOPDOWN_DIR / agent / f"{rec.episode_id}_{outcome}.png"
-            if not rec.success and AGENT_MAP_KEY not in (rec.extra or {}):
-                without_map += 1
-            written.append(save_topdown(task.house, goal, rec, path))
+    for d, path in rows:
+        if is_error(d):
+            continue
+        rec = EpisodeRecord.from_json(d)
+        if rec.house_id not in tasks:
+            tasks[rec.house_id] = HouseTask(houses.get(rec.house_id), sim.occupancy, sim.camera_height,
+                                            sim.success_distance)
+        task = tasks[rec.house_id]
+        try:
+            goal = task.goal(rec.object_category)
+        except SemNavError as e:
+            log.warning("%s: %s", rec.episode_id, e)
+            goal = None
+        if not rec.success and AGENT_MAP_KEY not in (rec.extra or {}):
+            without_map += 1
+        written.append(save_topdown(task.house, goal, rec, path))
     if without_map:
         log.info("%d failed episode(s) drawn without the agent's map: their records keep none (an older run, or "
                  "an agent without a map)", without_map)
     return written
 
 
-__all__ = ["TOPDOWN_DIR", "draw_topdowns"]
+__all__ = ["TOPDOWN_DIR", "draw_episodes", "draw_topdowns"]

@@ -39,12 +39,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     import habitat
     from semnav.agents import make_agent
     from semnav.cli import _run_config
+    from semnav.datasets.habitat.objectnav import episode_specs, export_dataset
+    from semnav.datasets.sources import house_source
     from semnav.envs.habitat.agent import HabitatAgent
-    from semnav.envs.habitat.dataset import episode_specs, export_dataset
     from semnav.envs.habitat.embodiment import sim_config_from_habitat
     from semnav.envs.habitat.env import habitat_config
     from semnav.eval.runner import run_episode
-    from semnav.eval.sources import house_source
     from semnav.sim.env import ObjectNavEnv
     from semnav.sim.episodes import sample_episodes
 

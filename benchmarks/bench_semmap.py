@@ -23,9 +23,10 @@ from pathlib import Path
 
 import numpy as np
 
+from semnav.datasets.semmap.build import build_floor, navigable_agreement
+from semnav.datasets.semmap.source import SemMapHouses, resolve_semmap_path
 from semnav.datatypes import CameraSpec, Pose2D
 from semnav.sim.occupancy import OccupancyGrid, build_occupancy
-from semnav.sim.semmap import SemMapHouses, build_floor, navigable_agreement, resolve_semmap_path
 
 DEFAULT = Path(__file__).resolve().parents[2] / "shared" / "data" / "semexp-sample"
 

@@ -381,7 +381,7 @@ def test_close_twice_and_reset_after_close(env) -> None:
 # ------------------------------------------------------------------ ProcTHOR houses
 @pytest.mark.parametrize("where", ["procthor-gen-hallway10.jsonl.gz", "."])
 def test_procthor_houses_through_the_houses_path(env, where, monkeypatch: pytest.MonkeyPatch) -> None:
-    import semnav.sim.procthor_packages as packages
+    import semnav.datasets.procthor.prior as packages
 
     monkeypatch.setattr(packages, "default_asset_sizes", lambda: None)  # as without semnav[procthor] installed
     if not PROCTHOR_DIR.is_dir():

@@ -34,9 +34,9 @@ from numpy.typing import NDArray
 
 from semnav._compat import strict_zip
 from semnav.categories import NATURAL_NAMES, TARGET_CATEGORIES
+from semnav.datasets.sources import house_source
 from semnav.datatypes import Pose2D
 from semnav.errors import SemNavError
-from semnav.eval.sources import house_source
 from semnav.sim.env import SimConfig
 from semnav.sim.episodes import EpisodeSpec, HouseTask, SamplerConfig, sample_episodes
 from semnav.sim.geodesic import candidate_cells, success_region

@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from semnav.eval.sources import house_source
+from semnav.datasets.sources import house_source
 from semnav.sim.env import ObjectNavEnv, SimConfig
 from semnav.sim.episodes import SamplerConfig, sample_episodes
 

@@ -33,7 +33,7 @@ DISTRACTOR_CATEGORIES: tuple[str, ...] = (
     "coffee_table",
     "rug",
     "other",
-    # ProcTHOR objectTypes with no category above (semnav.sim.procthor maps them; append-only).
+    # ProcTHOR objectTypes with no category above (semnav.datasets.procthor.categories maps them; append-only).
     "alarm_clock",
     "aluminum_foil",
     "apple",

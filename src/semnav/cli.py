@@ -237,7 +237,7 @@ def cmd_eval(args: argparse.Namespace) -> int:
 def _sampled(args: argparse.Namespace, cfg: RunConfig, count: int) -> tuple[Any, dict[str, Any], list[Any]]:
     """The houses of ``--houses`` / ``--asset-sizes``, their identity, and ``count`` episodes sampled from
     ``--seed`` with the run's sampler and simulator settings."""
-    from semnav.eval.sources import house_source
+    from semnav.datasets.sources import house_source
     from semnav.sim.episodes import sample_episodes
 
     houses, ident = house_source(args.houses or "procedural", args.asset_sizes)
@@ -304,7 +304,7 @@ scene, floor, episode id and reason) and ``run`` (the episodes this invocation r
 
 
 def _semmap_plan(args: argparse.Namespace, cfg: RunConfig) -> tuple[Any, dict[str, Any], list[Any], dict[str, Any]]:
-    """Houses, source identity, episodes and ``import.json`` of ``eval --semmap PATH`` (:mod:`semnav.sim.semmap`).
+    """Houses, source identity, episodes and ``import.json`` of ``eval --semmap PATH`` (:mod:`semnav.datasets.semmap`).
 
     The walls are placed for the run's ``sim.agent_radius``; every episode of the split's files is imported
     (the skipped ones with their reason) and the first ``--episodes N`` of them run.
@@ -313,7 +313,9 @@ def _semmap_plan(args: argparse.Namespace, cfg: RunConfig) -> tuple[Any, dict[st
         raise SemNavError("--semmap and --houses are two house sources: give one of them")
     if _sets(args.set, "sampler"):
         raise SemNavError("with --semmap the episodes come from the split's episode files: sampler.* settings do not apply")
-    from semnav.sim.semmap import SemMapConfig, import_episodes, semmap_source
+    from semnav.datasets.semmap.build import SemMapConfig
+    from semnav.datasets.semmap.episodes import import_episodes
+    from semnav.datasets.semmap.source import semmap_source
 
     sim = cfg.sim
     houses, ident, content = semmap_source(args.semmap, SemMapConfig(agent_radius=sim.agent_radius))
@@ -357,7 +359,7 @@ def _habitat_plan(args: argparse.Namespace) -> tuple[Any, list[str], Any, dict[s
 
 
 def cmd_export_habitat(args: argparse.Namespace) -> int:
-    from semnav.envs.habitat.dataset import export_dataset
+    from semnav.datasets.habitat.objectnav import export_dataset
 
     _check_counts(args)
     cfg = _run_config(args.set)
@@ -540,7 +542,9 @@ def cmd_show_house(args: argparse.Namespace) -> int:
         raise SemNavError("--scene goes with --semmap")
     written: list[Path] = []
     if args.semmap:
-        from semnav.sim.semmap import SemMapConfig, floor_starts, navigable_agreement, semmap_source
+        from semnav.datasets.semmap.build import SemMapConfig, navigable_agreement
+        from semnav.datasets.semmap.episodes import floor_starts
+        from semnav.datasets.semmap.source import semmap_source
         from semnav.viz.semmap_plot import save_semmap_floor
 
         houses, _, content = semmap_source(args.semmap, SemMapConfig(agent_radius=cfg.sim.agent_radius), args.scene)
@@ -556,7 +560,7 @@ def cmd_show_house(args: argparse.Namespace) -> int:
                   f"{build.build_s:.2f} s; navigable IoU {agreement.iou:.3f}; {len(starts)} episode starts",
                   file=sys.stderr)
     else:
-        from semnav.eval.sources import house_source
+        from semnav.datasets.sources import house_source
         from semnav.viz.house_plot import save_house_topdown
 
         source, _ = house_source(args.houses, args.asset_sizes)

@@ -54,9 +54,9 @@ def procthor_set(tmp_path_factory: pytest.TempPathFactory) -> Path:
 def _run_habitat(cfg_path: Path, agent_name: str = "semnav") -> dict[str, dict[str, Any]]:
     """Every episode of the dataset through habitat.Env + HabitatAgent: gps, compass, world trajectory, measures."""
     import habitat
+    from semnav.datasets.habitat.frames import world_xy, world_yaw
     from semnav.envs.habitat.agent import HabitatAgent
     from semnav.envs.habitat.env import habitat_config
-    from semnav.envs.habitat.frames import world_xy, world_yaw
 
     cfg = habitat_config(cfg_path)
     out: dict[str, dict[str, Any]] = {}
@@ -91,11 +91,11 @@ def _run_habitat(cfg_path: Path, agent_name: str = "semnav") -> dict[str, dict[s
 def _run_ours(cfg_path: Path, agent_name: str = "semnav") -> dict[str, dict[str, Any]]:
     """The same episodes through our own runner and ObjectNavEnv."""
     from semnav.agents import make_agent
-    from semnav.envs.habitat.dataset import SceneFile, episode_specs, scene_filename
+    from semnav.datasets.habitat.objectnav import SceneFile, episode_specs, scene_filename
+    from semnav.datasets.sources import house_source
     from semnav.envs.habitat.embodiment import sim_config_from_habitat
     from semnav.envs.habitat.env import habitat_config
     from semnav.eval.runner import run_episode
-    from semnav.eval.sources import house_source
     from semnav.sim.env import ObjectNavEnv
 
     cfg = habitat_config(cfg_path)
@@ -160,7 +160,7 @@ def test_habitat_env_on_semnav_worlds_equals_our_runner(procedural_set: Path, pr
 
 def test_habitat_reset_distance_is_our_geodesic_distance(procedural_set: Path) -> None:
     import habitat
-    from semnav.envs.habitat.dataset import spec_of_episode
+    from semnav.datasets.habitat.objectnav import spec_of_episode
     from semnav.envs.habitat.env import habitat_config
 
     env = habitat.Env(habitat_config(procedural_set))

@@ -13,8 +13,9 @@ import pytest
 from matplotlib.path import Path as MplPath
 
 from semnav.categories import SEMANTIC_ID
+from semnav.datasets.procthor.assets import load_asset_sizes
+from semnav.datasets.procthor.load import load_houses
 from semnav.sim.occupancy import build_occupancy
-from semnav.sim.procthor import load_asset_sizes, load_houses
 
 FILES = ("procthor100k-tiny-train.jsonl.gz", "procthor-gen-houses27.jsonl.gz", "procthor-gen-hallway10.jsonl.gz")
 

@@ -10,8 +10,8 @@ import pytest
 from tests.integration.eval_helpers import lines
 
 from semnav.cli import main
-from semnav.eval.sources import house_source_from_identity
-from semnav.sim.semmap import SemMapHouses
+from semnav.datasets.semmap.source import SemMapHouses
+from semnav.datasets.sources import house_source_from_identity
 
 REPO = Path(__file__).resolve().parents[2]
 SAMPLE = REPO.parent / "shared" / "data" / "semexp-sample"

@@ -148,7 +148,7 @@ def _sampler_config(sampler: SamplerConfig | Mapping[str, Any] | None, sim: SimC
 
 def _house_source(houses: HouseSource | str | os.PathLike[str], asset_sizes: str | os.PathLike[str] | None) -> HouseSource:
     if isinstance(houses, (str, os.PathLike)):
-        from semnav.eval.sources import house_source
+        from semnav.datasets.sources import house_source
 
         return house_source(os.fspath(houses), None if asset_sizes is None else os.fspath(asset_sizes))[0]
     if asset_sizes is not None:

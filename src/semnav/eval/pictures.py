@@ -64,7 +64,7 @@ def draw_episodes(run_dir: Path, rows: Sequence[tuple[Mapping[str, Any], Path]])
     Raises:
         SemNavError: no ``config.json``, or the houses cannot be rebuilt.
     """
-    from semnav.eval.sources import house_source_from_identity
+    from semnav.datasets.sources import house_source_from_identity
     from semnav.sim.env import SimConfig
     from semnav.sim.episodes import HouseTask
     from semnav.viz.episode import save_topdown

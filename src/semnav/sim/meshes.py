@@ -18,7 +18,7 @@ toilet, tv_monitor, cabinets, appliances, desks) the **front is local +x**: a ch
 at local -x, a bed's headboard at -x, a sofa's back at -x with its arms at the +-y ends, a screen
 faces +x. A sofa's long side therefore runs along local y. A house source must give its objects
 in this frame: the ProcTHOR loader turns its assets' own front (+z) onto local +x
-(:func:`semnav.sim.procthor.object_box`); the procedural generator builds them so.
+(:func:`semnav.datasets.procthor.convert.object_box`); the procedural generator builds them so.
 
 Labels: each vertex carries its (semantic id, instance id, room index) triple. Door-hole side faces (jambs, lintel underside) carry
 ``door_frame``; window-hole side faces (jambs, sill, head) carry ``window``.

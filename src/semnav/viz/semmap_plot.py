@@ -1,6 +1,6 @@
 """Top-down check of a semantic-map floor: the map's channels beside the house built from it.
 
-Both panels are drawn in the simulator's world frame (x right, y up, metres; see :mod:`semnav.sim.semmap`
+Both panels are drawn in the simulator's world frame (x right, y up, metres; see :mod:`semnav.datasets.semmap`
 for how habitat's frame and the map's rows and columns map into it), with the same limits, so a wall, an
 object or an episode start sits at the same place in both:
 
@@ -27,17 +27,16 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 from numpy.typing import NDArray
 
-from semnav.sim.occupancy import OccupancyGrid
-from semnav.sim.semmap import (
+from semnav.datasets.semmap.build import Agreement, FloorBuild
+from semnav.datasets.semmap.maps import (
     CELL_M,
     CHANNEL_CATEGORY,
     N_CHANNELS,
     SEMEXP_GOALS,
     SEMEXP_OTHERS,
-    Agreement,
-    FloorBuild,
     FloorMap,
 )
+from semnav.sim.occupancy import OccupancyGrid
 from semnav.viz.house_plot import TARGET_COLOURS, plot_house_topdown
 
 StartPose = tuple[float, float, float, str]
@@ -92,7 +91,7 @@ def plot_semmap_floor(fm: FloorMap, build: FloorBuild, grid: OccupancyGrid, agre
 
     Args:
         fm: the floor's map.
-        build: the house built from it (:func:`semnav.sim.semmap.build_floor`).
+        build: the house built from it (:func:`semnav.datasets.semmap.build.build_floor`).
         grid: our occupancy grid of ``build.house`` (its navigable cells are drawn).
         agreement: the navigable agreement to print in the title (None: not printed).
         starts: episode starts to draw (world frame).

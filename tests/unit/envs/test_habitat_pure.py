@@ -26,10 +26,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from semnav.categories import GOAL_ID
-from semnav.envs.habitat import _require
-from semnav.envs.habitat import dataset as ds
-from semnav.envs.habitat.embodiment import action_names, sim_config_from_habitat
-from semnav.envs.habitat.frames import (
+from semnav.datasets.habitat import objectnav as ds
+from semnav.datasets.habitat.frames import (
     float32_exact,
     habitat_position,
     habitat_positions,
@@ -37,6 +35,8 @@ from semnav.envs.habitat.frames import (
     world_xy,
     world_yaw,
 )
+from semnav.envs.habitat import _require
+from semnav.envs.habitat.embodiment import action_names, sim_config_from_habitat
 from semnav.errors import ConfigError, DependencyNotInstalled, SemNavError
 from semnav.sim.env import SimConfig
 from semnav.sim.episodes import EpisodeSpec, HouseTask, SamplerConfig, sample_episodes
@@ -679,7 +679,6 @@ def test_require_habitat_paths(monkeypatch: pytest.MonkeyPatch) -> None:
 def test_package_imports_without_habitat() -> None:
     import semnav.envs.habitat as hab
 
-    assert hab.export_dataset is ds.export_dataset
     assert hab.sim_config_from_habitat is sim_config_from_habitat
     assert "HabitatAgent" in hab.__all__ and hab.__all__ == sorted(hab.__all__)
     with pytest.raises(AttributeError, match="no_such_name"):

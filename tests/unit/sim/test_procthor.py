@@ -20,25 +20,18 @@ import numpy as np
 import pytest
 from shapely.geometry import LineString, Point
 
-import semnav.sim.procthor as procthor
+import semnav.datasets.procthor.categories as categories_mod
+import semnav.datasets.procthor.convert as convert_mod
+import semnav.datasets.procthor.rooms as rooms_mod
 from semnav._compat import strict_zip
 from semnav.categories import ALL_CATEGORIES
-from semnav.errors import ConfigError
+from semnav.datasets.procthor.assets import AssetInfo, AssetTable, load_asset_sizes
+from semnav.datasets.procthor.categories import PROCTHOR_CATEGORY
+from semnav.datasets.procthor.convert import ProcTHORConfig, house_from_procthor, object_box
+from semnav.datasets.procthor.load import LoadResult, load_houses
+from semnav.datasets.procthor.rooms import connected_components, room_graph
+from semnav.errors import ConfigError, ProcTHORFormatError
 from semnav.sim.house import House, HouseObject
-from semnav.sim.procthor import (
-    PROCTHOR_CATEGORY,
-    AssetInfo,
-    AssetTable,
-    LoadResult,
-    ProcTHORConfig,
-    ProcTHORFormatError,
-    connected_components,
-    house_from_procthor,
-    load_asset_sizes,
-    load_houses,
-    object_box,
-    room_graph,
-)
 
 PROCTHOR_DIR = Path(__file__).resolve().parents[3] / ".." / "shared" / "data" / "procthor"
 FILES = {
@@ -234,7 +227,7 @@ def test_unknown_assets_one_warning_with_count(tmp_path: Path, caplog: pytest.Lo
     d["objects"][2]["assetId"] = "Mystery_2"
     d["objects"][0]["children"][0]["assetId"] = "Mystery_1"
     path = _write_jsonl(tmp_path / "u.jsonl", [json.dumps(d), json.dumps(d)])
-    with caplog.at_level(logging.WARNING, logger="semnav.sim.procthor"):
+    with caplog.at_level(logging.WARNING, logger="semnav.datasets.procthor"):
         res = load_houses(path, ASSETS)
     assert len(res.houses) == 2 and all(len(h.objects) == 1 for h in res.houses)  # only the bed
     assert res.skipped_unknown_assets == 6 and res.unknown_asset_ids == ("Mystery_1", "Mystery_2")
@@ -309,7 +302,9 @@ def test_category_table_covers_known_categories_and_doctests() -> None:
     targets = {k: v for k, v in PROCTHOR_CATEGORY.items() if v in ("chair", "bed", "plant", "toilet", "tv_monitor", "sofa")}
     assert targets == {"Bed": "bed", "Sofa": "sofa", "Chair": "chair", "ArmChair": "chair", "Toilet": "toilet",
                        "Television": "tv_monitor", "HousePlant": "plant"}
-    assert doctest.testmod(procthor).failed == 0
+    for mod in (categories_mod, convert_mod, rooms_mod):
+        result = doctest.testmod(mod)
+        assert result.attempted > 0 and result.failed == 0, mod.__name__
 
 
 # ------------------------------------------------------------------------------ shared real data

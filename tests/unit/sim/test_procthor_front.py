@@ -17,11 +17,13 @@ import numpy as np
 import pytest
 from shapely.geometry import Point
 
+from semnav.datasets.procthor.assets import AssetInfo, AssetTable, load_asset_sizes
+from semnav.datasets.procthor.convert import house_from_procthor
+from semnav.datasets.procthor.load import load_houses
 from semnav.datatypes import CameraSpec, Pose2D
 from semnav.errors import RendererUnavailable
 from semnav.sim.house import House, HouseObject
 from semnav.sim.meshes import PATTERN_SCREEN, MeshBuilder, add_object, object_parts
-from semnav.sim.procthor import AssetInfo, AssetTable, house_from_procthor, load_asset_sizes, load_houses
 
 PROCTHOR_DIR = Path(__file__).resolve().parents[3] / ".." / "shared" / "data" / "procthor"
 FILES = ("procthor100k-tiny-train.jsonl.gz", "procthor-gen-houses27.jsonl.gz", "procthor-gen-hallway10.jsonl.gz")

@@ -18,12 +18,12 @@ from typing import Any
 
 import pytest
 
-import semnav.sim.procthor_packages as pkgs
+import semnav.datasets.procthor.prior as pkgs
 from semnav._compat import strict_zip
 from semnav.cli import main
+from semnav.datasets.procthor.assets import AssetInfo, load_asset_sizes
+from semnav.datasets.sources import house_source, house_source_from_identity
 from semnav.errors import DependencyNotInstalled, ProcTHORFormatError, SemNavError
-from semnav.eval.sources import house_source, house_source_from_identity
-from semnav.sim.procthor import AssetInfo, load_asset_sizes
 
 PROCTHOR_DIR = Path(__file__).resolve().parents[3] / ".." / "shared" / "data" / "procthor"
 REDUCED = PROCTHOR_DIR / "asset_sizes.json"
@@ -320,7 +320,7 @@ def test_prior_split_of_real_procthor_houses(fake_prior: Path) -> None:
         lines = [json.loads(line) for line in f if line.strip()][:4]
     _write(fake_prior, {"val": lines})
     source, _ = house_source("prior:procthor-10k/val", str(REDUCED))
-    from semnav.sim.procthor import load_houses
+    from semnav.datasets.procthor.load import load_houses
 
     want = load_houses(PROCTHOR_DIR / "procthor100k-tiny-train.jsonl.gz", REDUCED).houses[:4]
     got = [source.get(f"procthor-10k-val#{i}") for i in range(4)]

@@ -20,9 +20,11 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from semnav.datasets.procthor.assets import AssetInfo, AssetTable
+from semnav.datasets.procthor.convert import house_from_procthor
+from semnav.datasets.procthor.load import LoadResult, load_houses
 from semnav.errors import HouseValidationError, ProcTHORFormatError
 from semnav.sim.house import FLOOR_TOLERANCE_M, House
-from semnav.sim.procthor import AssetInfo, AssetTable, LoadResult, house_from_procthor, load_houses
 
 
 def _p(x: Any, y: Any, z: Any) -> dict[str, Any]:
@@ -97,7 +99,7 @@ def test_one_bad_object_is_skipped_with_its_source_index_and_id(
     spoil(d)
     path = tmp_path / "h.jsonl"
     path.write_text(json.dumps(d) + "\n", encoding="utf-8")  # json writes NaN as NaN, as Python reads it
-    with caplog.at_level(logging.WARNING, logger="semnav.sim.procthor"):
+    with caplog.at_level(logging.WARNING, logger="semnav.datasets.procthor"):
         res = load_houses(path, ASSETS)
     assert isinstance(res, LoadResult) and len(res.houses) == 1
     assert _ids(res.houses[0]) == ["Bed|1", "Pillow|1", "Sofa|1", "Plant|1"]
@@ -112,7 +114,7 @@ def test_one_bad_object_is_skipped_with_its_source_index_and_id(
 def test_a_bad_child_is_named_by_its_path_in_the_source(caplog: pytest.LogCaptureFixture) -> None:
     d = record()
     d["objects"][0]["children"][0]["position"]["y"] = -1.0
-    with caplog.at_level(logging.WARNING, logger="semnav.sim.procthor"):
+    with caplog.at_level(logging.WARNING, logger="semnav.datasets.procthor"):
         h = house_from_procthor(d, ASSETS, "child")
     assert _ids(h) == ["Bed|1", "Chair|1", "Sofa|1", "Plant|1"]
     (w,) = [r.getMessage() for r in caplog.records if r.levelno == logging.WARNING]
@@ -145,7 +147,7 @@ def test_malformed_objects_are_skipped_not_the_house(spoil: Any) -> None:
 def test_a_malformed_children_list_skips_the_children_only(caplog: pytest.LogCaptureFixture) -> None:
     d = record()
     d["objects"][0]["children"] = {"id": "oops"}
-    with caplog.at_level(logging.WARNING, logger="semnav.sim.procthor"):
+    with caplog.at_level(logging.WARNING, logger="semnav.datasets.procthor"):
         h = house_from_procthor(d, ASSETS, "children")
     assert _ids(h) == ["Bed|1", "Chair|1", "Sofa|1", "Plant|1"]
     assert any("objects[0].children (id 'Bed|1'): children skipped" in r.getMessage() for r in caplog.records)

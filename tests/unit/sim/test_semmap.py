@@ -1,4 +1,4 @@
-"""SemExp / PONI semantic maps as houses (semnav.sim.semmap): the restricted unpickler, the frames, the
+"""SemExp / PONI semantic maps as houses (semnav.datasets.semmap): the restricted unpickler, the frames, the
 built world against the map, episode import and its skips, on the shared sample and on hand-made maps."""
 
 from __future__ import annotations
@@ -18,32 +18,36 @@ import numpy as np
 import pytest
 from scipy import ndimage
 
-from semnav.errors import SemMapFormatError
-from semnav.sim.occupancy import build_occupancy, object_footprint_mask
-from semnav.sim.semmap import (
+from semnav.datasets.semmap.build import (
+    SemMapConfig,
+    build_floor,
+    closed_navigable,
+    navigable_agreement,
+    navigable_on_map,
+    separators,
+    solid_rectangles,
+)
+from semnav.datasets.semmap.episodes import import_episodes
+from semnav.datasets.semmap.maps import (
     CELL_M,
     CHANNEL_CATEGORY,
     GOAL_CATEGORY,
     SEMEXP_GOALS,
     FloorMap,
     RestrictedUnpickler,
-    SemMapConfig,
-    SemMapHouses,
-    build_floor,
-    closed_navigable,
     habitat_to_world,
     habitat_yaw,
-    import_episodes,
     load_info,
-    navigable_agreement,
-    navigable_on_map,
-    resolve_semmap_path,
     restricted_loads,
+)
+from semnav.datasets.semmap.source import (
+    SemMapHouses,
+    resolve_semmap_path,
     semmap_source,
-    separators,
-    solid_rectangles,
     source_from_identity,
 )
+from semnav.errors import SemMapFormatError
+from semnav.sim.occupancy import build_occupancy, object_footprint_mask
 
 REPO = Path(__file__).resolve().parents[3]
 SAMPLE = REPO.parent / "shared" / "data" / "semexp-sample"

@@ -297,7 +297,7 @@ def test_sampler_keeps_the_footprint_rule_draws_and_measures_to_view_points() ->
 # ------------------------------------------------------------------------------ the shared ProcTHOR houses
 @pytest.fixture(scope="module")
 def hallway_houses() -> list[House]:
-    from semnav.sim.procthor import load_houses
+    from semnav.datasets.procthor.load import load_houses
 
     return list(load_houses(PROCTHOR_DIR / "procthor-gen-hallway10.jsonl.gz", PROCTHOR_DIR / "asset_sizes.json").houses)
 

@@ -7,9 +7,10 @@ Modules:
 * :mod:`~semnav.envs.habitat.agent`: :class:`HabitatAgent` (imports habitat);
 * :mod:`~semnav.envs.habitat.simulator`: the ``Semnav-v0`` simulator, registered on import (imports habitat);
 * :mod:`~semnav.envs.habitat.env`: habitat.Env episodes for our runner (``semnav eval --env habitat``);
-* :mod:`~semnav.envs.habitat.dataset`: our episodes as an ObjectNav-v1 dataset, and back (no habitat);
-* :mod:`~semnav.envs.habitat.embodiment`: a habitat config's robot as our SimConfig (no habitat);
-* :mod:`~semnav.envs.habitat.frames`: our world frame <-> habitat's (no habitat).
+* :mod:`~semnav.envs.habitat.embodiment`: a habitat config's robot as our SimConfig (no habitat).
+
+The ObjectNav-v1 export and import and the frame conversions (no habitat) are in
+:mod:`semnav.datasets.habitat`.
 
 See ``docs/habitat.md``.
 """
@@ -24,7 +25,6 @@ _LAZY = {
     "SemnavSim": "semnav.envs.habitat.simulator",
     "HabitatObjectNavEnv": "semnav.envs.habitat.env",
     "habitat_config": "semnav.envs.habitat.env",
-    "export_dataset": "semnav.envs.habitat.dataset",
     "sim_config_from_habitat": "semnav.envs.habitat.embodiment",
 }
 

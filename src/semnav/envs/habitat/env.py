@@ -11,7 +11,7 @@
 * on habitat-sim, ours are habitat's (success, distance to goal) and our path length and SPL formula;
   agents that need truth are refused (see :class:`~semnav.envs.habitat.agent.HabitatAgent`).
 
-World poses of the trajectory are habitat positions in our world frame (:mod:`semnav.envs.habitat.frames`).
+World poses of the trajectory are habitat positions in our world frame (:mod:`semnav.datasets.habitat.frames`).
 """
 
 from __future__ import annotations
@@ -30,10 +30,10 @@ from semnav.envs.habitat._require import require_habitat
 habitat = require_habitat()
 
 import semnav.envs.habitat.simulator as _semnav_sim  # noqa: E402,F401  (registers Semnav-v0)
+from semnav.datasets.habitat.frames import world_xy, world_yaw  # noqa: E402
+from semnav.datasets.habitat.objectnav import spec_of_episode  # noqa: E402
 from semnav.datatypes import Action, Pose2D  # noqa: E402
-from semnav.envs.habitat.dataset import spec_of_episode  # noqa: E402
 from semnav.envs.habitat.embodiment import action_names, habitat_node, sim_config_from_habitat  # noqa: E402
-from semnav.envs.habitat.frames import world_xy, world_yaw  # noqa: E402
 from semnav.errors import SemNavError  # noqa: E402
 from semnav.sim.env import SimConfig  # noqa: E402
 from semnav.sim.episodes import EpisodeSpec  # noqa: E402

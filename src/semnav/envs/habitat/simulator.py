@@ -4,9 +4,9 @@ Registered in habitat-lab's registry when this module is imported (``import semn
 or any use of :mod:`semnav.envs.habitat`): a config with ``habitat.simulator.type: Semnav-v0`` then runs
 habitat's own ObjectNav task, sensors (GPS, compass, object goal) and measures (distance to goal,
 success, SPL, SoftSPL) on procedural and ProcTHOR houses. Scenes are the ``*.semnav.json`` files of
-:func:`semnav.envs.habitat.dataset.export_dataset`.
+:func:`semnav.datasets.habitat.objectnav.export_dataset`.
 
-What it serves, in habitat's conventions (y up, the agent looks along -z; :mod:`semnav.envs.habitat.frames`):
+What it serves, in habitat's conventions (y up, the agent looks along -z; :mod:`semnav.datasets.habitat.frames`):
 
 * sensors from ``simulator.agents.main_agent.sim_sensors``: RGB ``(H, W, 3)`` uint8, depth ``(H, W, 1)``
   float32 normalised over ``[min_depth, max_depth]`` (habitat's ``normalize_depth``), semantic
@@ -52,10 +52,10 @@ from habitat.core.simulator import (  # noqa: E402
 )
 from habitat.sims.habitat_simulator.actions import HabitatSimActions  # noqa: E402
 
+from semnav.datasets.habitat.frames import habitat_position, habitat_rotation, world_xy, world_yaw  # noqa: E402
+from semnav.datasets.habitat.objectnav import SceneFile  # noqa: E402
 from semnav.datatypes import Action, Pose2D  # noqa: E402
-from semnav.envs.habitat.dataset import SceneFile  # noqa: E402
 from semnav.envs.habitat.embodiment import main_agent, sim_config_from_habitat  # noqa: E402
-from semnav.envs.habitat.frames import habitat_position, habitat_rotation, world_xy, world_yaw  # noqa: E402
 from semnav.errors import SemNavError  # noqa: E402
 from semnav.sim.env import ObjectNavEnv, SimConfig  # noqa: E402
 from semnav.sim.episodes import EpisodeSpec  # noqa: E402
@@ -320,7 +320,7 @@ class SemnavSim(Simulator):
                                   success_distance=scene.success_distance)
         key = (scene.houses, scene.asset_sizes, cfg)
         if self._env is None or self._source_key != key:
-            from semnav.eval.sources import house_source
+            from semnav.datasets.sources import house_source
 
             if self._env is not None:
                 self._env.close()

@@ -67,7 +67,7 @@ def float32_exact(values: Sequence[float] | NDArray[np.floating[Any]]) -> list[f
     """``values`` rounded to the nearest float32 (as Python floats).
 
     habitat's GPS sensor stores the episode's start position as float32; a start that float32 holds
-    exactly makes habitat's GPS equal to ours bit for bit (see :mod:`semnav.envs.habitat.dataset`).
+    exactly makes habitat's GPS equal to ours bit for bit (see :mod:`semnav.datasets.habitat.objectnav`).
     """
     return [float(v) for v in np.asarray(values, dtype=np.float32)]
 

@@ -9,7 +9,7 @@ Imports no habitat: the files are plain JSON that habitat-lab's ``ObjectNavDatas
   from (procedural, or a ProcTHOR file with its asset sizes) and the settings its view points were
   computed with (grid resolution, agent radius, camera height, success distance);
 * ``objectnav/<split>/<split>.json.gz``: the episodes, habitat's ObjectNav-v1 format: start positions
-  and rotations in habitat's frame (:mod:`semnav.envs.habitat.frames`), ``goals_by_category`` with every
+  and rotations in habitat's frame (:mod:`semnav.datasets.habitat.frames`), ``goals_by_category`` with every
   target instance of the episode's category and its **view points** (the cells of its success region,
   as :mod:`semnav.sim.geodesic` defines them, each a navigable position facing the object), HM3D's goal
   ids in ``category_to_task_category_id``; our episode id and geodesic distance in ``info``;
@@ -42,7 +42,13 @@ from typing import Any
 import numpy as np
 
 from semnav.categories import GOAL_ID, SEMANTIC_ID
-from semnav.envs.habitat.frames import float32_exact, habitat_position, habitat_rotation, world_xy, world_yaw
+from semnav.datasets.habitat.frames import (
+    float32_exact,
+    habitat_position,
+    habitat_rotation,
+    world_xy,
+    world_yaw,
+)
 from semnav.errors import SemNavError
 from semnav.sim.env import SimConfig
 from semnav.sim.episodes import EpisodeSpec, HouseTask
@@ -154,7 +160,7 @@ def export_dataset(houses: HouseSource, identity: Mapping[str, Any], episodes: S
 
     Args:
         houses: the house source the episodes refer to.
-        identity: its identity from :func:`semnav.eval.sources.house_source` (``houses``, ``asset_sizes``).
+        identity: its identity from :func:`semnav.datasets.sources.house_source` (``houses``, ``asset_sizes``).
         episodes: the episodes (our world frame).
         out: the dataset folder (created).
         sim: the simulator settings (grid, radius, camera, image size, steps) the dataset is made for.

@@ -18,7 +18,7 @@ log = logging.getLogger(__name__)
 
 def _asset_sizes_path(houses: str, asset_sizes: str | None) -> Path:
     """``--asset-sizes``, else the asset database of an installed ``procthor`` package (semnav[procthor])."""
-    from semnav.sim.procthor_packages import default_asset_sizes
+    from semnav.datasets.procthor.prior import default_asset_sizes
 
     if asset_sizes is None:
         found = default_asset_sizes()
@@ -38,7 +38,7 @@ def house_source(houses: str, asset_sizes: str | None = None) -> tuple[HouseSour
         houses: ``"procedural"``; the path of a ProcTHOR ``.jsonl.gz`` / ``.jsonl`` / ``.json`` file, or a
             folder: every ``*.jsonl.gz`` and ``*.jsonl`` file in it, in name order; or
             ``"prior:procthor-10k/val"`` (``train``, ``test``): that split of ProcTHOR-10k, through AI2's
-            ``prior`` package (:mod:`semnav.sim.procthor_packages`).
+            ``prior`` package (:mod:`semnav.datasets.procthor.prior`).
         asset_sizes: ProcTHOR asset-sizes JSON, the reduced table or procthor's ``asset-database.json``.
             With ProcTHOR houses and no value, the asset database of an installed ``procthor`` package
             (``pip install "semnav[procthor]"``).
@@ -50,8 +50,8 @@ def house_source(houses: str, asset_sizes: str | None = None) -> tuple[HouseSour
     Raises:
         SemNavError: a missing file, no asset sizes, no ``prior`` package, or no loadable house.
     """
+    from semnav.datasets.procthor.prior import is_prior, load_prior_houses, parse_prior, require_prior
     from semnav.sim.houses import HouseList, ProceduralHouses
-    from semnav.sim.procthor_packages import is_prior, load_prior_houses, parse_prior, require_prior
 
     if houses == "procedural":
         return ProceduralHouses(), {"houses": "procedural", "asset_sizes": None}
@@ -59,7 +59,7 @@ def house_source(houses: str, asset_sizes: str | None = None) -> tuple[HouseSour
         split = parse_prior(houses)
         require_prior(houses)
         sizes = _asset_sizes_path(houses, asset_sizes)
-        from semnav.sim.procthor import load_asset_sizes
+        from semnav.datasets.procthor.assets import load_asset_sizes
 
         loaded = load_prior_houses(split, load_asset_sizes(sizes))
         return HouseList(loaded), {"houses": split.name, "asset_sizes": str(sizes)}
@@ -68,7 +68,7 @@ def house_source(houses: str, asset_sizes: str | None = None) -> tuple[HouseSour
         raise SemNavError(f"--houses {houses!r}: no such file (use 'procedural', a ProcTHOR .jsonl.gz/.json "
                           "or prior:procthor-10k/SPLIT)")
     sizes = _asset_sizes_path("PATH", asset_sizes)
-    from semnav.sim.procthor import load_houses
+    from semnav.datasets.procthor.load import load_houses
 
     files = sorted([*path.glob("*.jsonl.gz"), *path.glob("*.jsonl")]) if path.is_dir() else [path]
     if not files:
@@ -90,17 +90,17 @@ def house_source_from_identity(ident: dict[str, Any]) -> HouseSource:
 
     A ``semnav eval --env habitat`` run (``{"env": "habitat", "habitat_config": ...}``) on a dataset of
     ``semnav export-habitat-dataset`` is rebuilt from the scene files beside its config; a ``--semmap``
-    run (``{"semmap": ...}``) from its semantic-map file (:func:`semnav.sim.semmap.source_from_identity`).
+    run (``{"semmap": ...}``) from its semantic-map file (:func:`semnav.datasets.semmap.source.source_from_identity`).
 
     Raises:
         SemNavError: a habitat run on scenes that are not ours (HM3D, MP3D: semnav cannot draw them).
     """
     if ident.get("semmap"):
-        from semnav.sim.semmap import source_from_identity
+        from semnav.datasets.semmap.source import source_from_identity
 
         return source_from_identity(ident)
     if ident.get("env") == "habitat":
-        from semnav.envs.habitat.dataset import SCENE_SUFFIX, SCENES_DIR, SceneFile
+        from semnav.datasets.habitat.objectnav import SCENE_SUFFIX, SCENES_DIR, SceneFile
 
         scenes = sorted((Path(str(ident.get("habitat_config", ""))).parent / SCENES_DIR).glob(f"*{SCENE_SUFFIX}"))
         if not scenes:

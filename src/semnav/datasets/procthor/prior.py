@@ -4,13 +4,13 @@
   ``procthor/databases/asset-database.json``, every asset's objectType and bounding box.
   :func:`default_asset_sizes` finds that file with :func:`importlib.util.find_spec`, which locates a
   top-level package without running its ``__init__`` (``procthor.databases`` would import ai2thor
-  and pandas); nothing is imported. :func:`~semnav.sim.procthor.load_asset_sizes` reads it as well as
+  and pandas); nothing is imported. :func:`~semnav.datasets.procthor.assets.load_asset_sizes` reads it as well as
   the reduced table.
 * **ProcTHOR-10k.** ``--houses prior:procthor-10k/val`` (or ``train``, ``test``) loads that split with
   AI2's ``prior`` package, ``prior.load_dataset("procthor-10k")[split]``: prior downloads the
   dataset (a git clone from GitHub) into ``~/.prior`` on first use and checks GitHub on each load;
   semnav itself fetches nothing. Each house dict goes through
-  :func:`~semnav.sim.procthor.house_from_procthor`, like a house of a ProcTHOR file. House ids are
+  :func:`~semnav.datasets.procthor.convert.house_from_procthor`, like a house of a ProcTHOR file. House ids are
   ``procthor-10k-val#<index>``, the 0-based index in the split.
 """
 
@@ -25,9 +25,10 @@ from importlib.machinery import ModuleSpec
 from pathlib import Path
 from typing import Any
 
+from semnav.datasets.procthor.assets import AssetTable
+from semnav.datasets.procthor.convert import ProcTHORConfig, house_from_procthor
 from semnav.errors import DependencyNotInstalled, HouseValidationError, ProcTHORFormatError, SemNavError
 from semnav.sim.house import House
-from semnav.sim.procthor import AssetTable, ProcTHORConfig, house_from_procthor
 
 log = logging.getLogger(__name__)
 

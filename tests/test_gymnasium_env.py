@@ -17,6 +17,7 @@ from tests.houses import two_room_house
 
 from semnav.datatypes import Action, Mode, StepRecord
 from semnav.errors import ConfigError, DependencyNotInstalled, SemNavError
+from semnav.interfaces import AgentBase
 from semnav.sim.env import ObjectNavEnv, SimConfig
 from semnav.sim.episodes import EpisodeSpec, SamplerConfig, sample_episodes, save_episodes
 from semnav.sim.houses import HouseList
@@ -242,9 +243,7 @@ def test_gymnasium_and_our_runner_see_identical_observations(env) -> None:
     gym_obs, gym_infos = rollout(env, 21, (*ACTIONS, Action.STOP))
     episode = env.episode
 
-    class Scripted:
-        privileged: frozenset[str] = frozenset()
-
+    class Scripted(AgentBase):
         def __init__(self) -> None:
             self.todo = list(ACTIONS)
 

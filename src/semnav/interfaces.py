@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
@@ -27,6 +28,8 @@ class Env(Protocol):
 class Agent(Protocol):
     """An ObjectNav agent: the one boundary our runner, habitat-lab and a robot all call.
 
+    :class:`AgentBase` gives every member but :meth:`reset` and :meth:`act` a default.
+
     Attributes:
         privileged: the :class:`~semnav.datatypes.Privileged` fields this agent needs (empty for
             an agent that runs on a robot); the caller fills exactly these and nothing else.
@@ -44,6 +47,47 @@ class Agent(Protocol):
         ``privileged`` is None unless the agent declared fields in :attr:`privileged`.
         """
         ...
+
+    def seed(self, seed: int) -> None:
+        """Seed the agent's own random generators (called before :meth:`reset` when a run is seeded)."""
+        ...
+
+    def usage(self) -> Mapping[str, int] | None:
+        """The VLM usage counters so far (cumulative: the runner takes their difference over an
+        episode), or None for an agent without a VLM."""
+        ...
+
+    def episode_facts(self) -> dict[str, Any]:
+        """Facts about the episode so far for its record: ``confusions_reported`` (sorted ids of the
+        distractor instances the detector reported as the target; only when there are any) and
+        ``vlm_model`` (the frontier scorer's model name, when it has one)."""
+        ...
+
+    def close(self, wait: bool = False) -> None:
+        """Stop background work (calls not started are cancelled; ``wait``: until the running ones
+        end); the agent can still be reset."""
+        ...
+
+
+class AgentBase:
+    """Defaults for the optional members of :class:`Agent`: no privileged fields, nothing to seed,
+    no VLM, no facts, nothing to close. Subclasses implement ``reset`` and ``act``."""
+
+    privileged: frozenset[str] = frozenset()
+
+    def seed(self, seed: int) -> None:
+        """Nothing to seed."""
+
+    def usage(self) -> Mapping[str, int] | None:
+        """No VLM: None."""
+        return None
+
+    def episode_facts(self) -> dict[str, Any]:
+        """No facts: an empty dict."""
+        return {}
+
+    def close(self, wait: bool = False) -> None:
+        """Nothing to close."""
 
 
 @runtime_checkable

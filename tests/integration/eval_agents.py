@@ -26,7 +26,7 @@ from semnav.agents.oracle import OracleAgent
 from semnav.categories import SEMANTIC_ID
 from semnav.datatypes import Action, Embodiment, FrontierInfo, Mode, Observation, Privileged, StepRecord
 from semnav.errors import DependencyNotInstalled, VLMFailureRateExceeded
-from semnav.interfaces import Agent
+from semnav.interfaces import Agent, AgentBase
 
 RAISE_ON_LAST_DIGITS = frozenset("14")
 
@@ -121,10 +121,8 @@ class MappingOracle(OracleAgent):
         )
 
 
-class Spinner:
+class Spinner(AgentBase):
     """Turns left forever."""
-
-    privileged: frozenset[str] = frozenset()
 
     def reset(self, target: str) -> None:
         pass

@@ -19,6 +19,7 @@ from typing import ClassVar
 import numpy as np
 
 from semnav.datatypes import Action, Embodiment, Mode, Observation, Pose2D, Privileged, StepRecord
+from semnav.interfaces import AgentBase
 from semnav.sim.geodesic import GoalField
 
 log = logging.getLogger(__name__)
@@ -44,7 +45,7 @@ class OracleConfig:
             raise ValueError("max_expansions must be >= 1 and merge_decimals >= 0")
 
 
-class OracleAgent:
+class OracleAgent(AgentBase):
     """Ground-truth agent (see module docstring)."""
 
     name = "oracle"

@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import logging
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
@@ -52,7 +53,7 @@ from semnav.datatypes import (
     wrap_angle,
 )
 from semnav.errors import NoFrontiers
-from semnav.interfaces import Detector, FrontierScorer
+from semnav.interfaces import AgentBase, Detector, FrontierScorer
 from semnav.mapping.episode_map import EpisodeMap, MapConfig
 from semnav.mapping.explored import ViewWedge
 from semnav.mapping.sight import sees, sees_from
@@ -180,7 +181,7 @@ class SemNavConfig:
             raise ValueError(f"need margin_cost >= 1 and comfort_m >= 0, got {self.margin_cost}, {self.comfort_m}")
 
 
-class SemNavAgent:
+class SemNavAgent(AgentBase):
     """The SemNav agent (see module docstring).
 
     Args:
@@ -223,7 +224,7 @@ class SemNavAgent:
             self.scorer, sc.delay_steps, self.background_scoring, exact=sc.deliver == "exact",
             max_workers=sc.max_in_flight)
         needs = any(getattr(p, "needs_labels", False) for p in (self.scorer, self.detector, self.verifier))
-        self.privileged: frozenset[str] = frozenset({"labels"}) if needs else frozenset()
+        self.privileged = frozenset({"labels"}) if needs else frozenset()
         factor = cfg.grid_cell_m / cfg.map.resolution_m
         if abs(factor - round(factor)) > 1e-6 or round(factor) < 1:
             raise ValueError(f"grid_cell_m ({cfg.grid_cell_m}) must be a whole multiple of map.resolution_m "
@@ -303,6 +304,24 @@ class SemNavAgent:
         """Stop background scoring (calls not started are cancelled; ``wait``: until the running ones
         end); the agent can still be reset."""
         self.pending.close(wait)
+
+    def seed(self, seed: int) -> None:
+        """Nothing to seed: the parts draw from their own configured seeds."""
+
+    def usage(self) -> Mapping[str, int] | None:
+        """The frontier scorer's cumulative usage counters (None: a scorer that keeps none)."""
+        return self.scorer.usage().as_dict() if hasattr(self.scorer, "usage") else None
+
+    def episode_facts(self) -> dict[str, Any]:
+        """``confusions_reported`` by the detector (when any) and the scorer's ``vlm_model`` (when named)."""
+        facts: dict[str, Any] = {}
+        confused = getattr(self.detector, "reported_confusions", None)
+        if confused:
+            facts["confusions_reported"] = sorted(int(i) for i in confused)
+        model = getattr(getattr(self.scorer, "config", None), "model", None)
+        if isinstance(model, str):
+            facts["vlm_model"] = model
+        return facts
 
     def _score(self, obs: Observation, labels: Any) -> float | None:
         """Ask the scorer about this frame if the rule says so; fuse every answer due now into the
@@ -702,7 +721,7 @@ class SemNavAgent:
     def _record(self, score: float | None, hint: str) -> StepRecord:
         fr = tuple(FrontierInfo(f.id, f.waypoint, self.map.frontier_probability(f), f.id in self._blacklist_ids)
                    for f in self.map.frontiers)
-        usage = self.scorer.usage().as_dict() if hasattr(self.scorer, "usage") else None
+        usage = self.usage()
         extra: dict[str, Any] = dict(self._stats)
         if self._mode == Mode.STOP and not hint.startswith("goal"):
             extra["failure_hint"] = hint

@@ -74,22 +74,10 @@ def episode_seed(run_seed: int, agent_name: str, episode_id: str) -> int:
     return int.from_bytes(h[:4], "little")
 
 
-def _usage(x: Any) -> dict[str, int] | None:
+def _usage(x: Mapping[str, Any] | None) -> dict[str, int] | None:
     if x is None:
         return None
-    if hasattr(x, "as_dict"):
-        return {k: int(v) for k, v in x.as_dict().items()}
-    if isinstance(x, Mapping):
-        return {str(k): int(v) for k, v in x.items() if isinstance(v, (int, float, np.integer))}
-    return None
-
-
-def _usage_source(agent: Any) -> Callable[[], Any] | None:
-    fn = getattr(agent, "vlm_usage", None)
-    if callable(fn):
-        return fn
-    fn = getattr(getattr(agent, "scorer", None), "usage", None)
-    return fn if callable(fn) else None
+    return {str(k): int(v) for k, v in x.items() if isinstance(v, (int, float, np.integer))}
 
 
 def map_snapshot(step: int, rec: StepRecord) -> dict[str, Any] | None:
@@ -224,14 +212,13 @@ def run_episode(env: ObjectNavEnv | Any, agent: Agent, spec: EpisodeSpec, agent_
         agent_name: written into the record.
         on_step: see :data:`StepHook` (e.g. to record video frames).
         seed: if given, seeds Python's and numpy's global generators and calls ``agent.seed(seed)``
-            when the agent has that method, before ``reset`` (for agents with randomness).
+            before ``reset`` (for agents with randomness).
 
-    VLM usage: if the agent has a ``vlm_usage()`` method, or a ``scorer`` with a ``usage()`` method
-    (returning a :class:`~semnav.scoring.usage.VLMUsage` or a dict of counters), the record keeps
-    the difference of its counters after and before the episode (so cumulative counters are fine);
-    otherwise the last ``vlm_usage`` of the agent's step records, taken as the counts of this episode.
-    A scorer whose ``config`` has a ``model`` name also puts it in ``extra["vlm_model"]`` (prices are
-    per model, :mod:`semnav.eval.cost`).
+    VLM usage: when ``agent.usage()`` gives counters, the record keeps the difference of its counters
+    after and before the episode (so cumulative counters are fine); when it gives None, the last
+    ``vlm_usage`` of the agent's step records, taken as the counts of this episode. The model name of
+    ``agent.episode_facts()`` goes into ``extra["vlm_model"]`` with the usage (prices are per model,
+    :mod:`semnav.eval.cost`); its ``confusions_reported`` into ``extra["confusions_reported"]``.
 
     Raises:
         Whatever the env or the agent raises (the caller turns it into an error record).
@@ -240,13 +227,11 @@ def run_episode(env: ObjectNavEnv | Any, agent: Agent, spec: EpisodeSpec, agent_
     if seed is not None:
         random.seed(seed)
         np.random.seed(seed)  # noqa: NPY002 - guards agents that use numpy's legacy global generator
-        if callable(getattr(agent, "seed", None)):
-            agent.seed(seed)  # type: ignore[attr-defined]
-    usage_fn = _usage_source(agent)
-    usage0 = _usage(usage_fn()) if usage_fn is not None else None
+        agent.seed(seed)
+    usage0 = _usage(agent.usage())
     obs, info = env.reset(options={"episode": spec})
     agent.reset(spec.object_category)
-    wants = frozenset(getattr(agent, "privileged", frozenset()))
+    wants = frozenset(agent.privileged)
     stats = _StepStats(spec.object_category, env.camera.max_depth)
     stats.observe(info)
     agent_time = 0.0
@@ -273,16 +258,16 @@ def run_episode(env: ObjectNavEnv | Any, agent: Agent, spec: EpisodeSpec, agent_
         on_step(obs, info, None, None)
     steps = int(info["steps"])
     extra = stats.extra()
-    if usage_fn is not None:
-        u1 = _usage(usage_fn())
-        if u1 is not None:
-            extra["vlm_usage"] = {k: v - (usage0 or {}).get(k, 0) for k, v in u1.items()}
+    u1 = _usage(agent.usage())
+    if u1 is not None:
+        extra["vlm_usage"] = {k: v - (usage0 or {}).get(k, 0) for k, v in u1.items()}
     elif stats.usage is not None:
         extra["vlm_usage"] = stats.usage
-    confused = getattr(getattr(agent, "detector", None), "reported_confusions", None)
+    facts = agent.episode_facts()
+    confused = facts.get("confusions_reported")
     if confused:  # distractor instances the detector reported as the target (persistent confusions)
         extra["confusions_reported"] = sorted(int(i) for i in confused)
-    model = getattr(getattr(getattr(agent, "scorer", None), "config", None), "model", None)
+    model = facts.get("vlm_model")
     if "vlm_usage" in extra and isinstance(model, str):
         extra["vlm_model"] = model  # for the price table (semnav.eval.cost)
     if seed is not None:

@@ -107,9 +107,7 @@ class Worker:
     def close(self) -> None:
         """Release the agents' background work (e.g. scorer threads) and the renderer."""
         for agent in self.agents.values():
-            close = getattr(agent, "close", None)
-            if callable(close):
-                close()
+            agent.close()
         self.env.close()
 
     def agent(self, name: str) -> Agent:

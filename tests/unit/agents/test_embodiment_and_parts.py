@@ -14,6 +14,7 @@ from semnav.agents.semnav import SemNavAgent
 from semnav.datatypes import Embodiment, Mode, Observation, Privileged, StepRecord
 from semnav.errors import ConfigError, DependencyNotInstalled
 from semnav.eval.runner import run_episode
+from semnav.interfaces import AgentBase
 from semnav.outcomes.metrics import spl
 from semnav.sim.env import ObjectNavEnv, SimConfig
 from semnav.sim.episodes import SamplerConfig, sample_episodes
@@ -143,7 +144,7 @@ def test_runner_hands_only_declared_privileged_fields(fine_env) -> None:
     env, eps = fine_env
     seen: list[Privileged | None] = []
 
-    class Spy:
+    class Spy(AgentBase):
         privileged = frozenset({"labels"})
 
         def reset(self, target: str) -> None:

@@ -97,7 +97,7 @@ class HabitatAgent(habitat.Agent):  # type: ignore[name-defined]
                 raise ConfigError("overrides apply to a named agent; a ready agent comes configured")
             self.name = type(agent).__name__
             self.agent = agent
-        self.wants: frozenset[str] = frozenset(getattr(self.agent, "privileged", frozenset()))
+        self.wants: frozenset[str] = frozenset(self.agent.privileged)
         if self.wants and privileged is None:
             raise ConfigError(
                 f"agent {self.name!r} needs simulator truth {sorted(self.wants)} that habitat-sim does not give: run it "
@@ -117,9 +117,7 @@ class HabitatAgent(habitat.Agent):  # type: ignore[name-defined]
 
     def close(self) -> None:
         """Stop the wrapped agent's background work (a remote scorer's calls in flight), if it has any."""
-        close = getattr(self.agent, "close", None)
-        if callable(close):
-            close()
+        self.agent.close()
 
     def target_of(self, observations: Mapping[str, Any]) -> str:
         """The category name of an observation's ``objectgoal``.

@@ -8,19 +8,85 @@ from typing import Any, Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import NDArray
 
-from semnav.datatypes import Action, Detection, LabelFrames, Observation, Privileged, StepRecord
+from semnav.datatypes import (
+    Action,
+    CameraSpec,
+    Detection,
+    Embodiment,
+    LabelFrames,
+    Observation,
+    Privileged,
+    StepRecord,
+)
+from semnav.spaces import BoxSpace, DiscreteSpace
+
+
+class HouseTruth(Protocol):
+    """Ground truth of one house, for pictures (:class:`~semnav.sim.episodes.HouseTask` is one)."""
+
+    @property
+    def house(self) -> Any:
+        """The :class:`~semnav.sim.house.House`."""
+        ...
+
+    def goal(self, category: str) -> Any:
+        """The :class:`~semnav.sim.geodesic.GoalField` of a target category."""
+        ...
 
 
 @runtime_checkable
 class Env(Protocol):
-    """A Gymnasium-style ObjectNav environment with Habitat observation conventions."""
+    """A Gymnasium-style ObjectNav environment with Habitat observation conventions: what the runner
+    and the wrappers use (:class:`~semnav.sim.env.ObjectNavEnv`, the habitat adapter and the wrappers
+    of :mod:`semnav.sim.wrappers` are ones).
+
+    ``info`` (of :meth:`reset` and :meth:`step`) has at least ``pose`` (world
+    :class:`~semnav.datatypes.Pose2D`), ``labels`` (:class:`~semnav.datatypes.LabelFrames` or None),
+    ``steps``, ``collisions``, ``collided``, ``path_length`` (metres), ``distance_to_goal`` (metres),
+    ``success``, ``stopped``, ``done``, ``episode`` (the episode spec) and ``goal`` (or None).
+
+    Attributes:
+        camera: the camera agents are built with.
+        embodiment: the robot agents are built with.
+        observation_space: observation key -> its box (:mod:`semnav.spaces`).
+        action_space: the discrete actions (:class:`~semnav.datatypes.Action` ids).
+    """
+
+    @property
+    def camera(self) -> CameraSpec: ...
+
+    @property
+    def embodiment(self) -> Embodiment: ...
+
+    @property
+    def observation_space(self) -> Mapping[str, BoxSpace]: ...
+
+    @property
+    def action_space(self) -> DiscreteSpace: ...
+
+    @property
+    def trajectory(self) -> list[tuple[float, float, float]]:
+        """World poses (x, y, yaw) of this episode so far, the start included (metres, radians)."""
+        ...
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[dict[str, Any], dict[str, Any]]:
-        """Start an episode; return (observation dict, info)."""
+        """Start an episode (``options={"episode": spec}``); return (observation dict, info)."""
         ...
 
     def step(self, action: Action | int) -> tuple[dict[str, Any], float, bool, bool, dict[str, Any]]:
         """Apply one action; return (observation, reward, terminated, truncated, info)."""
+        ...
+
+    def task_for(self, spec: Any) -> HouseTruth:
+        """Ground truth of an episode's house (pictures); raises where the env has none."""
+        ...
+
+    def record_extra(self) -> dict[str, Any]:
+        """What this env adds to an episode record's ``extra`` at the end (e.g. habitat's own measures)."""
+        ...
+
+    def close(self) -> None:
+        """Release the env's resources."""
         ...
 
 

@@ -41,14 +41,12 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from semnav.categories import TARGET_CATEGORIES
 from semnav.datatypes import Action, Embodiment
 from semnav.errors import ConfigError, DependencyNotInstalled
-from semnav.eval.runner import record_of
-from semnav.outcomes.metrics import soft_spl, spl
 from semnav.sim.env import ObjectNavEnv, SimConfig
 from semnav.sim.episodes import EpisodeSpec, SamplerConfig, load_episodes, sample_episodes
 from semnav.sim.houses import HouseSource
+from semnav.spaces import ACTION_SPACE, BoxSpace, objectnav_observation_space
 
 try:
     import gymnasium
@@ -84,7 +82,8 @@ INFO_KEYS: tuple[str, ...] = (
   (this step's move was blocked), ``path_length`` (metres walked), ``distance_to_goal`` (geodesic
   metres to the nearest view point; ``inf`` where unreachable);
 * ``stopped`` (the agent called STOP), ``success`` (it did so on a view point), ``spl`` and
-  ``soft_spl`` (the runner's metrics of the episode so far, :mod:`semnav.outcomes.metrics`).
+  ``soft_spl`` (the runner's metrics of the episode so far: the simulator task's measures,
+  :mod:`semnav.measures.navigation`).
 """
 
 _EPISODE_KEYS = ("episode_id", "house_id", "start_position", "start_yaw", "object_category", "geodesic_distance")
@@ -92,8 +91,15 @@ _OPTION_KEYS = frozenset({"episode"})
 _RENDER_FPS = 8  # semnav.viz.video's default frame rate
 
 
+def box(space: BoxSpace) -> spaces.Box:
+    """The ``gymnasium.spaces.Box`` of a plain :class:`~semnav.spaces.BoxSpace` (bounds in its dtype)."""
+    dtype = np.dtype(space.dtype)
+    return spaces.Box(dtype.type(space.low), dtype.type(space.high), space.shape, dtype)
+
+
 def observation_space(config: SimConfig) -> spaces.Dict:
-    """The observation space of a simulator with these settings.
+    """The observation space of a simulator with these settings
+    (:func:`~semnav.spaces.objectnav_observation_space`):
 
     * ``rgb``: Box(0, 255, (H, W, 3), uint8);
     * ``depth``: Box(0, 1, (H, W, 1), float32), normalised over [min_depth, max_depth];
@@ -103,16 +109,7 @@ def observation_space(config: SimConfig) -> spaces.Dict:
       to float32, so a heading wrapped to [-pi, pi) stays inside once cast);
     * ``objectgoal``: Box(0, 5, (1,), int64), the goal id (index in ``TARGET_CATEGORIES``).
     """
-    h, w = config.height, config.width
-    f32 = np.finfo(np.float32)
-    pi = np.float32(math.pi)
-    return spaces.Dict({
-        "rgb": spaces.Box(0, 255, (h, w, 3), np.uint8),
-        "depth": spaces.Box(np.float32(0.0), np.float32(1.0), (h, w, 1), np.float32),
-        "gps": spaces.Box(f32.min, f32.max, (2,), np.float32),
-        "compass": spaces.Box(-pi, pi, (1,), np.float32),
-        "objectgoal": spaces.Box(0, len(TARGET_CATEGORIES) - 1, (1,), np.int64),
-    })
+    return spaces.Dict({k: box(v) for k, v in objectnav_observation_space(config.camera).items()})
 
 
 def episode_from_info(info: Mapping[str, Any]) -> EpisodeSpec:
@@ -245,7 +242,7 @@ class ObjectNavGymEnv(gymnasium.Env[dict[str, Any], np.int64]):
         self.sim = ObjectNavEnv(self.houses, self.config)
         self.embodiment: Embodiment = self.config.embodiment
         self.observation_space = observation_space(self.config)
-        self.action_space = spaces.Discrete(len(Action))
+        self.action_space = spaces.Discrete(ACTION_SPACE.n)
         self.episode: EpisodeSpec | None = None
         self.sim_info: dict[str, Any] | None = None
         self._last_rgb: NDArray[np.uint8] | None = None
@@ -337,7 +334,7 @@ class ObjectNavGymEnv(gymnasium.Env[dict[str, Any], np.int64]):
         self.sim_info = info
         if self.render_mode == "rgb_array":
             self._last_rgb = obs["rgb"].copy()
-        rec = record_of(spec, "gymnasium", info)
+        task = self.sim.task
         out = {
             "episode_id": spec.episode_id,
             "house_id": spec.house_id,
@@ -345,15 +342,15 @@ class ObjectNavGymEnv(gymnasium.Env[dict[str, Any], np.int64]):
             "geodesic_distance": float(spec.geodesic_distance),
             "start_position": (float(spec.start_position[0]), float(spec.start_position[1])),
             "start_yaw": float(spec.start_yaw),
-            "steps": rec.steps,
-            "collisions": rec.collisions,
+            "steps": int(info["steps"]),
+            "collisions": int(task.collisions.value),
             "collided": bool(info["collided"]),
-            "path_length": rec.path_length,
-            "distance_to_goal": rec.distance_to_goal,
-            "stopped": rec.stopped,
-            "success": rec.success,
-            "spl": spl(rec),
-            "soft_spl": soft_spl(rec),
+            "path_length": float(task.path_length.value),
+            "distance_to_goal": float(task.distance.value),
+            "stopped": bool(info["stopped"]),
+            "success": bool(task.success.value),
+            "spl": task.spl.value,
+            "soft_spl": task.soft_spl.value,
         }
         return dict(obs), out
 

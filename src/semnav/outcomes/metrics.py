@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable, Mapping
 from dataclasses import asdict, dataclass, fields
-from typing import Any
+from typing import Any, Protocol
 
 
 @dataclass(frozen=True)
@@ -66,6 +66,49 @@ class EpisodeRecord:
             if kw.get(k) is None:
                 kw[k] = math.inf
         return EpisodeRecord(**kw)
+
+
+class EpisodeLike(Protocol):
+    """What a record needs of an episode (:class:`~semnav.sim.episodes.EpisodeSpec` is one)."""
+
+    @property
+    def episode_id(self) -> str: ...
+
+    @property
+    def house_id(self) -> str: ...
+
+    @property
+    def object_category(self) -> str: ...
+
+    @property
+    def geodesic_distance(self) -> float: ...
+
+
+def record_of(spec: EpisodeLike, agent_name: str, info: Mapping[str, Any],
+              extra: dict[str, Any] | None = None) -> EpisodeRecord:
+    """The :class:`EpisodeRecord` of an episode as an env's ``info`` describes it (so far, or at its end).
+
+    Args:
+        spec: the episode.
+        agent_name: written into the record.
+        info: an env info with ``path_length`` (metres), ``distance_to_goal`` (metres),
+            ``success``, ``stopped``, ``steps`` and ``collisions``.
+        extra: the record's ``extra``.
+    """
+    return EpisodeRecord(
+        episode_id=spec.episode_id,
+        house_id=spec.house_id,
+        object_category=spec.object_category,
+        agent=agent_name,
+        geodesic_distance=spec.geodesic_distance,
+        path_length=float(info["path_length"]),
+        distance_to_goal=float(info["distance_to_goal"]),
+        success=bool(info["success"]),
+        stopped=bool(info["stopped"]),
+        steps=int(info["steps"]),
+        collisions=int(info["collisions"]),
+        extra=extra,
+    )
 
 
 def success(rec: EpisodeRecord) -> float:
@@ -143,10 +186,12 @@ def summarize(records: Iterable[EpisodeRecord]) -> dict[str, Any]:
 
 
 __all__ = [
+    "EpisodeLike",
     "EpisodeRecord",
     "collisions",
     "distance_to_goal",
     "path_length",
+    "record_of",
     "soft_spl",
     "spl",
     "steps",

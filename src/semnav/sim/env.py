@@ -1,5 +1,9 @@
 """The embedded ObjectNav environment, Gymnasium-style, with Habitat's observation conventions.
 
+:class:`ObjectNavEnv` composes a :class:`~semnav.sim.world.World` (house, occupancy, kinematics,
+rendering) and an :class:`~semnav.sim.task.ObjectNavTask` (goal, success region, measures,
+termination); the env itself counts steps and truncates at ``max_steps``.
+
 Observations (habitat-lab ObjectNav HM3D):
 
 * ``rgb``: (H, W, 3) uint8.
@@ -25,17 +29,20 @@ from __future__ import annotations
 import logging
 import math
 import numbers
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from semnav.categories import goal_id
-from semnav.datatypes import Action, CameraSpec, Embodiment, LabelFrames, Pose2D, wrap_angle
+from semnav.datatypes import Action, CameraSpec, Embodiment, Pose2D, wrap_angle
+from semnav.measures.base import StepFacts
 from semnav.sim.episodes import EpisodeSpec, HouseTask, SamplerConfig, sample_episodes
-from semnav.sim.houses import HouseSource, ProceduralHouses
+from semnav.sim.houses import HouseSource
 from semnav.sim.occupancy import OccupancyConfig
+from semnav.sim.task import ObjectNavTask
+from semnav.sim.world import HouseRenderer, World
+from semnav.spaces import ACTION_SPACE, BoxSpace, DiscreteSpace, objectnav_observation_space
 
 log = logging.getLogger(__name__)
 
@@ -139,62 +146,45 @@ class SimConfig:
                                agent_height=self.camera_height)
 
 
-@dataclass
-class _EpisodeState:
-    spec: EpisodeSpec
-    task: HouseTask
-    pose: Pose2D
-    start: Pose2D
-    steps: int = 0
-    collisions: int = 0
-    path_length: float = 0.0
-    done: bool = False
-    stopped: bool = False
-    trajectory: list[tuple[float, float, float]] = field(default_factory=list)
-
-
 class ObjectNavEnv:
     """ObjectNav on embedded houses.
 
     Args:
         houses: where houses come from (default: procedural houses).
         config: simulator settings.
-        renderer: an object with ``load_house(house)`` and ``render(pose) -> frame``; by default a
+        renderer: a :class:`~semnav.sim.world.HouseRenderer`; by default a
             :class:`~semnav.sim.render.Renderer` created on first use.
+        task: the task (default: an :class:`~semnav.sim.task.ObjectNavTask` with its own measures).
+
+    Attributes:
+        world: the :class:`~semnav.sim.world.World` (house, pose, camera).
+        task: the :class:`~semnav.sim.task.ObjectNavTask` (goal, measures, termination).
+        camera, embodiment: the robot agents are built with.
+        observation_space, action_space: what :meth:`reset` / :meth:`step` return and accept
+            (:mod:`semnav.spaces`).
 
     ``reset(seed=s)`` samples an episode from ``s``; ``reset(options={"episode": spec})`` runs a given one.
     """
 
-    def __init__(self, houses: HouseSource | None = None, config: SimConfig = SimConfig(), renderer: Any = None) -> None:
-        self.houses: HouseSource = houses if houses is not None else ProceduralHouses()
+    def __init__(self, houses: HouseSource | None = None, config: SimConfig = SimConfig(),
+                 renderer: HouseRenderer | None = None, task: ObjectNavTask | None = None) -> None:
+        self.world = World(houses, config, renderer)
+        self.task = task if task is not None else ObjectNavTask()
+        self.houses: HouseSource = self.world.houses
         self.config = config
-        self.camera = config.camera
-        self.embodiment = config.embodiment
-        self._renderer = renderer
-        self._rendered_house: str | None = None
-        self._tasks: dict[str, HouseTask] = {}
-        self._state: _EpisodeState | None = None
+        self.camera: CameraSpec = config.camera
+        self.embodiment: Embodiment = config.embodiment
+        self.observation_space: dict[str, BoxSpace] = objectnav_observation_space(self.camera)
+        self.action_space: DiscreteSpace = ACTION_SPACE
+        self._steps = 0
+        self._stopped = False
+        self._done = False
+        self._started = False
 
     # ------------------------------------------------------------------ setup
     def house_task(self, house_id: str) -> HouseTask:
         """Ground truth (occupancy, goals) of a house of this env's source (the last few cached)."""
-        if house_id not in self._tasks:
-            if len(self._tasks) >= 4:
-                self._tasks.pop(next(iter(self._tasks)))
-            self._tasks[house_id] = HouseTask(self.houses.get(house_id), self.config.occupancy,
-                                              self.config.camera_height, self.config.success_distance)
-        return self._tasks[house_id]
-
-    def _ensure_renderer(self, task: HouseTask) -> Any:
-        if self._renderer is None:
-            from semnav.sim.render import Renderer
-
-            self._renderer = Renderer(task.house, self.camera)
-            self._rendered_house = task.house.id
-        elif self._rendered_house != task.house.id:
-            self._renderer.load_house(task.house)
-            self._rendered_house = task.house.id
-        return self._renderer
+        return self.world.house_task(house_id)
 
     def task_for(self, spec: EpisodeSpec) -> HouseTask:
         """Ground truth (occupancy, goals) for the episode's house."""
@@ -210,53 +200,36 @@ class ObjectNavEnv:
                                    self.config.occupancy, self.config.camera_height)[0]
         if not isinstance(spec, EpisodeSpec):
             raise TypeError(f"options['episode'] must be an EpisodeSpec, got {type(spec).__name__}")
-        task = self.house_task(spec.house_id)
-        task.goal(spec.object_category)  # fail early if the target has no view point
+        truth = self.house_task(spec.house_id)
+        goal = truth.goal(spec.object_category)  # fail early if the target has no view point
         start = Pose2D(spec.start_position[0], spec.start_position[1], wrap_angle(spec.start_yaw))
-        self._state = _EpisodeState(spec=spec, task=task, pose=start, start=start)
-        self._state.trajectory.append((start.x, start.y, start.yaw))
-        self._ensure_renderer(task)
-        return self._observe(collided=False)
+        self._steps, self._stopped, self._done, self._started = 0, False, False, True
+        self.world.place(truth, start)
+        obs, facts = self._sense(None, False, 0.0)
+        self.task.reset(spec, goal, facts)
+        obs.update(self.task.observation())
+        return obs, self._info(facts)
 
     def step(self, action: Action | int) -> tuple[dict[str, Any], float, bool, bool, dict[str, Any]]:
         """Apply one action. Returns (observation, reward, terminated, truncated, info)."""
-        st = self._state
-        if st is None:
+        if not self._started:
             raise RuntimeError("call reset() before step()")
-        if st.done:
+        if self._done:
             raise RuntimeError("episode is over; call reset()")
         a = Action(int(action))
-        st.steps += 1
-        collided = False
-        if a == Action.STOP:
-            st.stopped = True
-            st.done = True
-        elif a == Action.MOVE_FORWARD:
-            p = st.pose
-            nxt = np.array([p.x + self.config.forward_step * math.cos(p.yaw), p.y + self.config.forward_step * math.sin(p.yaw)])
-            if st.task.grid.segment_free(p.xy, nxt):
-                st.pose = Pose2D(float(nxt[0]), float(nxt[1]), p.yaw)
-                st.path_length += self.config.forward_step
-            else:
-                collided = True
-                st.collisions += 1
-        else:
-            turn = math.radians(self.config.turn_deg) * (1.0 if a == Action.TURN_LEFT else -1.0)
-            st.pose = Pose2D(st.pose.x, st.pose.y, wrap_angle(st.pose.yaw + turn))
-        st.trajectory.append((st.pose.x, st.pose.y, st.pose.yaw))
-        truncated = False
-        if not st.done and st.steps >= self.config.max_steps:
-            st.done = True
-            truncated = True
-        obs, info = self._observe(collided)
-        return obs, 0.0, st.stopped, truncated, info
+        self._steps += 1
+        motion = self.world.move(a)
+        self._stopped = self.task.terminated(a)
+        truncated = not self._stopped and self._steps >= self.config.max_steps
+        self._done = self._stopped or truncated
+        obs, facts = self._sense(a, motion.collided, motion.moved_m)
+        self.task.update(facts)
+        obs.update(self.task.observation())
+        return obs, 0.0, self._stopped, truncated, self._info(facts)
 
     def close(self) -> None:
         """Release the renderer's GL context."""
-        if self._renderer is not None and hasattr(self._renderer, "close"):
-            self._renderer.close()
-        self._renderer = None
-        self._rendered_house = None
+        self.world.close()
 
     def __enter__(self) -> ObjectNavEnv:
         return self
@@ -268,50 +241,34 @@ class ObjectNavEnv:
     @property
     def trajectory(self) -> list[tuple[float, float, float]]:
         """World poses (x, y, yaw) visited so far in this episode, the start included."""
-        return list(self._state.trajectory) if self._state else []
+        return self.world.trajectory if self._started else []
+
+    def record_extra(self) -> dict[str, Any]:
+        """What this env adds to an episode record's ``extra`` at the end: nothing."""
+        return {}
 
     def gps_compass(self, pose: Pose2D) -> tuple[NDArray[np.float32], NDArray[np.float32]]:
         """Habitat GPS ``[forward, right]`` and compass (left positive) of a world pose."""
-        st = self._state
-        assert st is not None
-        s = st.start
-        dx, dy = pose.x - s.x, pose.y - s.y
-        fwd = dx * math.cos(s.yaw) + dy * math.sin(s.yaw)
-        right = dx * math.sin(s.yaw) - dy * math.cos(s.yaw)
-        return (np.array([fwd, right], dtype=np.float32),
-                np.array([wrap_angle(pose.yaw - s.yaw)], dtype=np.float32))
+        return self.world.gps_compass(pose)
 
-    def _observe(self, collided: bool) -> tuple[dict[str, Any], dict[str, Any]]:
-        st = self._state
-        assert st is not None
-        frame = self._renderer.render(st.pose)
-        cam = self.camera
-        depth = np.clip(frame.depth, cam.min_depth, cam.max_depth)
-        depth = ((depth - cam.min_depth) / (cam.max_depth - cam.min_depth)).astype(np.float32)[..., None]
-        gps, compass = self.gps_compass(st.pose)
-        obs = {
-            "rgb": frame.rgb,
-            "depth": depth,
-            "gps": gps,
-            "compass": compass,
-            "objectgoal": np.array([goal_id(st.spec.object_category)], dtype=np.int64),
+    def _sense(self, action: Action | None, collided: bool, moved_m: float) -> tuple[dict[str, Any], StepFacts]:
+        obs, labels = self.world.sense()
+        return obs, StepFacts(self._steps, self.world.pose, action, collided, moved_m, self._stopped, labels)
+
+    def _info(self, facts: StepFacts) -> dict[str, Any]:
+        task = self.task
+        return {
+            "pose": facts.pose,
+            "labels": facts.labels,
+            "steps": self._steps,
+            "collisions": task.collisions.value,
+            "collided": facts.collided,
+            "path_length": task.path_length.value,
+            "distance_to_goal": task.distance.value,
+            "success": task.success.value,
+            "stopped": self._stopped,
+            "done": self._done,
+            "episode": task.episode,
+            "goal": task.goal,
+            "house": self.world.house.house,
         }
-        goal = st.task.goal(st.spec.object_category)
-        labels = LabelFrames(frame.semantic, frame.instance, frame.room,
-                             tuple(r.room_type for r in st.task.house.rooms), frame.depth)
-        info = {
-            "pose": st.pose,
-            "labels": labels,
-            "steps": st.steps,
-            "collisions": st.collisions,
-            "collided": collided,
-            "path_length": st.path_length,
-            "distance_to_goal": goal.distance_at(st.pose.xy),
-            "success": bool(st.stopped and goal.is_success(st.pose.xy)),
-            "stopped": st.stopped,
-            "done": st.done,
-            "episode": st.spec,
-            "goal": goal,
-            "house": st.task.house,
-        }
-        return obs, info

@@ -11,10 +11,17 @@ import numpy as np
 import pytest
 
 from semnav._compat import strict_zip
+<<<<<<< HEAD
 from semnav.datatypes import FrontierInfo, Mode, StepRecord
+=======
+from semnav.datatypes import FrontierInfo, Mode, Pose2D, StepRecord
+from semnav.eval.metrics import EpisodeRecord
+>>>>>>> 7c9e854 (env: split ObjectNavEnv into a World (house, occupancy, kinematics, rendering) and an ObjectNavTask (goal, measures, termination); measures as plug-ins (semnav.measures: navigation + the runner's step statistics); typed Env protocol with declared spaces (semnav.spaces); PrivilegedInfo env wrapper; record_of moves to outcomes.metrics (envs no longer imports eval))
 from semnav.eval.records import RecordFile
-from semnav.eval.runner import _StepStats, map_snapshot
+from semnav.measures.base import EpisodeStart, MeasureSet, StepFacts
+from semnav.measures.steps import map_snapshot, step_measures
 from semnav.mapping.grid import GridFrame
+from semnav.sim.episodes import EpisodeSpec
 from semnav.outcomes.agent_map import (
     AGENT_MAP_KEY,
     MAX_PATH_POINTS,
@@ -141,20 +148,28 @@ def test_step_stats_keep_the_last_switch_to_approach_and_the_last_step() -> None
         e[: k + 1, : k + 1] = True  # the explored square grows with k: which step was kept is visible
         return StepRecord(mode, reason, goal_point=goal, map=Snap(frame, e, np.zeros_like(e), f32, f32))
 
-    st = _StepStats("bed", 5.0)
+    def stats() -> MeasureSet:
+        st = MeasureSet(step_measures(5.0))
+        st.reset(EpisodeStart(EpisodeSpec("e", "h", (0.0, 0.0), 0.0, "bed", 1.0)))
+        return st
+
+    def act(st: MeasureSet, k: int, r: StepRecord) -> None:  # the record of the action taken at step k
+        st.update(StepFacts(k + 1, Pose2D(0.0, 0.0, 0.0), record=r))
+
+    st = stats()
     modes = [Mode.EXPLORE, Mode.APPROACH, Mode.APPROACH, Mode.EXPLORE, Mode.APPROACH, Mode.APPROACH, Mode.STOP]
     for k, mode in enumerate(modes):
-        st.agent_info(k, rec(mode, k, "goal within stop radius" if mode == Mode.STOP else "", (1.0, 2.0)))
-    ex = st.extra()
+        act(st, k, rec(mode, k, "goal within stop radius" if mode == Mode.STOP else "", (1.0, 2.0)))
+    ex = st.result()
     maps = agent_maps(ex)
     assert list(maps) == ["approach", "final"]
     assert maps["approach"].step == 4 and maps["approach"].layers["explored"].shape == (5, 5)
     assert maps["final"].step == 6 and maps["final"].mode == "stop" and maps["final"].layers["explored"].shape == (7, 7)
     assert ex["final_reason"] == "goal within stop radius" and ex["final_goal_point"] == [1.0, 2.0]
     # an agent without maps adds no snapshots (but its final reason and goal)
-    st2 = _StepStats("bed", 5.0)
-    st2.agent_info(0, StepRecord(Mode.STOP, "no path"))
-    assert AGENT_MAP_KEY not in st2.extra() and st2.extra()["final_goal_point"] is None
+    st2 = stats()
+    act(st2, 0, StepRecord(Mode.STOP, "no path"))
+    assert AGENT_MAP_KEY not in st2.result() and st2.result()["final_goal_point"] is None
 
 
 def test_record_file_round_trip_and_old_records(tmp_path: Path) -> None:

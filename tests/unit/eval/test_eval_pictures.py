@@ -336,7 +336,7 @@ def _recorded_snapshot(step: int, explored_world_x: tuple[float, float], reason:
     Explored: world y in [0.2, 3.8], x in ``explored_world_x``; obstacles: the middle wall x in [3.95, 4.05];
     one frontier at world (3.5, 3.0), P_S 0.9, chosen; the goal point at world (6, 2).
     """
-    from semnav.eval.runner import map_snapshot
+    from semnav.measures.steps import map_snapshot
 
     frame = GridFrame.around((0.0, 0.0), 6.5, 0.05)
     xy = frame.cell_centers() + 2.0  # (rows, cols, 2) world metres

@@ -2,13 +2,16 @@
 
 :class:`HabitatObjectNavEnv` puts a ``habitat.Env`` behind the interface our runner drives
 (:class:`~semnav.sim.env.ObjectNavEnv`'s ``reset(options={"episode": spec})`` / ``step`` / ``trajectory`` /
-``camera``), so habitat episodes get our records, resume, workers, summaries and pictures. Each step's
+``camera``), so habitat episodes get our records, resume, workers, summaries and pictures. Its
+:class:`~semnav.sim.task.ObjectNavTask` keeps the same measures as our own env (collisions, path length,
+distance to goal, success). Each step's
 ``info`` carries habitat's own measures under ``habitat_measures`` (``success``, ``spl``, ``soft_spl``,
 ``distance_to_goal``, ...), which the runner keeps in the record's ``extra["habitat"]``, beside ours:
 
 * on ``Semnav-v0`` ours come from the simulator's truth (success region, geodesic field), exactly as
   in our own runner, and the agents that need truth get it (labels, goal, world pose);
-* on habitat-sim, ours are habitat's (success, distance to goal) and our path length and SPL formula;
+* on habitat-sim, ours are habitat's (success, distance to goal: :class:`HabitatGoal`) and our path
+  length and SPL formula;
   agents that need truth are refused (see :class:`~semnav.envs.habitat.agent.HabitatAgent`).
 
 World poses of the trajectory are habitat positions in our world frame (:mod:`semnav.datasets.habitat.frames`).
@@ -18,7 +21,7 @@ from __future__ import annotations
 
 import logging
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -29,14 +32,17 @@ from semnav.envs.habitat._require import require_habitat
 
 habitat = require_habitat()
 
-import semnav.envs.habitat.simulator as _semnav_sim  # noqa: E402,F401  (registers Semnav-v0)
 from semnav.datasets.habitat.frames import world_xy, world_yaw  # noqa: E402
 from semnav.datasets.habitat.objectnav import spec_of_episode  # noqa: E402
 from semnav.datatypes import Action, Pose2D  # noqa: E402
 from semnav.envs.habitat.embodiment import action_names, habitat_node, sim_config_from_habitat  # noqa: E402
+from semnav.envs.habitat.simulator import SemnavSim  # noqa: E402  (registers Semnav-v0)
 from semnav.errors import SemNavError  # noqa: E402
+from semnav.measures.base import GoalLike, StepFacts  # noqa: E402
 from semnav.sim.env import SimConfig  # noqa: E402
 from semnav.sim.episodes import EpisodeSpec  # noqa: E402
+from semnav.sim.task import ObjectNavTask  # noqa: E402
+from semnav.spaces import ACTION_SPACE, BoxSpace, DiscreteSpace, objectnav_observation_space  # noqa: E402
 
 log = logging.getLogger(__name__)
 
@@ -129,12 +135,35 @@ def _make_env(cfg: Any, dataset: Any = None) -> Any:
         raise SemNavError(f"habitat.Env could not start: {_one_line(e)}") from None
 
 
+class HabitatGoal:
+    """Habitat's own ``success`` and ``distance_to_goal`` measures as a goal (habitat-sim scenes, where we
+    have no success region of our own): both read habitat's metrics of the current step.
+
+    Args:
+        metrics: returns habitat's metrics of the current step.
+    """
+
+    def __init__(self, metrics: Callable[[], Mapping[str, Any]]) -> None:
+        self._metrics = metrics
+
+    def distance_at(self, xy: Any) -> float:
+        """Habitat's ``distance_to_goal`` (metres; inf when it has none), wherever ``xy`` is."""
+        return float(self._metrics().get("distance_to_goal", math.inf))
+
+    def is_success(self, xy: Any) -> bool:
+        """Habitat's ``success`` measure."""
+        return float(self._metrics().get("success", 0.0)) > 0.5
+
+
 class HabitatObjectNavEnv:
     """A ``habitat.Env`` behind our runner's env interface (see the module docstring).
 
     Args:
         config: a habitat config.
         dataset: its dataset, if already loaded (else habitat loads it).
+
+    Attributes:
+        task: the :class:`~semnav.sim.task.ObjectNavTask` whose measures the ``info`` reports.
     """
 
     def __init__(self, config: Any, dataset: Any = None) -> None:
@@ -142,21 +171,23 @@ class HabitatObjectNavEnv:
         self.sim_config: SimConfig = sim_config_from_habitat(config)
         self.camera = self.sim_config.camera
         self.embodiment = self.sim_config.embodiment
+        self.observation_space: dict[str, BoxSpace] = objectnav_observation_space(self.camera)
+        self.action_space: DiscreteSpace = ACTION_SPACE
         self.actions = action_names(config)
         self.env = _make_env(config, dataset)
+        self.task = ObjectNavTask()
         self._by_id = {spec_of_episode(vars(ep)).episode_id: ep for ep in self.env.episodes}
         self._spec: EpisodeSpec | None = None
         self._trajectory: list[tuple[float, float, float]] = []
+        self._metrics: dict[str, Any] = {}
         self._steps = 0
-        self._collisions = 0
-        self._path = 0.0
         self._stopped = False
         self._done = False
 
     @property
     def on_semnav(self) -> bool:
         """Whether the simulator is ``Semnav-v0`` (simulator truth available)."""
-        return hasattr(self.env.sim, "semnav_info")
+        return isinstance(self.env.sim, SemnavSim)
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[dict[str, Any], dict[str, Any]]:
         """Start the episode ``options["episode"]`` (an EpisodeSpec of this dataset)."""
@@ -170,11 +201,15 @@ class HabitatObjectNavEnv:
             self.env.sim.category_hint = spec.object_category  # habitat-lab 0.2.x reconfigures without the episode
         obs = self.env.reset()
         self._spec = spec
-        self._steps, self._collisions, self._path = 0, 0, 0.0
+        self._steps = 0
         self._stopped = self._done = False
         pose = self._pose()
         self._trajectory = [(pose.x, pose.y, pose.yaw)]
-        return self._obs(obs), self._info(pose, collided=False)
+        self._metrics = self._read_metrics()
+        goal: GoalLike = self.env.sim.semnav_info["goal"] if self.on_semnav else HabitatGoal(lambda: self._metrics)
+        facts = StepFacts(0, pose, labels=self._truth().get("labels"))
+        self.task.reset(spec, goal, facts)
+        return self._obs(obs), self._info(facts)
 
     def step(self, action: Action | int) -> tuple[dict[str, Any], float, bool, bool, dict[str, Any]]:
         """Apply one action through habitat's task; return (observation, reward, terminated, truncated, info)."""
@@ -187,14 +222,16 @@ class HabitatObjectNavEnv:
         obs = self.env.step({"action": self.actions[a.name]})
         self._steps += 1
         collided = a == Action.MOVE_FORWARD and bool(self.env.sim.previous_step_collided)
-        self._collisions += int(collided)
         pose = self._pose()
-        self._path += math.hypot(pose.x - before[0], pose.y - before[1])
+        moved = math.hypot(pose.x - before[0], pose.y - before[1])
         self._trajectory.append((pose.x, pose.y, pose.yaw))
-        self._stopped = a == Action.STOP
+        self._stopped = self.task.terminated(a)
         self._done = bool(self.env.episode_over) or self._stopped
         truncated = self._done and not self._stopped
-        return self._obs(obs), 0.0, self._stopped, truncated, self._info(pose, collided)
+        self._metrics = self._read_metrics()
+        facts = StepFacts(self._steps, pose, a, collided, moved, self._stopped, self._truth().get("labels"))
+        self.task.update(facts)
+        return self._obs(obs), 0.0, self._stopped, truncated, self._info(facts)
 
     @property
     def trajectory(self) -> list[tuple[float, float, float]]:
@@ -207,6 +244,11 @@ class HabitatObjectNavEnv:
             raise SemNavError("videos and top-down pictures need our own houses: on habitat-sim scenes use "
                               "--save-videos 0 (the records, summaries and agent-map pictures still work)")
         return self.env.sim.semnav_env.task_for(spec)
+
+    def record_extra(self) -> dict[str, Any]:
+        """Habitat's own measures at the end, beside ours: ``{"habitat": {name: value}}`` (sorted names)."""
+        m = self._habitat_measures()
+        return {"habitat": {k: m[k] for k in sorted(m)}}
 
     def close(self) -> None:
         """Close habitat's env (and its simulator)."""
@@ -228,29 +270,34 @@ class HabitatObjectNavEnv:
     def _obs(obs: Any) -> dict[str, Any]:
         return {k: obs[k] for k in ("rgb", "depth", "gps", "compass", "objectgoal")}
 
-    def _info(self, pose: Pose2D, collided: bool) -> dict[str, Any]:
-        metrics = {k: _plain(v) for k, v in self.env.get_metrics().items()}
-        info: dict[str, Any] = {
-            "pose": pose,
+    def _read_metrics(self) -> dict[str, Any]:
+        return {k: _plain(v) for k, v in self.env.get_metrics().items()}
+
+    def _habitat_measures(self) -> dict[str, Any]:
+        return {k: v for k, v in self._metrics.items() if isinstance(v, (int, float, bool))}
+
+    def _truth(self) -> Mapping[str, Any]:
+        """The Semnav-v0 simulator's last info (labels, goal field, house); empty on habitat-sim."""
+        return self.env.sim.semnav_info if self.on_semnav else {}
+
+    def _info(self, facts: StepFacts) -> dict[str, Any]:
+        truth = self._truth()
+        return {
+            "pose": facts.pose,
             "steps": self._steps,
-            "collisions": self._collisions,
-            "collided": collided,
-            "path_length": self._path,
+            "collisions": self.task.collisions.value,
+            "collided": facts.collided,
+            "path_length": self.task.path_length.value,
             "stopped": self._stopped,
             "done": self._done,
             "episode": self._spec,
-            "habitat_measures": {k: v for k, v in metrics.items() if isinstance(v, (int, float, bool))},
+            "habitat_measures": self._habitat_measures(),
+            "labels": facts.labels,
+            "goal": truth.get("goal"),
+            **({"house": truth.get("house")} if self.on_semnav else {}),
+            "distance_to_goal": self.task.distance.value,
+            "success": self.task.success.value,
         }
-        if self.on_semnav:
-            truth = self.env.sim.semnav_info
-            goal = truth["goal"]
-            info.update(labels=truth.get("labels"), goal=goal, house=truth.get("house"),
-                        distance_to_goal=goal.distance_at(pose.xy),
-                        success=bool(self._stopped and goal.is_success(pose.xy)))
-        else:
-            info.update(labels=None, goal=None, distance_to_goal=float(metrics.get("distance_to_goal", math.inf)),
-                        success=bool(self._stopped and float(metrics.get("success", 0.0)) > 0.5))
-        return info
 
 
 def _plain(v: Any) -> Any:
@@ -275,5 +322,5 @@ class HabitatEnvFactory:
         return HabitatObjectNavEnv(habitat_config(self.config_path, self.overrides))
 
 
-__all__ = ["HabitatEnvFactory", "HabitatObjectNavEnv", "check_scenes", "habitat_config",
+__all__ = ["HabitatEnvFactory", "HabitatGoal", "HabitatObjectNavEnv", "check_scenes", "habitat_config",
            "load_episodes"]

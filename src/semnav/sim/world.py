@@ -1,0 +1,183 @@
+"""The embedded world: houses, occupancy, kinematics and rendering (no goals, no success).
+
+:class:`World` is the physics half of :class:`~semnav.sim.env.ObjectNavEnv` (as dm_control's
+``Physics`` is to its ``Task``): it places the agent in a house, moves it (blocked moves do not slide)
+and renders what its camera sees. What the episode is for (the target, its success region, the
+measures, when it ends) is :class:`~semnav.sim.task.ObjectNavTask`'s.
+
+Frames: world poses are (x, y) metres and a yaw in radians, CCW from +x; GPS and compass are
+habitat's (``[forward, right]`` metres from the start, heading left positive, wrapped to [-pi, pi)).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Protocol
+
+import numpy as np
+from numpy.typing import NDArray
+
+from semnav.datatypes import Action, CameraSpec, Embodiment, LabelFrames, Pose2D, wrap_angle
+from semnav.sim.episodes import HouseTask
+from semnav.sim.house import House
+from semnav.sim.houses import HouseSource, ProceduralHouses
+
+if TYPE_CHECKING:
+    from semnav.sim.env import SimConfig
+    from semnav.sim.render import RenderedFrame
+
+HOUSES_KEPT = 4
+"""Houses whose ground truth (occupancy, goal fields) the world keeps cached."""
+
+
+class HouseRenderer(Protocol):
+    """What renders a house (:class:`~semnav.sim.render.Renderer` is one)."""
+
+    def load_house(self, house: House) -> None:
+        """Replace the house drawn."""
+        ...
+
+    def render(self, pose: Pose2D) -> RenderedFrame:
+        """The view from a world pose (camera at the configured height, level)."""
+        ...
+
+    def close(self) -> None:
+        """Release the GL context."""
+        ...
+
+
+@dataclass(frozen=True)
+class Motion:
+    """What one action did to the agent.
+
+    Attributes:
+        pose: the world pose after the action.
+        collided: a MOVE_FORWARD was blocked (the agent did not move).
+        moved_m: metres moved.
+    """
+
+    pose: Pose2D
+    collided: bool = False
+    moved_m: float = 0.0
+
+
+class World:
+    """Houses, the agent's pose and its camera.
+
+    Args:
+        houses: where houses come from.
+        config: the simulator settings (a :class:`~semnav.sim.env.SimConfig`).
+        renderer: a :class:`HouseRenderer`; by default a :class:`~semnav.sim.render.Renderer` created
+            on first use.
+    """
+
+    def __init__(self, houses: HouseSource | None, config: SimConfig, renderer: HouseRenderer | None = None) -> None:
+        self.houses: HouseSource = houses if houses is not None else ProceduralHouses()
+        self.config = config
+        self.camera: CameraSpec = config.camera
+        self.embodiment: Embodiment = config.embodiment
+        self._renderer = renderer
+        self._rendered_house: str | None = None
+        self._truth: dict[str, HouseTask] = {}
+        self._house: HouseTask | None = None
+        self._pose = Pose2D(0.0, 0.0, 0.0)
+        self._start = self._pose
+        self._trajectory: list[tuple[float, float, float]] = []
+
+    def house_task(self, house_id: str) -> HouseTask:
+        """Ground truth (occupancy, goals) of a house of this world's source (the last few cached)."""
+        if house_id not in self._truth:
+            if len(self._truth) >= HOUSES_KEPT:
+                self._truth.pop(next(iter(self._truth)))
+            c = self.config
+            self._truth[house_id] = HouseTask(self.houses.get(house_id), c.occupancy, c.camera_height,
+                                              c.success_distance)
+        return self._truth[house_id]
+
+    def place(self, house: HouseTask, start: Pose2D) -> None:
+        """Put the agent at ``start`` (world pose) in ``house``; the trajectory restarts there."""
+        self._house = house
+        self._pose = self._start = start
+        self._trajectory = [(start.x, start.y, start.yaw)]
+        self._ensure_renderer(house.house)
+
+    @property
+    def house(self) -> HouseTask:
+        """The ground truth of the house the agent is in."""
+        if self._house is None:
+            raise RuntimeError("no house yet: place the agent first")
+        return self._house
+
+    @property
+    def pose(self) -> Pose2D:
+        """The agent's world pose."""
+        return self._pose
+
+    @property
+    def trajectory(self) -> list[tuple[float, float, float]]:
+        """World poses (x, y, yaw) since :meth:`place`, the start included."""
+        return list(self._trajectory)
+
+    def move(self, action: Action) -> Motion:
+        """Apply one action: MOVE_FORWARD (blocked if the segment is not free), a turn, or STOP (nothing)."""
+        p, c = self._pose, self.config
+        motion = Motion(p)
+        if action == Action.MOVE_FORWARD:
+            nxt = np.array([p.x + c.forward_step * math.cos(p.yaw), p.y + c.forward_step * math.sin(p.yaw)])
+            if self.house.grid.segment_free(p.xy, nxt):
+                motion = Motion(Pose2D(float(nxt[0]), float(nxt[1]), p.yaw), moved_m=c.forward_step)
+            else:
+                motion = Motion(p, collided=True)
+        elif action in (Action.TURN_LEFT, Action.TURN_RIGHT):
+            turn = math.radians(c.turn_deg) * (1.0 if action == Action.TURN_LEFT else -1.0)
+            motion = Motion(Pose2D(p.x, p.y, wrap_angle(p.yaw + turn)))
+        self._pose = motion.pose
+        self._trajectory.append((motion.pose.x, motion.pose.y, motion.pose.yaw))
+        return motion
+
+    def gps_compass(self, pose: Pose2D) -> tuple[NDArray[np.float32], NDArray[np.float32]]:
+        """Habitat GPS ``[forward, right]`` (metres) and compass (radians, left positive) of a world pose."""
+        s = self._start
+        dx, dy = pose.x - s.x, pose.y - s.y
+        fwd = dx * math.cos(s.yaw) + dy * math.sin(s.yaw)
+        right = dx * math.sin(s.yaw) - dy * math.cos(s.yaw)
+        return (np.array([fwd, right], dtype=np.float32),
+                np.array([wrap_angle(pose.yaw - s.yaw)], dtype=np.float32))
+
+    def sense(self) -> tuple[dict[str, NDArray[np.generic]], LabelFrames]:
+        """The camera's view from the current pose.
+
+        Returns:
+            ``rgb`` (H, W, 3) uint8, ``depth`` (H, W, 1) float32 normalised over [min_depth,
+            max_depth], ``gps`` (2,) and ``compass`` (1,) float32; and the simulator's label frames.
+        """
+        assert self._renderer is not None
+        frame = self._renderer.render(self._pose)
+        cam = self.camera
+        depth = np.clip(frame.depth, cam.min_depth, cam.max_depth)
+        depth = ((depth - cam.min_depth) / (cam.max_depth - cam.min_depth)).astype(np.float32)[..., None]
+        gps, compass = self.gps_compass(self._pose)
+        labels = LabelFrames(frame.semantic, frame.instance, frame.room,
+                             tuple(r.room_type for r in self.house.house.rooms), frame.depth)
+        return {"rgb": frame.rgb, "depth": depth, "gps": gps, "compass": compass}, labels
+
+    def close(self) -> None:
+        """Release the renderer's GL context (a later :meth:`place` makes a new one)."""
+        if self._renderer is not None:
+            self._renderer.close()
+        self._renderer = None
+        self._rendered_house = None
+
+    def _ensure_renderer(self, house: House) -> None:
+        if self._renderer is None:
+            from semnav.sim.render import Renderer
+
+            self._renderer = Renderer(house, self.camera)
+            self._rendered_house = house.id
+        elif self._rendered_house != house.id:
+            self._renderer.load_house(house)
+            self._rendered_house = house.id
+
+
+__all__ = ["HOUSES_KEPT", "HouseRenderer", "Motion", "World"]

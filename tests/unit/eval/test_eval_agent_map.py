@@ -11,17 +11,11 @@ import numpy as np
 import pytest
 
 from semnav._compat import strict_zip
-<<<<<<< HEAD
-from semnav.datatypes import FrontierInfo, Mode, StepRecord
-=======
 from semnav.datatypes import FrontierInfo, Mode, Pose2D, StepRecord
-from semnav.eval.metrics import EpisodeRecord
->>>>>>> 7c9e854 (env: split ObjectNavEnv into a World (house, occupancy, kinematics, rendering) and an ObjectNavTask (goal, measures, termination); measures as plug-ins (semnav.measures: navigation + the runner's step statistics); typed Env protocol with declared spaces (semnav.spaces); PrivilegedInfo env wrapper; record_of moves to outcomes.metrics (envs no longer imports eval))
 from semnav.eval.records import RecordFile
+from semnav.mapping.grid import GridFrame
 from semnav.measures.base import EpisodeStart, MeasureSet, StepFacts
 from semnav.measures.steps import map_snapshot, step_measures
-from semnav.mapping.grid import GridFrame
-from semnav.sim.episodes import EpisodeSpec
 from semnav.outcomes.agent_map import (
     AGENT_MAP_KEY,
     MAX_PATH_POINTS,
@@ -32,6 +26,7 @@ from semnav.outcomes.agent_map import (
     unpack_layer,
 )
 from semnav.outcomes.metrics import EpisodeRecord
+from semnav.sim.episodes import EpisodeSpec
 
 
 @dataclass(frozen=True)

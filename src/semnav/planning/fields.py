@@ -15,8 +15,8 @@ Grid rule (documented once, here and in :meth:`semnav.mapping.grid.GridFrame.coa
   (robot, goals) plus a margin, and block-downsampled with the ANY rule by an integer factor onto
   the global lattice (:meth:`GridFrame.coarsen`);
 * the robot's cell and the goal cells are traversable by definition;
-* fields are fast-marching (scikit-fmm) distances in metres over 4-connected coarse cells, 0 on the
-  goal cells, inf where the goal cannot be reached;
+* fields are fast-marching distances (:func:`semnav.geometry.fmm.distance_from`) in metres over
+  4-connected coarse cells, 0 on the goal cells, inf where the goal cannot be reached;
 * optional *slow* cells (the map's margin: passable, but closer than the robot radius to an
   obstacle; see :mod:`semnav.mapping.obstacle`) cost ``slow_cost`` metres per metre: a coarse cell
   is slow when all its traversable fine cells are (the ANY rule again, for the fast ones). Paths
@@ -32,14 +32,13 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import skfmm
 from numpy.typing import ArrayLike, NDArray
 from scipy import ndimage
 
+from semnav.geometry.fmm import FOUR, distance_from
 from semnav.mapping.grid import GridFrame, Window
 from semnav.planning.geodesic import DistanceMatrix
 
-_FOUR = np.array([[0, 1, 0], [1, 1, 1], [0, 1, 0]], dtype=bool)
 _NEIGHBOURS = np.array([(-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1)])
 _STEP_LEN = np.hypot(_NEIGHBOURS[:, 0], _NEIGHBOURS[:, 1])
 
@@ -143,20 +142,7 @@ class NavGrid:
         gl = np.asarray(goal, dtype=np.bool_)
         if gl.shape != self.frame.shape:
             raise ValueError(f"goal must be {self.frame.shape}, got {gl.shape}")
-        free = self.free | gl
-        dist = np.full(free.shape, np.inf)
-        if not gl.any():
-            return DistanceField(self, dist)
-        lab, _ = ndimage.label(free, structure=_FOUR)
-        region = np.isin(lab, np.unique(lab[gl]))
-        if bool((region & ~gl).any()):
-            phi = np.ma.MaskedArray(np.where(gl, -1.0, 1.0), mask=~region)
-            if self.speed is None:
-                d = skfmm.distance(phi, dx=self.frame.res)
-            else:
-                d = skfmm.travel_time(phi, self.speed, dx=self.frame.res)
-            dist = np.where(region, np.maximum(np.ma.filled(d, np.inf), 0.0), np.inf)
-        dist[gl] = 0.0
+        dist = distance_from(gl, self.free | gl, self.frame.res, speed=self.speed, connectivity=4)
         return DistanceField(self, dist)
 
 
@@ -268,7 +254,7 @@ def frontier_fields(grid: NavGrid, robot_xy: ArrayLike, goals: list[NDArray[np.b
                 # region i lies in unknown cells that only its own field may cross: start from the
                 # traversable cells at its rim (finite, as i and j are both reachable from the robot)
                 if int(i) not in rims:
-                    rims[int(i)] = np.flatnonzero(ndimage.binary_dilation(goals[i], structure=_FOUR))
+                    rims[int(i)] = np.flatnonzero(ndimage.binary_dilation(goals[i], structure=FOUR))
                 v = float(d[rims[int(i)]].min())
             between[a, b] = v
     if symmetrize and m:

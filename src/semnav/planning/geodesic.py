@@ -1,8 +1,8 @@
 """Geodesic distances between the robot and frontier waypoints on the agent's own navigable map.
 
-One fast-marching distance field (scikit-fmm) per frontier waypoint gives that waypoint's distance to
-the robot and to every other waypoint, so n fields give the whole matrix (the authors' code ran one
-graph search per pair).
+One fast-marching distance field (:func:`semnav.geometry.fmm.distance_from_cell`) per frontier
+waypoint gives that waypoint's distance to the robot and to every other waypoint, so n fields give
+the whole matrix (the authors' code ran one graph search per pair).
 
 Grid: (row, col) cells of ``cell_size_m`` metres, the mapping package's grid frame. Traversable cells
 are the agent's known navigable cells; unknown and obstacle cells block, except the robot cell and the
@@ -27,17 +27,16 @@ import logging
 from dataclasses import dataclass, field
 
 import numpy as np
-import skfmm
 from numpy.typing import ArrayLike, NDArray
 from scipy import ndimage
 
 from semnav.errors import NoPathFound
+from semnav.geometry.fmm import FOUR, distance_from_cell
 from semnav.mapping.grid import GridFrame, Window
 
 logger = logging.getLogger(__name__)
 
 _SQRT2 = float(np.sqrt(2.0))
-_FOUR = np.array([[0, 1, 0], [1, 1, 1], [0, 1, 0]], dtype=bool)
 
 
 @dataclass(frozen=True)
@@ -170,22 +169,10 @@ def _prepare(
     coarse = _coarsen(free, cell_size_m, config)
     c_robot = coarse.to_coarse(robot)[0]
     c_wps = coarse.to_coarse(wps)
-    labels, _ = ndimage.label(coarse.free, structure=_FOUR)
+    labels, _ = ndimage.label(coarse.free, structure=FOUR)
     component = labels == labels[c_robot[0], c_robot[1]]
     reachable = component[c_wps[:, 0], c_wps[:, 1]]
     return _Coarse(component, coarse.factor, coarse.origin, coarse.cell_m), c_robot, c_wps, reachable
-
-
-def _field(free: NDArray[np.bool_], source: NDArray[np.int64], cell_m: float) -> NDArray[np.float64]:
-    """Geodesic distance in metres from one coarse cell over ``free`` (inf outside it)."""
-    if int(free.sum()) <= 1:  # FMM needs a front to march; a one-cell domain is all source
-        out = np.full(free.shape, np.inf)
-        out[source[0], source[1]] = 0.0
-        return out
-    phi = np.ma.MaskedArray(np.ones(free.shape), mask=~free)
-    phi[source[0], source[1]] = 0.0
-    dist = skfmm.distance(phi, dx=cell_m)
-    return np.ma.filled(dist.astype(np.float64), np.inf)
 
 
 def geodesic_distances(
@@ -226,7 +213,7 @@ def geodesic_distances(
     between = np.zeros((m, m))
     targets = c_wps[kept]
     for a, i in enumerate(kept):
-        dist = _field(coarse.free, c_wps[i], coarse.cell_m)
+        dist = distance_from_cell(coarse.free, c_wps[i], coarse.cell_m)
         robot_d[a] = dist[c_robot[0], c_robot[1]]
         between[a] = dist[targets[:, 0], targets[:, 1]]
     if cfg.symmetrize:
@@ -267,7 +254,7 @@ def geodesic_path(
     goal = np.asarray(goal_cell, dtype=np.int64).reshape(2)
     if not reachable[0]:
         raise NoPathFound(f"no path from cell {start.tolist()} to cell {goal.tolist()}")
-    dist = _field(coarse.free, c_goal[0], coarse.cell_m)
+    dist = distance_from_cell(coarse.free, c_goal[0], coarse.cell_m)
     h, w = dist.shape
     cur = (int(c_start[0]), int(c_start[1]))
     goal_c = (int(c_goal[0, 0]), int(c_goal[0, 1]))

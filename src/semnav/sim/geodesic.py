@@ -11,7 +11,9 @@ The pre-3D rule (distance to the footprint cells, 2D line of sight through ``gri
 is kept as :func:`footprint_success_region`: the episode sampler still draws starts with it, so
 that seeded episode sets stay the same.
 
-Geodesic distances are fast-marching distances (scikit-fmm) over navigable cells.
+Geodesic distances are fast-marching distances over navigable cells
+(:func:`semnav.geometry.fmm.distance_from`; 8-connected components, measured to the edge of the
+view points: the nearest point from which the goal region is entered).
 """
 
 from __future__ import annotations
@@ -21,11 +23,11 @@ import warnings
 from dataclasses import dataclass
 
 import numpy as np
-import skfmm
 from numpy.typing import NDArray
 from scipy import ndimage
 
 from semnav.errors import EpisodeSamplingError
+from semnav.geometry.fmm import distance_from
 from semnav.sim.house import House, HouseObject
 from semnav.sim.occupancy import OccupancyGrid, object_footprint_mask
 from semnav.sim.visibility import VisibilityConfig, VisibilityScene, footprint_distance
@@ -43,27 +45,7 @@ def distance_field(grid: OccupancyGrid, sources: NDArray[np.bool_], traversable:
         (H, W) float64 metres; ``np.inf`` where unreachable or not traversable.
     """
     trav = grid.navigable if traversable is None else traversable
-    src = sources & trav
-    out = np.full(grid.shape, np.inf)
-    if not src.any():
-        return out
-    phi = np.where(src, -1.0, 1.0)
-    # Cells connected to a source: skfmm needs a masked array and fails on isolated regions only
-    # when they contain no zero contour, which is fine; we still mask unreachable components.
-    lab, _ = ndimage.label(trav, structure=np.ones((3, 3), dtype=bool))
-    keep = np.isin(lab, np.unique(lab[src]))
-    keep &= trav
-    masked = np.ma.MaskedArray(phi, mask=~keep)
-    if not (masked > 0).any():  # the sources fill their component: no front to march
-        out[src] = 0.0
-        return out
-    d = skfmm.distance(masked, dx=grid.resolution)
-    vals = np.ma.filled(d, np.inf).astype(np.float64)
-    # skfmm measures to the zero contour: the edge of the source cells, i.e. the nearest point
-    # from which the goal region is entered.
-    vals = np.where(keep, np.maximum(vals, 0.0), np.inf)
-    vals[src] = 0.0
-    return vals
+    return distance_from(sources & trav, trav, grid.resolution, connectivity=8)
 
 
 def sample_field(grid: OccupancyGrid, field: NDArray[np.float64], xy: NDArray[np.floating]) -> float:

@@ -15,7 +15,7 @@ The agent is a cylinder of radius ``agent_radius``; walls and objects whose bott
    free cells must form ONE 4-connected component holding the approach cells 0.3 m inside every door
    (so there are no cut-off pockets, whatever the exact clearance of a later raster); at the strictest
    one, which guarantees a true clearance of at least ``agent_radius + nav_margin``, every target's
-   footprint must lie within ``target_reach`` of it (:class:`NavGrid`);
+   footprint must lie within ``target_reach`` of it (:class:`RoomRaster`);
 4. furniture near the trouble is dropped until 3. holds: distractors first, then pieces carrying
    others, then targets, and the room's defining pieces (bed, toilet, vanity sink, first sofa, dining
    table, office desk, kitchen refrigerator, sink and stove) last; within a class a piece whose removal
@@ -45,8 +45,10 @@ if TYPE_CHECKING:
 log = logging.getLogger(__name__)
 
 
-class NavGrid:
-    """Raster of one room for the navigability rule (canonical frame, cell centres on a regular grid)."""
+class RoomRaster:
+    """Raster of one room for the generator's navigability rule (canonical frame, cell centres on a regular
+    grid). Not the agent's planning grid (:class:`semnav.planning.fields.NavGrid`): a room's clearance
+    levels, door approaches and target reach, checked while furnishing."""
 
     def __init__(self, r: RoomCtx) -> None:
         cfg = r.cfg
@@ -151,7 +153,7 @@ def enforce_navigability(r: RoomCtx) -> None:
     whose removal alone repairs the room, else the lowest-ranked one (distractors before pieces that
     carry others, targets last; later pieces before earlier ones).
     """
-    grid = NavGrid(r)
+    grid = RoomRaster(r)
 
     def rank(k: int) -> tuple[int, int]:
         group = r.with_children(k)

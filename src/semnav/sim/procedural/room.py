@@ -19,7 +19,7 @@ import numpy as np
 from semnav.sim.procedural.catalogue import CATALOGUE, ROUND_ITEMS
 from semnav.sim.procedural.config import ProceduralConfig
 from semnav.sim.procedural.geometry import EPS, HALF_PI, SIDE_YAW, SIDES, Rect, overlap, rect_at
-from semnav.sim.procedural.navigability import NavGrid
+from semnav.sim.procedural.navigability import RoomRaster
 
 
 @dataclass
@@ -70,7 +70,7 @@ class RoomCtx:
         self.tall_zones: list[tuple[Rect, float]] = []  # nothing taller than the given height
         self.pieces: dict[int, Piece] = {}
         self._next_key = 0
-        self._grid: NavGrid | None = None
+        self._grid: RoomRaster | None = None
 
     # -- geometry of the sides
     def tangent_range(self, side: str) -> tuple[float, float]:
@@ -166,7 +166,7 @@ class RoomCtx:
     def nav_ok(self) -> bool:
         """Whether the room as furnished so far satisfies the navigability rule."""
         if self._grid is None:
-            self._grid = NavGrid(self)
+            self._grid = RoomRaster(self)
         return self._grid.failure(self, frozenset()) is None
 
     def dims(self, name: str) -> tuple[float, float, float]:

@@ -5,7 +5,7 @@ radians about +z, counter-clockwise from +x):
 
 * every solid piece of every wall (:meth:`~semnav.sim.house.Wall.solid_pieces`: door and window
   holes are open, sills and lintels are solid);
-* every part the renderer draws for every object (:func:`~semnav.sim.meshes.object_parts`: a
+* every part the renderer draws for every object (:func:`~semnav.sim.object_parts.object_parts`: a
   table is a top on four legs, not a solid block; prisms and blobs are taken as the boxes they are
   inscribed in, so they block a little more than the pixels they cover).
 
@@ -27,7 +27,7 @@ from numpy.typing import NDArray
 
 from semnav.errors import ConfigError
 from semnav.sim.house import House, HouseObject
-from semnav.sim.meshes import object_parts
+from semnav.sim.object_parts import object_parts
 
 _PAIR_BUDGET = 1 << 14
 """Most (ray, box) pairs tested in one numpy pass (bounds the temporaries to a few MB)."""

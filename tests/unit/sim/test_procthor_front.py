@@ -1,6 +1,6 @@
 """ProcTHOR objects are drawn facing the way ProcTHOR turned them.
 
-ProcTHOR assets face their own +z; the mesh builders (``sim/meshes.py``) draw an object's front on
+ProcTHOR assets face their own +z; the part builders (``sim/object_parts.py``) draw an object's front on
 its local +x. The loader maps one onto the other (``procthor.object_box``): a tv's screen, a sofa's
 seat and a bed's foot end face away from the wall they stand against. The synthetic-record tests
 always run (the GL one skips without headless OpenGL); the shared-data test skips when
@@ -23,7 +23,9 @@ from semnav.datasets.procthor.load import load_houses
 from semnav.datatypes import CameraSpec, Pose2D
 from semnav.errors import RendererUnavailable
 from semnav.sim.house import House, HouseObject
-from semnav.sim.meshes import PATTERN_SCREEN, MeshBuilder, add_object, object_parts
+from semnav.sim.mesh_style import PATTERN_SCREEN
+from semnav.sim.meshes import MeshBuilder, add_object
+from semnav.sim.object_parts import object_parts
 
 PROCTHOR_DIR = Path(__file__).resolve().parents[3] / ".." / "shared" / "data" / "procthor"
 FILES = ("procthor100k-tiny-train.jsonl.gz", "procthor-gen-houses27.jsonl.gz", "procthor-gen-hallway10.jsonl.gz")

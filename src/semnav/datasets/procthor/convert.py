@@ -15,7 +15,7 @@ against the shared files (see ``tests/unit/sim/test_procthor.py``):
 * **Boxes and the front axis**: the asset table gives the asset-frame bounding box
   ``bbox_xyz_m = [x, y(height), z]``. ProcTHOR assets face their own +z (Unity's forward: a
   chair's seat, a sofa's seat, a tv's screen, a bed's foot end point that way), while our mesh
-  builders (:mod:`semnav.sim.meshes`) put an object's front on its **local +x**. So an object's
+  builders (:mod:`semnav.sim.object_parts`) put an object's front on its **local +x**. So an object's
   local +x is the asset's +z and its local +y the asset's -x: our size is ``(length, width, height)
   = (bbox z, bbox x, bbox y)`` and the yaw is that of the asset's forward, **yaw = pi/2 -
   radians(θ)** (the same rule as the agent's, below). The footprint is the same rectangle as with

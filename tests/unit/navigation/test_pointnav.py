@@ -22,15 +22,8 @@ from semnav.datatypes import Action, Embodiment, Pose2D
 from semnav.errors import ConfigError, DependencyNotInstalled
 from semnav.mapping.grid import GridFrame
 from semnav.navigation.controller import NavStatus, PathFollower
-from semnav.navigation.pointnav import (
-    OPTIONAL_KEYS,
-    PointNavConfig,
-    PointNavController,
-    expected_layout,
-    final_spatial,
-    goal_polar,
-    normalize_depth,
-)
+from semnav.navigation.pointnav import PointNavConfig, PointNavController, goal_polar, normalize_depth
+from semnav.navigation.pointnav_net import OPTIONAL_KEYS, expected_layout, final_spatial
 from semnav.planning.fields import NavGrid, frontier_fields, goal_disk
 from semnav.registry import CONTROLLERS, load_attr, lookup
 
@@ -220,7 +213,7 @@ def torch() -> Any:
 
 
 def _random_weights(torch: Any, path: Path, seed: int = 0) -> Any:
-    from semnav.navigation.pointnav import build_network
+    from semnav.navigation.pointnav_net import build_network
 
     torch.manual_seed(seed)
     net = build_network()
@@ -247,7 +240,7 @@ def _actions(policy: Any, inputs: list[tuple[np.ndarray, float, float]]) -> list
 
 @needs_torch
 def test_saved_weights_load_back_through_the_config_and_act_the_same(torch: Any, tmp_path: Path) -> None:
-    from semnav.navigation.pointnav import PointNavPolicy
+    from semnav.navigation.pointnav_net import PointNavPolicy
 
     f = tmp_path / "pointnav_weights.pth"
     net = _random_weights(torch, f)
@@ -301,7 +294,7 @@ def test_a_bad_file_names_the_key_in_one_line(torch: Any, tmp_path: Path, edit: 
 
 @needs_torch
 def test_other_spellings_of_the_file_load(torch: Any, tmp_path: Path) -> None:
-    from semnav.navigation.pointnav import PointNavPolicy
+    from semnav.navigation.pointnav_net import PointNavPolicy
 
     f = tmp_path / "a.pth"
     net = _random_weights(torch, f)

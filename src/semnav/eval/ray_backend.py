@@ -309,89 +309,126 @@ class RaySession:
         ray = self.ray
         if ray is None:
             raise RuntimeError("RaySession.run outside its `with` block")
-        lost = self._lost_errors()
-        remote_cls = ray.remote(EvalActor)
-        n = self.actor_count(len(jobs))
-        setup_ref = ray.put(setup)
-        order = {job: i for i, job in enumerate(jobs)}
-        pending: collections.deque[Job] = collections.deque(jobs)
-        deaths: dict[Job, int] = collections.Counter()
-        starting: dict[Any, Any] = {}  # start ref -> handle
-        running: dict[Any, tuple[Any, Job]] = {}  # run ref -> (handle, job)
-        idle: list[Any] = []
-        exhausted_in_a_row = start_deaths_in_a_row = 0
-        t0, warned = time.monotonic(), False
+        st = _Dispatch(jobs, sink, self._lost_errors(), ray.remote(EvalActor), self.actor_count(len(jobs)),
+                       ray.put(setup))
         try:
-            for _ in range(n):
-                self._spawn(remote_cls, setup_ref, starting)
-            while pending or running:
-                while idle and pending:
-                    handle = idle.pop()
-                    job = pending.popleft()
-                    running[handle.run.remote(job)] = (handle, job)
-                refs = [*starting, *running]
-                ready, _ = ray.wait(refs, num_returns=1, timeout=_POLL_S)
-                if ready:  # everything that is ready now, not only the first
-                    ready, _ = ray.wait(refs, num_returns=len(refs), timeout=0)
-                elif not warned and not any(a.started for a in self._actors.values()) \
-                        and time.monotonic() - t0 > NO_ACTOR_WARNING_S:
-                    warned = True
-                    log.warning("no Ray actor has started in %.0f s: does the cluster have %g CPU and %g GPU free for "
-                                "one?", NO_ACTOR_WARNING_S, self.options.cpus_per_episode,
-                                self.options.gpus_per_episode)
-                for ref in sorted(ready, key=lambda r: order[running[r][1]] if r in running else -1):
-                    if ref in starting:
-                        handle = starting.pop(ref)
-                        try:
-                            where = ray.get(ref)
-                        except ray.exceptions.RayTaskError as e:
-                            raise self._fatal(e) from None
-                        except lost as e:
-                            self._kill(handle)
-                            start_deaths_in_a_row += 1
-                            log.error("a Ray actor died while starting: %s", _first_line(e))
-                            if start_deaths_in_a_row >= MAX_START_DEATHS_PER_ACTOR * n:
-                                raise SemNavError(f"{start_deaths_in_a_row} Ray actors in a row died before running an "
-                                                  "episode; giving up (see the log)") from None
-                            if pending and len(self._actors) < n:
-                                self._spawn(remote_cls, setup_ref, starting)
-                            continue
-                        state = self._actors[handle]
-                        state.started, state.where = True, f"pid {where['pid']} on node {where['node'][:8]}"
-                        log.debug("Ray actor started: %s", state.where)
-                        idle.append(handle)
-                        continue
-                    handle, job = running.pop(ref)
-                    try:
-                        rec = ray.get(ref)
-                    except ray.exceptions.RayTaskError as e:
-                        raise self._fatal(e) from None
-                    except lost as e:
-                        where = self._actors[handle].where if handle in self._actors else "?"
-                        self._kill(handle)
-                        deaths[job] += 1
-                        log.error("a Ray actor (%s) died while running episode %s (agent %s), death %d of this "
-                                  "episode: %s", where, job.spec.episode_id, job.agent, deaths[job], _first_line(e))
-                        if deaths[job] > self.options.max_retries:
-                            log.error("episode %s (agent %s) killed its actor %d times: error record",
-                                      job.spec.episode_id, job.agent, deaths[job])
-                            sink(error_record(job, message=DIED_MESSAGE))
-                            exhausted_in_a_row += 1
-                            if exhausted_in_a_row >= MAX_EXHAUSTED_IN_A_ROW:
-                                raise SemNavError(f"Ray actors died on {exhausted_in_a_row} episodes in a row; giving "
-                                                  "up (see the log)") from None
-                        else:
-                            pending.appendleft(job)
-                        if pending and len(self._actors) < n:
-                            self._spawn(remote_cls, setup_ref, starting)
-                        continue
-                    start_deaths_in_a_row = exhausted_in_a_row = 0
-                    sink(rec)
-                    idle.append(handle)
+            for _ in range(st.n):
+                self._spawn(st.remote_cls, st.setup_ref, st.starting)
+            while st.pending or st.running:
+                while st.idle and st.pending:
+                    handle = st.idle.pop()
+                    job = st.pending.popleft()
+                    st.running[handle.run.remote(job)] = (handle, job)
+                for ref in self._ready(st):
+                    if ref in st.starting:
+                        self._started(st, ref)
+                    else:
+                        self._finished(st, ref)
         except BaseException:
             self._kill_all()  # at once: their running jobs are lost, the records so far are kept
             raise
         self._kill_all(close_first=True)
+
+    def _ready(self, st: _Dispatch) -> list[Any]:
+        """The start and run refs ready now (waiting up to :data:`_POLL_S`), starts first, then jobs in order."""
+        ray = self.ray
+        refs = [*st.starting, *st.running]
+        ready, _ = ray.wait(refs, num_returns=1, timeout=_POLL_S)
+        if ready:  # everything that is ready now, not only the first
+            ready, _ = ray.wait(refs, num_returns=len(refs), timeout=0)
+        elif not st.warned and not any(a.started for a in self._actors.values()) \
+                and time.monotonic() - st.t0 > NO_ACTOR_WARNING_S:
+            st.warned = True
+            log.warning("no Ray actor has started in %.0f s: does the cluster have %g CPU and %g GPU free for "
+                        "one?", NO_ACTOR_WARNING_S, self.options.cpus_per_episode,
+                        self.options.gpus_per_episode)
+        return sorted(ready, key=lambda r: st.order[st.running[r][1]] if r in st.running else -1)
+
+    def _respawn(self, st: _Dispatch) -> None:
+        """Replace a dead actor while jobs wait and fewer than ``st.n`` are alive."""
+        if st.pending and len(self._actors) < st.n:
+            self._spawn(st.remote_cls, st.setup_ref, st.starting)
+
+    def _started(self, st: _Dispatch, ref: Any) -> None:
+        """An actor's start finished: idle it, or count its death and replace it."""
+        handle = st.starting.pop(ref)
+        try:
+            where = self.ray.get(ref)
+        except self.ray.exceptions.RayTaskError as e:
+            raise self._fatal(e) from None
+        except st.lost as e:
+            self._kill(handle)
+            st.start_deaths_in_a_row += 1
+            log.error("a Ray actor died while starting: %s", _first_line(e))
+            if st.start_deaths_in_a_row >= MAX_START_DEATHS_PER_ACTOR * st.n:
+                raise SemNavError(f"{st.start_deaths_in_a_row} Ray actors in a row died before running an "
+                                  "episode; giving up (see the log)") from None
+            self._respawn(st)
+            return
+        state = self._actors[handle]
+        state.started, state.where = True, f"pid {where['pid']} on node {where['node'][:8]}"
+        log.debug("Ray actor started: %s", state.where)
+        st.idle.append(handle)
+
+    def _finished(self, st: _Dispatch, ref: Any) -> None:
+        """A job finished: sink its record, or count its actor's death and retry it (or give it an error record)."""
+        handle, job = st.running.pop(ref)
+        try:
+            rec = self.ray.get(ref)
+        except self.ray.exceptions.RayTaskError as e:
+            raise self._fatal(e) from None
+        except st.lost as e:
+            where = self._actors[handle].where if handle in self._actors else "?"
+            self._kill(handle)
+            st.deaths[job] += 1
+            log.error("a Ray actor (%s) died while running episode %s (agent %s), death %d of this "
+                      "episode: %s", where, job.spec.episode_id, job.agent, st.deaths[job], _first_line(e))
+            if st.deaths[job] > self.options.max_retries:
+                log.error("episode %s (agent %s) killed its actor %d times: error record",
+                          job.spec.episode_id, job.agent, st.deaths[job])
+                st.sink(error_record(job, message=DIED_MESSAGE))
+                st.exhausted_in_a_row += 1
+                if st.exhausted_in_a_row >= MAX_EXHAUSTED_IN_A_ROW:
+                    raise SemNavError(f"Ray actors died on {st.exhausted_in_a_row} episodes in a row; giving "
+                                      "up (see the log)") from None
+            else:
+                st.pending.appendleft(job)
+            self._respawn(st)
+            return
+        st.start_deaths_in_a_row = st.exhausted_in_a_row = 0
+        st.sink(rec)
+        st.idle.append(handle)
+
+
+class _Dispatch:
+    """The driver's state during one :meth:`RaySession.run`.
+
+    Args:
+        jobs: the jobs, in order (records are sunk in that order among those ready at once).
+        sink: where each record goes.
+        lost: the ``ray.get`` exceptions that mean an actor is gone.
+        remote_cls: the remote actor class.
+        n: how many actors to keep alive.
+        setup_ref: the object ref of the workers' setup.
+    """
+
+    def __init__(self, jobs: list[Job], sink: Callable[[dict[str, Any]], None],
+                 lost: tuple[type[BaseException], ...], remote_cls: Any, n: int, setup_ref: Any) -> None:
+        self.sink = sink
+        self.lost = lost
+        self.remote_cls = remote_cls
+        self.n = n
+        self.setup_ref = setup_ref
+        self.order = {job: i for i, job in enumerate(jobs)}
+        self.pending: collections.deque[Job] = collections.deque(jobs)
+        self.deaths: dict[Job, int] = collections.Counter()
+        self.starting: dict[Any, Any] = {}  # start ref -> handle
+        self.running: dict[Any, tuple[Any, Job]] = {}  # run ref -> (handle, job)
+        self.idle: list[Any] = []
+        self.exhausted_in_a_row = 0
+        self.start_deaths_in_a_row = 0
+        self.t0 = time.monotonic()
+        self.warned = False
 
 
 PROBE_TIMEOUT_S = 10.0

@@ -29,7 +29,7 @@ def records(run: Path) -> list[dict]:
 
 def test_page_refers_only_to_files_under_its_folder(run: Path) -> None:
     page = parse_page(run / PAGE_DIR / "index.html")
-    files = [r for r in page.refs if not r.startswith("#")]
+    files = [r for r in page.refs if not r.startswith(("#", "data:"))]
     assert files, "the page shows plots, pictures and videos"
     for ref in files:
         assert "://" not in ref and not ref.startswith("/"), ref  # offline: nothing fetched
@@ -37,7 +37,7 @@ def test_page_refers_only_to_files_under_its_folder(run: Path) -> None:
     anchors = {r[1:] for r in page.refs if r.startswith("#") and r.startswith("#ep-")}
     assert anchors and anchors <= set(page.sections)
     text = (run / PAGE_DIR / "index.html").read_text()
-    assert "<link" not in text and "<script src" not in text
+    assert '<link rel="stylesheet"' not in text and "<script src" not in text
     size = sum(p.stat().st_size for p in (run / PAGE_DIR).rglob("*") if p.is_file() and p.suffix not in (".mp4", ".gif"))
     assert size < 5_000_000
 

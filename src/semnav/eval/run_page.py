@@ -281,7 +281,7 @@ def render_page(title: str, summary: Mapping[str, Any], rows: Sequence[EpisodeRo
     failures = _failure_sections(rows)
     parts = ["<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',
              '<meta name="viewport" content="width=device-width, initial-scale=1">',
-             f"<title>{_e(title)}</title><style>{STYLE}</style></head><body>",
+             f'<link rel="icon" href="data:,"><title>{_e(title)}</title><style>{STYLE}</style></head><body>',
              f"<h1>{_e(title)}</h1>",
              '<nav><a href="#summary">summary</a><a href="#outcomes">outcomes</a><a href="#categories">per '
              'category</a><a href="#plots">plots</a><a href="#episodes-h">episodes</a>'

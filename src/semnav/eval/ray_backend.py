@@ -104,8 +104,7 @@ class RayOptions:
     def __post_init__(self) -> None:
         if self.actors is not None and self.actors < 1:
             raise SemNavError(f"the number of Ray actors must be >= 1, got {self.actors}")
-        for name in ("cpus_per_episode", "gpus_per_episode"):
-            v = getattr(self, name)
+        for name, v in (("cpus_per_episode", self.cpus_per_episode), ("gpus_per_episode", self.gpus_per_episode)):
             flag = f"--ray-{name.replace('_', '-')}"
             if not math.isfinite(v) or v < 0:
                 raise SemNavError(f"{flag} must be a finite number >= 0, got {v}")

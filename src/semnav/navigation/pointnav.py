@@ -164,8 +164,7 @@ class PointNavConfig:
                               "VLFM's data/pointnav_weights.pth)")
         if not self.device:
             raise ConfigError("device must be a non-empty torch device string, e.g. 'cpu'")
-        for name in ("depth_height", "depth_width"):
-            v = getattr(self, name)
+        for name, v in (("depth_height", self.depth_height), ("depth_width", self.depth_width)):
             if isinstance(v, bool) or int(v) != v or v < 1:
                 raise ConfigError(f"{name} must be a positive whole number of pixels, got {v}")
         if final_spatial(self.depth_height, self.depth_width) != (4, 4):

@@ -19,11 +19,11 @@ import numpy as np
 
 from semnav.categories import SEMANTIC_ID
 from semnav.datatypes import LabelFrames
-from semnav.scoring.cache import AnswerCache, cache_key
-from semnav.scoring.image import encode_jpeg
 from semnav.scoring.openai_vlm import OpenAIVLMScorer
-from semnav.scoring.parse import parse_likelihood
 from semnav.scoring.sim_semantic import SimSemanticScorer
+from semnav.vlm.cache import AnswerCache, cache_key
+from semnav.vlm.image import encode_jpeg
+from semnav.vlm.parse import parse_likelihood
 
 ANSWERS = ("0.7", "Likelihood: 0.65 (moderate)", "70%", "7/10", "I cannot tell.", "between 0.6 and 0.8")
 

@@ -12,7 +12,7 @@ mappings (from YAML or ``--set key=value`` overrides) into those dataclasses. Ev
   as a ConfigError prefixed with the key path (``sim.hfov_deg must be in (0, 180) degrees ...``).
 
 :func:`to_dict` is what run configs are stored with: it strips credentials from every URL
-(:func:`semnav.redact.redact_url`), so ``http://user:secret@host/v1`` never reaches a file.
+(:func:`semnav.vlm.redact.redact_url`), so ``http://user:secret@host/v1`` never reaches a file.
 """
 
 from __future__ import annotations
@@ -34,7 +34,7 @@ import yaml
 
 from semnav._compat import type_hints
 from semnav.errors import ConfigError
-from semnav.redact import redact_url
+from semnav.vlm.redact import redact_url
 
 if TYPE_CHECKING:
     from semnav.registry import Kind
@@ -332,7 +332,7 @@ def to_dict(cfg: Any, *, redact: bool = True) -> Any:
     Args:
         cfg: a dataclass config, a mapping (e.g. ``RunConfig.agent``) or a plain value.
         redact: strip the credentials from every string holding a URL
-            (:func:`semnav.redact.redact_url`: ``http://user:secret@host/v1`` ->
+            (:func:`semnav.vlm.redact.redact_url`: ``http://user:secret@host/v1`` ->
             ``http://host/v1``), as anything written to disk or shown must. Pass False only to
             hand the config on to code that needs the credentials.
 

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import socket
 import threading
-import time
 from collections.abc import Callable, Iterator
 from dataclasses import replace
 from typing import Any
@@ -78,11 +77,10 @@ def failing(fails: Callable[[int], bool]) -> Callable[[dict[str, Any]], Reply]:
 def test_wrong_key_stops_the_episode_at_the_first_score(env, episode, server: ChatServer, background: str) -> None:
     server.default = Reply(status=401)
     agent = agent_for(env, server.url, background=background)
-    t0 = time.monotonic()
     with pytest.raises(VLMEndpointError, match=r"rejected the API key \(HTTP 401"):
         run_episode(env, agent, episode, "semnav")
     agent.close()
-    assert time.monotonic() - t0 < 10.0
+    assert agent.scorer.usage().retries == 0  # stopped at once: nothing waited to be sent again
     if background == "off":
         assert server.count == 1
     else:  # the calls already in flight when the first answer came back, at most max_in_flight

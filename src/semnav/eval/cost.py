@@ -55,7 +55,7 @@ class Price:
                 raise ValueError(f"{name} must be a number >= 0, got {v}")
 
     def cost(self, usage: Mapping[str, Any]) -> float:
-        """The cost of usage counters (:meth:`semnav.scoring.usage.VLMUsage.as_dict` keys)."""
+        """The cost of usage counters (:meth:`semnav.vlm.usage.VLMUsage.as_dict` keys)."""
         def n(key: str) -> int:
             return int(usage.get(key, 0) or 0)
 

@@ -411,7 +411,7 @@ class UltralyticsDetector:
 
         The six ObjectNav targets go through :func:`coco_class_id`. Any other category (MP3D's
         ``sink``, ``tv_monitor``'s cousins, ...) is looked up by its natural name
-        (:func:`~semnav.scoring.prompt.natural_name`) among the model's class names; a category the
+        (:func:`~semnav.vlm.prompt.natural_name`) among the model's class names; a category the
         model has no class for is never detected (the agent finds it by the VLM's scores alone).
 
         With ``open_vocabulary``, the model's vocabulary becomes the target's natural name alone
@@ -426,7 +426,7 @@ class UltralyticsDetector:
             if target in NATURAL_NAMES:
                 self._class_ids[target] = coco_class_id(target, getattr(self.yolo, "names", None))
             else:
-                from semnav.scoring.prompt import natural_name
+                from semnav.vlm.prompt import natural_name
 
                 table = class_table(getattr(self.yolo, "names", None))
                 if not table:
@@ -439,7 +439,7 @@ class UltralyticsDetector:
         return self._class_ids[target]
 
     def _vocabulary_id(self, target: str) -> int:
-        from semnav.scoring.prompt import natural_name
+        from semnav.vlm.prompt import natural_name
 
         name = natural_name(target)
         if self._vocabulary != name:

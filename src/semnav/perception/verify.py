@@ -15,8 +15,8 @@ Verifiers (registered in :data:`semnav.perception.VERIFIERS`, ``agent.verifier.n
   the target and the crop's labels, so the same crop always gets the same answer, like a
   temperature-0 model behind a cache).
 * ``openai``: the question ``"Is there a <target> in this image? Answer yes or no."`` about the crop,
-  through :class:`~semnav.scoring.openai_vlm.OpenAIVLMScorer`'s client (same cache, retries, usage
-  counters and failure rules; extra ``vlm``).
+  through the shared VLM client (:class:`~semnav.vlm.client.VLMClient`: the scorer's cache,
+  retries, usage counters and failure rules; extra ``vlm``).
 
 Crops are the detection's box grown by ``margin`` of its size on each side, clipped to the image.
 """
@@ -25,15 +25,18 @@ from __future__ import annotations
 
 import hashlib
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from semnav.categories import SEMANTIC_ID
 from semnav.datatypes import LabelFrames
-from semnav.scoring.prompt import natural_name
-from semnav.scoring.usage import UsageCounter, VLMUsage
+from semnav.vlm.prompt import natural_name
+from semnav.vlm.usage import UsageCounter, VLMUsage
+
+if TYPE_CHECKING:
+    from semnav.vlm.client import VLMClient
 
 VERIFY_PROMPT = "Is there a {target} in this image? Answer yes or no."
 """The question asked about a crop (``{target}``: the category's natural name)."""
@@ -148,7 +151,7 @@ class OpenAIVerifierConfig:
     """Settings of the ``openai`` verifier: the scorer's endpoint settings plus the crop margin.
 
     Attributes:
-        scorer: :class:`~semnav.scoring.openai_vlm.OpenAIVLMConfig` fields (model, base_url, cache_dir, ...).
+        scorer: :class:`~semnav.vlm.client.OpenAIVLMConfig` fields (model, base_url, cache_dir, ...).
         margin: the crop is the box grown by this share of its size on each side.
         prompt_template: the question, with a ``{target}`` placeholder.
     """
@@ -170,15 +173,15 @@ class OpenAIVerifier:
     config_cls = OpenAIVerifierConfig
     asks = True
 
-    def __init__(self, config: OpenAIVerifierConfig | None = None, scorer: Any = None) -> None:
+    def __init__(self, config: OpenAIVerifierConfig | None = None, client: VLMClient | None = None) -> None:
         from semnav.config import from_mapping
-        from semnav.scoring.openai_vlm import OpenAIVLMConfig, OpenAIVLMScorer
+        from semnav.vlm.client import OpenAIVLMConfig, VLMClient
 
         self.config = config if config is not None else OpenAIVerifierConfig()
-        if scorer is None:
+        if client is None:
             cfg = from_mapping(OpenAIVLMConfig, dict(self.config.scorer), "agent.verifier.scorer")
-            scorer = OpenAIVLMScorer.from_config(cfg)
-        self.client = scorer
+            client = VLMClient(cfg)
+        self.client = client
 
     @classmethod
     def from_config(cls, config: OpenAIVerifierConfig) -> OpenAIVerifier:
@@ -192,7 +195,7 @@ class OpenAIVerifier:
     def verify(self, rgb: NDArray[np.uint8], box: tuple[int, int, int, int], target: str,
                labels: LabelFrames | None = None) -> bool | None:
         """Ask about the crop; None when no yes/no came back."""
-        from semnav.scoring.parse import parse_yes_no
+        from semnav.vlm.parse import parse_yes_no
 
         x0, y0, x1, y1 = crop_box(box, rgb.shape[:2], self.config.margin)
         crop = np.ascontiguousarray(rgb[y0:y1, x0:x1])

@@ -11,22 +11,13 @@ Implementations (registered in :data:`semnav.registry.SCORERS`, built with
 * ``"constant"``: :class:`~semnav.scoring.constant.ConstantScorer`, a no-semantics baseline.
 
 Every scorer has ``score(rgb, target, labels=None) -> float`` (the
-:class:`~semnav.interfaces.FrontierScorer` protocol) and ``usage() -> VLMUsage``. Importing this
-package imports no optional dependency.
+:class:`~semnav.interfaces.FrontierScorer` protocol) and ``usage() -> VLMUsage``. The VLM client they
+share with the verifier (prompts, parsing, cache, usage counters, retries) is :mod:`semnav.vlm`.
+Importing this package imports no optional dependency.
 """
 
 from __future__ import annotations
 
 from semnav.interfaces import FrontierScorer
-from semnav.scoring.parse import parse_likelihood
-from semnav.scoring.prompt import DEFAULT_PROMPT_TEMPLATE, format_prompt, natural_name
-from semnav.scoring.usage import VLMUsage
 
-__all__ = [
-    "DEFAULT_PROMPT_TEMPLATE",
-    "FrontierScorer",
-    "VLMUsage",
-    "format_prompt",
-    "natural_name",
-    "parse_likelihood",
-]
+__all__ = ["FrontierScorer"]

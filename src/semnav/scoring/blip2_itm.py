@@ -23,9 +23,9 @@ from numpy.typing import NDArray
 
 from semnav.datatypes import LabelFrames
 from semnav.errors import ConfigError, DependencyNotInstalled, VLMError
-from semnav.scoring.image import check_rgb
-from semnav.scoring.prompt import check_template, format_prompt
-from semnav.scoring.usage import UsageCounter, VLMUsage
+from semnav.vlm.image import check_rgb
+from semnav.vlm.prompt import check_template, format_prompt
+from semnav.vlm.usage import UsageCounter, VLMUsage
 
 log = logging.getLogger(__name__)
 

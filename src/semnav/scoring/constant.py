@@ -9,8 +9,8 @@ from numpy.typing import NDArray
 
 from semnav.datatypes import LabelFrames
 from semnav.errors import ConfigError
-from semnav.scoring.image import check_rgb
-from semnav.scoring.usage import UsageCounter, VLMUsage
+from semnav.vlm.image import check_rgb
+from semnav.vlm.usage import UsageCounter, VLMUsage
 
 
 @dataclass(frozen=True)

@@ -51,7 +51,6 @@ from numpy.typing import NDArray
 from semnav.categories import ALL_CATEGORIES, SEMANTIC_ID
 from semnav.datatypes import LabelFrames
 from semnav.errors import ConfigError
-from semnav.scoring.image import check_rgb
 from semnav.scoring.priors import (
     ROOM_PRIOR,
     generic_room_prior,
@@ -59,7 +58,8 @@ from semnav.scoring.priors import (
     object_prior_vector,
     room_prior_vector,
 )
-from semnav.scoring.usage import UsageCounter, VLMUsage
+from semnav.vlm.image import check_rgb
+from semnav.vlm.usage import UsageCounter, VLMUsage
 
 log = logging.getLogger(__name__)
 

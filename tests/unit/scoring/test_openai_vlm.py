@@ -8,19 +8,20 @@ import pickle
 import socket
 import sys
 import threading
-import time
 from pathlib import Path
 
 import cv2
 import numpy as np
 import pytest
 from tests.unit.scoring.chat_server import TEST_KEY, ChatServer, Reply, hashed_reply, hashed_value
+from tests.unit.scoring.fake_clock import BlockingClock, FakeClock
 
 from semnav.errors import ConfigError, DependencyNotInstalled, VLMEndpointError
 from semnav.interfaces import FrontierScorer
-from semnav.scoring.image import encode_jpeg, jpeg_data_url
-from semnav.scoring.openai_vlm import OpenAIVLMConfig, OpenAIVLMScorer
-from semnav.scoring.usage import VLMUsage
+from semnav.scoring.openai_vlm import OpenAIVLMScorer
+from semnav.vlm.client import OpenAIVLMConfig
+from semnav.vlm.image import encode_jpeg, jpeg_data_url
+from semnav.vlm.usage import VLMUsage
 
 PROMPT_TV = (
     "Output only a floating point value denoting the likelihood of finding a tv if I move in this direction."
@@ -32,18 +33,27 @@ def small_rgb(seed: int, h: int = 24, w: int = 32) -> np.ndarray:
 
 
 FAST_RETRY = {"retry-after-ms": "10"}
-"""Headers that make the client's retry wait 10 ms instead of its 0.5 s doubling backoff."""
+"""Headers that ask the client to wait 10 ms before a retry instead of its 0.5 s doubling backoff."""
 
 
 def make(server: ChatServer, **kw: object) -> OpenAIVLMScorer:
+    """A scorer on ``server`` whose retry waits go to a :class:`FakeClock` (``scorer.client.clock``)."""
     args: dict[str, object] = {
         "model": "test-vlm",
         "base_url": server.url,
         "api_key": TEST_KEY,
         "timeout": 2.0,
+        "clock": FakeClock(),
     }
     args.update(kw)
     return OpenAIVLMScorer(**args)  # type: ignore[arg-type]
+
+
+def waits(scorer: OpenAIVLMScorer) -> list[float]:
+    """The retry waits the scorer's client asked its fake clock for, in seconds."""
+    clock = scorer.client.clock
+    assert isinstance(clock, FakeClock)
+    return clock.sleeps
 
 
 # ----------------------------------------------------------------------------- the request itself
@@ -141,19 +151,17 @@ def test_unparsable_answer_returns_fallback_and_counts(chat_server: ChatServer, 
 
 
 # ----------------------------------------------------------------------------- faults
-# Retries are the openai client's own: real waits (0.5 s doubling) unless the server's
-# retry-after-ms / Retry-After says otherwise, so most tests send FAST_RETRY.
+# Retry waits go to the scorer's fake clock (make()): the tests assert the waits asked for, never
+# the wall time a call took.
 def test_response_slower_than_timeout_is_retried_then_falls_back(chat_server: ChatServer) -> None:
     chat_server.default = Reply(content="0.9", delay_s=1.0)
     scorer = make(chat_server, timeout=0.3, max_retries=1)
-    t0 = time.monotonic()
     assert scorer.score(small_rgb(0), "bed") == 0.5
-    elapsed = time.monotonic() - t0
     u = scorer.usage()
     assert (u.calls, u.requests, u.retries, u.failures, u.parse_failures) == (1, 2, 1, 1, 0)
     assert chat_server.count == 2
-    # two 0.3 s timeouts and the client's first backoff (0.375..0.5 s) between them
-    assert 0.9 <= elapsed < 3.0
+    # one wait between the two timed-out requests: the first backoff, 0.5 s less up to 25 % jitter
+    assert len(waits(scorer)) == 1 and 0.375 <= waits(scorer)[0] <= 0.5
 
 
 def test_slow_first_response_then_fast_success(chat_server: ChatServer) -> None:
@@ -167,16 +175,23 @@ def test_slow_first_response_then_fast_success(chat_server: ChatServer) -> None:
 def test_429_with_retry_after_then_success_is_retried_and_counted(chat_server: ChatServer) -> None:
     chat_server.push(Reply(status=429, headers={"Retry-After": "1"}), Reply(content="0.8"))
     scorer = make(chat_server, max_retries=3)
-    t0 = time.monotonic()
     assert scorer.score(small_rgb(0), "sofa") == pytest.approx(0.8)
-    elapsed = time.monotonic() - t0
     u = scorer.usage()
     assert (u.calls, u.requests, u.retries, u.failures) == (1, 2, 1, 0)
     assert chat_server.count == 2
-    # the client numbers its attempts; the retry is what the hook counted as one
+    # the client numbers its attempts; the retry is what the loop counted as one
     assert [r.headers.get("x-stainless-retry-count") for r in chat_server.requests] == ["0", "1"]
     # waited the server's 1 s, not the client's own first backoff (at most 0.5 s)
-    assert 0.95 <= elapsed < 4.0
+    assert waits(scorer) == [1.0]
+
+
+def test_retry_after_ms_is_preferred_and_a_too_long_retry_after_is_not_waited_for(chat_server: ChatServer) -> None:
+    chat_server.push(Reply(status=503, headers={"retry-after-ms": "10", "Retry-After": "3"}))
+    chat_server.push(Reply(status=503, headers={"Retry-After": "121"}))
+    scorer = make(chat_server, max_retries=3)
+    assert scorer.score(small_rgb(0), "sofa") == 0.5
+    assert waits(scorer) == [0.01]  # then 121 s > two minutes: no retry
+    assert (scorer.usage().requests, scorer.usage().retries, chat_server.count) == (2, 1, 2)
 
 
 @pytest.mark.parametrize("max_retries", [0, 1, 3])
@@ -191,12 +206,13 @@ def test_500_until_attempts_run_out_gives_the_fallback(chat_server: ChatServer, 
 
 def test_500_without_retry_after_waits_the_client_backoff(chat_server: ChatServer) -> None:
     chat_server.default = Reply(status=500)
-    scorer = make(chat_server, max_retries=1)
-    t0 = time.monotonic()
+    scorer = make(chat_server, max_retries=3)
     assert scorer.score(small_rgb(0), "chair") == 0.5
-    elapsed = time.monotonic() - t0
-    assert (scorer.usage().requests, chat_server.count) == (2, 2)
-    assert 0.3 <= elapsed < 3.0  # the first backoff is 0.5 s less up to 25 % jitter
+    assert (scorer.usage().requests, chat_server.count) == (4, 4)
+    # 0.5 s doubling, each less up to 25 % jitter
+    for wait, full in zip(waits(scorer), (0.5, 1.0, 2.0)):
+        assert 0.75 * full <= wait <= full
+    assert len(waits(scorer)) == 3
 
 
 @pytest.mark.parametrize("status", [408, 409, 502, 503])
@@ -264,15 +280,14 @@ def _closed_port() -> int:
 
 def test_refused_connection_fails_fast_without_retries() -> None:
     url = f"http://127.0.0.1:{_closed_port()}/v1"
-    # default retries (3) and backoff: retrying would wait 0.5 + 1 + 2 s less jitter, over 2.6 s
-    scorer = OpenAIVLMScorer(base_url=url, api_key=TEST_KEY, fallback=0.45)
-    t0 = time.monotonic()
+    # default retries (3) and backoff: retrying would wait 0.5 + 1 + 2 s less jitter
+    clock = FakeClock()
+    scorer = OpenAIVLMScorer(base_url=url, api_key=TEST_KEY, fallback=0.45, clock=clock)
     with pytest.raises(VLMEndpointError, match="cannot connect"):
         scorer.score(small_rgb(0), "bed")
-    elapsed = time.monotonic() - t0
     u = scorer.usage()
     assert (u.calls, u.requests, u.retries, u.failures) == (1, 1, 0, 1)
-    assert elapsed < 2.0
+    assert clock.sleeps == []  # no wait for a retry
     # and again: the same error at once, without another request
     with pytest.raises(VLMEndpointError, match="cannot connect"):
         scorer.score(small_rgb(1), "bed")
@@ -282,25 +297,21 @@ def test_refused_connection_fails_fast_without_retries() -> None:
 def test_no_concurrency_slot_is_held_while_waiting_to_retry(chat_server: ChatServer) -> None:
     chat_server.push(Reply(status=429, headers={"Retry-After": "1"}))  # the first request only
     chat_server.default = Reply(content="0.6")
-    scorer = make(chat_server, max_concurrency=1)
-    done: dict[str, float] = {}
-
-    def run(name: str, seed: int) -> None:
-        scorer.score(small_rgb(seed), "bed")
-        done[name] = time.monotonic()
-
-    t0 = time.monotonic()
-    first = threading.Thread(target=run, args=("first", 0))
+    clock = BlockingClock()
+    scorer = make(chat_server, max_concurrency=1, clock=clock)
+    results: dict[str, float] = {}
+    first = threading.Thread(target=lambda: results.setdefault("first", scorer.score(small_rgb(0), "bed")))
     first.start()
-    while chat_server.count < 1:  # the 429 has been asked for
-        time.sleep(0.005)
-    second = threading.Thread(target=run, args=("second", 1))
-    second.start()
-    first.join(10)
-    second.join(10)
-    # the second call went through during the first one's 1 s wait, with the only slot free
-    assert done["second"] - t0 < 0.8 <= done["first"] - t0
-    assert scorer.usage().requests == 3
+    try:
+        assert clock.sleeping.wait(10)  # the first call got its 429 and waits to retry
+        # the only slot is free while it waits: a second call goes through now
+        assert scorer.score(small_rgb(1), "bed") == pytest.approx(0.6)
+        assert first.is_alive() and "first" not in results
+    finally:
+        clock.release()
+        first.join(10)
+    assert results["first"] == pytest.approx(0.6)
+    assert clock.sleeps == [1.0] and scorer.usage().requests == 3
 
 
 # ----------------------------------------------------------------------------- cache

@@ -1,4 +1,4 @@
-"""``semnav.redact.redact_url``: credentials never survive, the endpoint does."""
+"""``semnav.vlm.redact.redact_url``: credentials never survive, the endpoint does."""
 
 from __future__ import annotations
 
@@ -6,12 +6,12 @@ import doctest
 
 import pytest
 
-import semnav.redact
-from semnav.redact import redact_url
+import semnav.vlm.redact
+from semnav.vlm.redact import redact_url
 
 
 def test_doctests() -> None:
-    result = doctest.testmod(semnav.redact)
+    result = doctest.testmod(semnav.vlm.redact)
     assert result.attempted > 0
     assert result.failed == 0
 

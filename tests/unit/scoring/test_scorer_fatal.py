@@ -10,16 +10,18 @@ import logging
 import pickle
 import socket
 import threading
-import time
 from collections.abc import Callable, Iterator
 from typing import Any
 
 import numpy as np
 import pytest
 from tests.unit.scoring.chat_server import TEST_KEY, ChatServer, Reply
+from tests.unit.scoring.fake_clock import FakeClock
 
 from semnav.errors import ConfigError, SemNavError, VLMEndpointError, VLMFailureRateExceeded, VLMFatalError
-from semnav.scoring.openai_vlm import QUIETED_LOGGERS, OpenAIVLMConfig, OpenAIVLMScorer
+from semnav.scoring.openai_vlm import OpenAIVLMScorer
+from semnav.vlm.client import OpenAIVLMConfig
+from semnav.vlm.http import QUIETED_LOGGERS
 
 SECRET = "pa55-Secret-in-url"
 
@@ -35,9 +37,18 @@ def with_credentials(url: str) -> str:
 
 
 def make(url: str, **kw: Any) -> OpenAIVLMScorer:
-    args: dict[str, Any] = {"model": "test-vlm", "base_url": url, "api_key": TEST_KEY, "timeout": 2.0}
+    """A scorer on ``url`` whose retry waits go to a :class:`FakeClock` (``scorer.client.clock``)."""
+    args: dict[str, Any] = {"model": "test-vlm", "base_url": url, "api_key": TEST_KEY, "timeout": 2.0,
+                            "clock": FakeClock()}
     args.update(kw)
     return OpenAIVLMScorer(**args)
+
+
+def waits(scorer: OpenAIVLMScorer) -> list[float]:
+    """The retry waits the scorer's client asked its fake clock for, in seconds."""
+    clock = scorer.client.clock
+    assert isinstance(clock, FakeClock)
+    return clock.sleeps
 
 
 def assert_one_clean_line(err: BaseException, url: str) -> None:
@@ -83,12 +94,10 @@ def _restore_logger_levels() -> Iterator[None]:
 def test_auth_error_aborts_at_once_with_one_line(chat_server: ChatServer, status: int, what: str) -> None:
     chat_server.default = Reply(status=status)
     scorer = make(with_credentials(chat_server.url))  # default max_retries=3: nothing may wait for them
-    t0 = time.monotonic()
     with pytest.raises(VLMEndpointError, match=what) as exc:
         scorer.score(rgb(0), "bed")
-    elapsed = time.monotonic() - t0
-    # the default 3 retries would wait >= 0.375 + 0.75 + 1.5 s (0.5 s doubling, less 25 % jitter)
-    assert elapsed < 1.5, elapsed
+    # the default 3 retries would wait 0.5 s doubling (less 25 % jitter): no wait at all here
+    assert waits(scorer) == []
     assert chat_server.count == 1 and scorer.usage().retries == 0
     assert_one_clean_line(exc.value, chat_server.url)
     assert exc.value.exit_code == 3 and isinstance(exc.value, SemNavError)
@@ -111,11 +120,9 @@ def test_auth_error_after_successes_still_aborts(chat_server: ChatServer) -> Non
 def test_unknown_model_aborts_at_once(chat_server: ChatServer) -> None:
     chat_server.default = Reply(status=404, body=b'{"error": {"message": "model \'no-such-vlm\' not found"}}')
     scorer = make(chat_server.url, model="no-such-vlm")
-    t0 = time.monotonic()
     with pytest.raises(VLMEndpointError, match=r"HTTP 404 Not Found: no model 'no-such-vlm' there") as exc:
         scorer.score(rgb(0), "tv_monitor")
-    assert time.monotonic() - t0 < 1.5
-    assert chat_server.count == 1
+    assert chat_server.count == 1 and waits(scorer) == []
     assert_one_clean_line(exc.value, chat_server.url)
 
 
@@ -129,11 +136,9 @@ def test_wrong_base_url_path_aborts(chat_server: ChatServer) -> None:
 def test_closed_port_aborts_at_once_with_one_line() -> None:
     url = f"http://127.0.0.1:{_closed_port()}/v1"
     scorer = make(with_credentials(url), max_retries=3, timeout=20.0)
-    t0 = time.monotonic()
     with pytest.raises(VLMEndpointError, match="cannot connect to the VLM endpoint") as exc:
         scorer.score(rgb(0), "bed")
-    elapsed = time.monotonic() - t0
-    assert elapsed < 1.5, elapsed  # retrying would wait 0.5 + 1 + 2 s less up to 25 % jitter
+    assert waits(scorer) == []  # retrying would wait 0.5 + 1 + 2 s less up to 25 % jitter
     assert scorer.usage().requests == 1 and scorer.usage().retries == 0
     assert_one_clean_line(exc.value, url)
 

@@ -10,7 +10,7 @@ import sys
 import threading
 from pathlib import Path
 
-from semnav.scoring.cache import CACHE_FILENAME, AnswerCache, CachedAnswer, cache_key
+from semnav.vlm.cache import CACHE_FILENAME, AnswerCache, CachedAnswer, cache_key
 
 
 def test_put_get_round_trip_and_overwrite(tmp_path: Path) -> None:
@@ -60,7 +60,7 @@ def test_key_is_equal_for_equal_requests_and_differs_in_every_field() -> None:
 def test_key_is_stable_across_processes() -> None:
     """Another interpreter (another hash seed) computes the same keys: caches are shareable."""
     code = (
-        "from semnav.scoring.cache import cache_key\n"
+        "from semnav.vlm.cache import cache_key\n"
         f"print(cache_key(*{FIELDS!r}))\n"
         "print(cache_key('e', 'm', 'p', b'i'))\n"
     )

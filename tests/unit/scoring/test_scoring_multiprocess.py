@@ -9,9 +9,9 @@ import pytest
 from tests.unit.scoring.chat_server import TEST_KEY, ChatServer, hashed_reply, hashed_value
 from tests.unit.scoring.mp_worker import image, score_images
 
-from semnav.scoring.cache import AnswerCache
-from semnav.scoring.image import encode_jpeg, jpeg_data_url
 from semnav.scoring.openai_vlm import OpenAIVLMScorer
+from semnav.vlm.cache import AnswerCache
+from semnav.vlm.image import encode_jpeg, jpeg_data_url
 
 
 def test_two_processes_share_one_cache(chat_server_factory, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]

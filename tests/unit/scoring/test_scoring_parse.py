@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from semnav.scoring.parse import parse_likelihood
+from semnav.vlm.parse import parse_likelihood
 
 
 @pytest.mark.parametrize(

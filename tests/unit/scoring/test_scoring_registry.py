@@ -12,11 +12,11 @@ from tests.unit.scoring.chat_server import TEST_KEY, ChatServer, Reply
 from semnav.errors import ConfigError, DependencyNotInstalled
 from semnav.interfaces import FrontierScorer
 from semnav.registry import SCORERS, lookup, make
-from semnav.scoring import VLMUsage
 from semnav.scoring.constant import ConstantConfig, ConstantScorer
-from semnav.scoring.openai_vlm import OpenAIVLMConfig, OpenAIVLMScorer
+from semnav.scoring.openai_vlm import OpenAIVLMScorer
 from semnav.scoring.sim_semantic import SimSemanticConfig, SimSemanticScorer
-from semnav.scoring.usage import UsageCounter
+from semnav.vlm.client import OpenAIVLMConfig
+from semnav.vlm.usage import UsageCounter, VLMUsage
 
 RGB = np.zeros((8, 8, 3), np.uint8)
 

@@ -1,7 +1,24 @@
-"""Import layering: pictures (``semnav.viz``) never import evaluation (``semnav.eval``).
+"""Import layering of semnav: which layer may import which, and no import cycle between packages.
 
-Episode records, metrics and failure modes live in the leaf package ``semnav.outcomes``, which both
-``semnav.eval`` and ``semnav.viz`` may import; ``semnav.outcomes`` imports neither.
+Every top-level module and package of ``semnav`` (a *unit*) belongs to one layer of :data:`LAYERS`. A
+layer may import the layers :data:`BELOW` names and, through them, every layer below those (the
+transitive closure); units of one layer may not import each other, except in the layers of
+:data:`SAME_LAYER_OK`. So, for example:
+
+* two stacks share the core: the agent's (config < mapping < planning < scoring, perception, navigation
+  < agents) and the world's (measures < sim < datasets); the agent's stack never imports the world's
+  (an agent sees the world through its observations and ``Privileged`` only), and the world's never
+  imports an agent;
+* ``semnav.vlm`` (the VLM client, its cache, prompts, parsing and redaction) sits on the core alone:
+  scorers and verifiers use it, and config redacts endpoints with it;
+* ``semnav.outcomes`` (records, metrics, failure modes) is a leaf that measures, viz and eval import;
+* ``semnav.datasets`` (ProcTHOR, semantic maps, habitat export, house sources) is below both
+  ``semnav.envs`` and ``semnav.eval``, which never import each other; ``semnav.viz`` never imports eval;
+* ``semnav.cli`` is on top.
+
+Every import counts, anywhere in a file (function-local imports and ``if TYPE_CHECKING:`` imports too).
+The cycle check reads the same imports less the ``TYPE_CHECKING`` ones, which never run and so cannot
+make an import cycle.
 """
 
 from __future__ import annotations
@@ -10,12 +27,93 @@ import ast
 import os
 import subprocess
 import sys
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
+from functools import lru_cache
 from pathlib import Path
 
 import pytest
 
 SRC = Path(__file__).resolve().parents[2] / "src"
 PKG = SRC / "semnav"
+
+LAYERS: dict[str, tuple[str, ...]] = {
+    "core": ("semnav", "_compat", "errors", "datatypes", "categories", "spaces", "interfaces"),
+    "geometry": ("geometry",),
+    "vlm": ("vlm",),
+    "outcomes": ("outcomes",),
+    "config": ("config", "registry"),
+    "mapping": ("mapping",),
+    "planning": ("planning",),
+    "parts": ("scoring", "perception", "navigation"),
+    "agents": ("agents",),
+    "measures": ("measures",),
+    "sim": ("sim",),
+    "datasets": ("datasets",),
+    "viz": ("viz",),
+    "envs": ("envs",),
+    "eval": ("eval",),
+    "cli": ("cli",),
+}
+"""Layer -> its units: top-level modules and packages of ``semnav`` (``"semnav"``: the package's own ``__init__``)."""
+
+BELOW: dict[str, tuple[str, ...]] = {
+    "core": (),
+    "geometry": ("core",),
+    "vlm": ("core",),
+    "outcomes": ("core",),
+    "config": ("vlm",),
+    "mapping": ("config", "geometry"),
+    "planning": ("mapping",),
+    "parts": ("planning", "vlm"),
+    "agents": ("parts",),
+    "measures": ("outcomes",),
+    "sim": ("config", "geometry", "measures"),
+    "datasets": ("sim",),
+    "viz": ("datasets", "mapping"),
+    "envs": ("agents", "datasets"),
+    "eval": ("agents", "datasets", "viz"),
+    "cli": ("envs", "eval"),
+}
+"""Layer -> the layers directly below it: it may import them and everything below them."""
+
+SAME_LAYER_OK = frozenset({"core", "config"})
+"""Layers whose units may import each other (the core modules; config and registry)."""
+
+KNOWN_VIOLATIONS: dict[tuple[str, str], str] = {
+    # (importing unit, imported unit): who removes it, and how. The rule stands: these edges are the
+    # only ones let through, and the test fails once one of them is gone, so that the list shrinks.
+    ("agents", "sim"): "agent helper (issue 25): agents/oracle.py imports sim.geodesic.GoalField; "
+                       "Privileged.goal gets a protocol in interfaces.py instead",
+    ("registry", "planning"): "agent helper (issue 25, part protocols in interfaces.py): registry.py types "
+                              "lookup('planner') with planning.base.Planner (TYPE_CHECKING); the Planner "
+                              "protocol belongs in interfaces.py like the other parts' protocols",
+}
+"""Edges that break the matrix today and have an owner who removes them (empty when the layering holds)."""
+
+KNOWN_CYCLES: dict[frozenset[str], str] = {
+    # units on a known runtime cycle: who removes it, and how (the test fails once it is gone).
+    frozenset({"config", "registry"}): "config helper (issue 25): config.from_mapping imports registry.choose "
+                                       "and registry.choose imports config.from_mapping/Choice (both local "
+                                       "imports); one of the two must own the choice of a part",
+}
+"""Cycles between units that exist today, each with its owner (empty when the graph is acyclic)."""
+
+
+# ------------------------------------------------------------------------------ the import checker
+@dataclass(frozen=True)
+class Import:
+    """One import in a source file.
+
+    Attributes:
+        line: its line number.
+        module: the absolute dotted module name imported.
+        type_only: inside an ``if TYPE_CHECKING:`` block (never runs).
+    """
+
+    line: int
+    module: str
+    type_only: bool = False
 
 
 def _module_name(path: Path) -> str:
@@ -26,8 +124,13 @@ def _module_name(path: Path) -> str:
     return ".".join(parts)
 
 
-def imported_modules(source: str, module: str, is_package: bool = False) -> list[tuple[int, str]]:
-    """Every module a source text imports, anywhere in it (function-local imports too).
+def _is_type_checking(test: ast.expr) -> bool:
+    return (isinstance(test, ast.Name) and test.id == "TYPE_CHECKING") or (
+        isinstance(test, ast.Attribute) and test.attr == "TYPE_CHECKING")
+
+
+def imports_of(source: str, module: str, is_package: bool = False) -> list[Import]:
+    """Every import of a source text, anywhere in it (function-local ones and ``TYPE_CHECKING`` ones too).
 
     Args:
         source: Python source text.
@@ -35,15 +138,19 @@ def imported_modules(source: str, module: str, is_package: bool = False) -> list
         is_package: the source is the package's ``__init__``.
 
     ``from a import b`` yields both ``a`` and ``a.b`` (``b`` may be a submodule).
-
-    Returns:
-        (line number, absolute dotted module name) pairs.
     """
     package = module if is_package else module.rpartition(".")[0]
-    out: list[tuple[int, str]] = []
-    for node in ast.walk(ast.parse(source)):
+    out: list[Import] = []
+
+    def visit(node: ast.AST, type_only: bool) -> None:
+        if isinstance(node, ast.If) and _is_type_checking(node.test):
+            for child in node.body:
+                visit(child, True)
+            for child in node.orelse:
+                visit(child, type_only)
+            return
         if isinstance(node, ast.Import):
-            out.extend((node.lineno, alias.name) for alias in node.names)
+            out.extend(Import(node.lineno, alias.name, type_only) for alias in node.names)
         elif isinstance(node, ast.ImportFrom):
             if node.level:
                 parts = package.split(".")
@@ -51,23 +158,124 @@ def imported_modules(source: str, module: str, is_package: bool = False) -> list
                 base = ".".join(parts + ([node.module] if node.module else []))
             else:
                 base = node.module or ""
-            out.append((node.lineno, base))
-            out.extend((node.lineno, f"{base}.{alias.name}") for alias in node.names if alias.name != "*")
+            out.append(Import(node.lineno, base, type_only))
+            out.extend(Import(node.lineno, f"{base}.{alias.name}", type_only) for alias in node.names if alias.name != "*")
+        for child in ast.iter_child_nodes(node):
+            visit(child, type_only)
+
+    visit(ast.parse(source), False)
     return out
+
+
+def imported_modules(source: str, module: str, is_package: bool = False) -> list[tuple[int, str]]:
+    """(line number, absolute dotted module name) of every import of a source text (see :func:`imports_of`)."""
+    return [(i.line, i.module) for i in imports_of(source, module, is_package)]
 
 
 def _is_under(module: str, package: str) -> bool:
     return module == package or module.startswith(package + ".")
 
 
-def forbidden_imports(path: Path, forbidden: tuple[str, ...]) -> list[str]:
-    """``file:line imports module`` for each import of a module under one of ``forbidden``."""
-    found = imported_modules(path.read_text(encoding="utf-8"), _module_name(path), path.name == "__init__.py")
-    return sorted({f"{path.relative_to(SRC)}:{line} imports {mod}"
-                   for line, mod in found if any(_is_under(mod, p) for p in forbidden)})
+def unit_of(module: str) -> str | None:
+    """The unit of a dotted module name (``semnav.eval.runner`` -> ``eval``); None outside semnav."""
+    parts = module.split(".")
+    if parts[0] != "semnav":
+        return None
+    if len(parts) == 1:
+        return "semnav"
+    if (PKG / parts[1]).is_dir() or (PKG / f"{parts[1]}.py").is_file():
+        return parts[1]
+    return "semnav"  # a name defined in semnav/__init__ (``from semnav import __version__``)
 
 
-def test_checker_sees_absolute_relative_and_local_imports() -> None:
+@dataclass(frozen=True)
+class Edge:
+    """One import from one unit into another: ``file:line`` imports ``module``."""
+
+    src: str
+    dst: str
+    where: str
+    module: str
+    type_only: bool
+
+
+@lru_cache(maxsize=1)
+def unit_edges() -> tuple[Edge, ...]:
+    """Every import of a semnav source file into another unit."""
+    edges = []
+    for path in sorted(PKG.rglob("*.py")):
+        mod = _module_name(path)
+        src = unit_of(mod)
+        assert src is not None
+        for imp in imports_of(path.read_text(encoding="utf-8"), mod, path.name == "__init__.py"):
+            dst = unit_of(imp.module)
+            if dst is not None and dst != src:
+                edges.append(Edge(src, dst, f"{path.relative_to(SRC)}:{imp.line}", imp.module, imp.type_only))
+    return tuple(edges)
+
+
+def layer_of_unit() -> dict[str, str]:
+    return {u: layer for layer, units in LAYERS.items() for u in units}
+
+
+def allowed_layers(below: Mapping[str, Iterable[str]] = BELOW) -> dict[str, frozenset[str]]:
+    """Layer -> every layer it may import (the transitive closure of :data:`BELOW`)."""
+    out: dict[str, frozenset[str]] = {}
+
+    def close(layer: str, seen: tuple[str, ...] = ()) -> frozenset[str]:
+        assert layer not in seen, f"BELOW has a cycle: {' -> '.join((*seen, layer))}"
+        if layer not in out:
+            acc: set[str] = set()
+            for b in below[layer]:
+                acc |= {b} | close(b, (*seen, layer))
+            out[layer] = frozenset(acc)
+        return out[layer]
+
+    for layer in below:
+        close(layer)
+    return out
+
+
+def may_import(src_unit: str, dst_unit: str) -> bool:
+    """Whether the matrix lets unit ``src_unit`` import unit ``dst_unit``."""
+    layers = layer_of_unit()
+    a, b = layers[src_unit], layers[dst_unit]
+    return b in allowed_layers()[a] or (a == b and a in SAME_LAYER_OK)
+
+
+def violations(edges: Iterable[Edge]) -> list[Edge]:
+    return [e for e in edges if not may_import(e.src, e.dst)]
+
+
+def find_cycle(graph: Mapping[str, Iterable[str]]) -> list[str] | None:
+    """One cycle of a directed graph as ``[a, b, ..., a]``, or None when it is acyclic."""
+    state: dict[str, int] = {}  # 1: on the path, 2: done
+    path: list[str] = []
+
+    def dfs(n: str) -> list[str] | None:
+        state[n] = 1
+        path.append(n)
+        for m in sorted(graph.get(n, ())):
+            if state.get(m) == 1:
+                return path[path.index(m):] + [m]
+            if m not in state:
+                found = dfs(m)
+                if found:
+                    return found
+        path.pop()
+        state[n] = 2
+        return None
+
+    for n in sorted(graph):
+        if n not in state:
+            found = dfs(n)
+            if found:
+                return found
+    return None
+
+
+# ------------------------------------------------------------------------------ the checker can fail
+def test_checker_sees_absolute_relative_local_and_type_checking_imports() -> None:
     """The checker itself can fail: it flags each import form that would break the layering."""
     src = (
         "import semnav.eval.metrics\n"
@@ -78,23 +286,83 @@ def test_checker_sees_absolute_relative_and_local_imports() -> None:
         "from semnav.outcomes import metrics\n"
         "from . import topdown\n"
         "import semnav.evaluation_extra\n"
+        "if TYPE_CHECKING:\n"
+        "    from semnav.eval.runner import run_episode\n"
     )
-    found = imported_modules(src, "semnav.viz.probe")
-    lines = sorted({line for line, mod in found if _is_under(mod, "semnav.eval")})
-    assert lines == [1, 2, 3, 5], found
-    assert (7, "semnav.viz.topdown") in found
+    found = imports_of(src, "semnav.viz.probe")
+    lines = sorted({i.line for i in found if _is_under(i.module, "semnav.eval")})
+    assert lines == [1, 2, 3, 5, 10], found
+    assert Import(7, "semnav.viz.topdown") in found
+    assert [i.line for i in found if i.type_only] == [10, 10]
 
 
-@pytest.mark.parametrize("path", sorted((PKG / "viz").glob("*.py")), ids=lambda p: p.name)
-def test_viz_never_imports_eval(path: Path) -> None:
-    assert forbidden_imports(path, ("semnav.eval",)) == []
+def test_matrix_rejects_upward_sideways_and_cross_stack_imports() -> None:
+    assert may_import("eval", "sim") and may_import("agents", "planning") and may_import("config", "registry")
+    assert not may_import("sim", "eval")  # upward
+    assert not may_import("envs", "eval") and not may_import("eval", "envs")  # sideways, one layer
+    assert not may_import("agents", "sim") and not may_import("sim", "agents")  # the two stacks
+    assert not may_import("viz", "eval") and not may_import("outcomes", "viz")
+    assert not may_import("datasets", "envs") and not may_import("datasets", "eval")
+    assert not may_import("perception", "scoring")  # both parts: they share semnav.vlm instead
+    fake = [Edge("sim", "eval", "semnav/sim/x.py:3", "semnav.eval.runner", False)]
+    assert violations(fake) == fake
 
 
-@pytest.mark.parametrize("path", sorted((PKG / "outcomes").glob("*.py")), ids=lambda p: p.name)
-def test_outcomes_is_a_leaf(path: Path) -> None:
-    assert forbidden_imports(path, ("semnav.eval", "semnav.viz")) == []
+def test_cycle_finder_finds_a_cycle_and_passes_a_dag() -> None:
+    assert find_cycle({"a": ["b"], "b": ["c"], "c": ["a"], "d": ["a"]}) == ["a", "b", "c", "a"]
+    assert find_cycle({"a": ["b", "c"], "b": ["c"], "c": []}) is None
 
 
+# ------------------------------------------------------------------------------ the rules
+def test_every_unit_has_a_layer_and_every_layer_its_place() -> None:
+    units = {p.stem if p.is_file() else p.name for p in PKG.iterdir()
+             if (p.suffix == ".py" and p.stem != "__init__") or (p.is_dir() and (p / "__init__.py").exists())}
+    units.add("semnav")
+    placed = [u for us in LAYERS.values() for u in us]
+    assert len(placed) == len(set(placed)), "a unit is in two layers"
+    assert units == set(placed), f"add to LAYERS: {sorted(units - set(placed))}; gone: {sorted(set(placed) - units)}"
+    assert set(BELOW) == set(LAYERS)
+    allowed_layers()  # BELOW itself is acyclic
+
+
+def test_no_import_breaks_the_layer_matrix() -> None:
+    """Each import of each package against the matrix (the known violations aside, each with its owner)."""
+    bad = violations(unit_edges())
+    unexplained = sorted({f"{e.where} imports {e.module} ({e.src} -> {e.dst})"
+                          for e in bad if (e.src, e.dst) not in KNOWN_VIOLATIONS})
+    assert unexplained == []
+
+
+def test_known_violations_still_occur() -> None:
+    """An allow-listed edge that is gone must leave the list (it only ever shrinks)."""
+    present = {(e.src, e.dst) for e in violations(unit_edges())}
+    assert sorted(set(KNOWN_VIOLATIONS) - present) == []
+
+
+def runtime_graph(edges: Iterable[Edge]) -> dict[str, set[str]]:
+    """Unit -> the units it imports at run time (``TYPE_CHECKING`` imports left out)."""
+    graph: dict[str, set[str]] = {}
+    for e in edges:
+        if not e.type_only:
+            graph.setdefault(e.src, set()).add(e.dst)
+    return graph
+
+
+def test_no_import_cycle_between_packages() -> None:
+    """The package graph is acyclic once each known cycle's edges are taken out (and each still exists)."""
+    graph = runtime_graph(unit_edges())
+    for units in KNOWN_CYCLES:
+        a, b = sorted(units)
+        assert b in graph.get(a, set()) and a in graph.get(b, set()), f"the known cycle {a} <-> {b} is gone: remove it"
+        graph[a].discard(b)
+    cycle = find_cycle(graph)
+    if cycle:
+        where = {(e.src, e.dst): e.where for e in unit_edges() if not e.type_only}
+        pytest.fail("import cycle " + " -> ".join(cycle) + ": "
+                    + "; ".join(where[(a, b)] for a, b in zip(cycle, cycle[1:])))
+
+
+@pytest.mark.subprocess
 def test_importing_viz_loads_no_eval_module() -> None:
     """Transitively too: importing every viz module in a fresh interpreter loads no semnav.eval."""
     mods = [_module_name(p) for p in sorted((PKG / "viz").glob("*.py"))]

@@ -229,9 +229,24 @@ def cmd_eval(args: argparse.Namespace) -> int:
             extra[SEMMAP_IMPORT_JSON] = imported
         else:
             houses, ident, episodes = _sampled(args, cfg, args.episodes or 10)
-    plan = _plan(args, agents, episodes, cfg, houses, ident, env_factory=env_factory, extra_files=extra)
+    plan = _plan(args, agents, episodes, cfg, houses, ident, env_factory=env_factory, extra_files=extra,
+                 view=_view_target(args))
     summary = run_eval(plan)
     return _finish(summary, agents, out / SUMMARY_MD, f"results in {out.resolve()}")
+
+
+def _view_target(args: argparse.Namespace) -> Any:
+    """The live view of ``--view`` / ``--view-save`` (a :class:`~semnav.viz.live_view.ViewTarget`), or None;
+    refused here, before anything runs, when it cannot work (no rerun-sdk, no display, two targets)."""
+    if not args.view and args.view_save is None:
+        return None
+    if args.view and args.view_save is not None:
+        raise SemNavError("--view and --view-save: choose one (a viewer window, or a file)")
+    from semnav.viz.live_view import ViewTarget, check_view_target
+
+    target = ViewTarget(save=None if args.view else Path(args.view_save))
+    check_view_target(target)
+    return target
 
 
 def _sampled(args: argparse.Namespace, cfg: RunConfig, count: int) -> tuple[Any, dict[str, Any], list[Any]]:
@@ -463,7 +478,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
     spec = sample_episodes(houses, 1, args.seed, cfg.sampler, cfg.sim.occupancy, cfg.sim.camera_height)[0]
     plan = EvalPlan(agents=(agent,), episodes=(spec,), out_dir=out, run_config=cfg, houses=houses,
                     source={"houses": "procedural", "asset_sizes": None}, seed=args.seed, workers=1, save_videos=1,
-                    progress=False, agent_factory=build_agent, command="demo")
+                    progress=False, agent_factory=build_agent, command="demo", view=_view_target(args))
     build_agent(agent, cfg)  # a bad agent or override: refused before the folder is touched
     with lock_folder(out):  # before anything in the folder is read, deleted or written
         owner = folder_command(out)
@@ -691,6 +706,14 @@ def _add_run_options(p: argparse.ArgumentParser, command: str) -> None:
                         "the summary's cost estimate; kept in the folder as prices.json (default: tokens only)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
+def _add_view_options(p: argparse.ArgumentParser) -> None:
+    """``--view`` / ``--view-save`` of ``eval`` and ``demo`` (:mod:`semnav.viz.live_view`)."""
+    p.add_argument("--view", action="store_true",
+                   help="stream every step to a Rerun viewer window (needs semnav[view] and a display; one worker)")
+    p.add_argument("--view-save", default=None, metavar="FILE.rrd",
+                   help="write the same stream to a Rerun file instead (headless; open it with `rerun FILE.rrd`)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="semnav", description="Zero-shot object-goal navigation (SemNav) on an embedded simulator.")
     p.add_argument("-v", "--verbose", action="store_true", help="debug logging")
@@ -708,6 +731,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="SemExp / PONI semantic maps (Gibson): a split's <split>_info.pbz2, or the folder holding it and "
                         "content/<scene>_episodes.json.gz; runs the split's own episodes (instead of --houses; see "
                         "docs/semmap.md)")
+    _add_view_options(e)
     e.set_defaults(func=cmd_eval)
 
     w = sub.add_parser("sweep", help="run agents over a grid of agent.* settings on the same episodes; writes an "
@@ -737,6 +761,7 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="config override, e.g. sim.width=160")
     d.add_argument("--force", action="store_true",
                    help="replace a folder that holds another run's records (an eval's); a demo folder is always replaced")
+    _add_view_options(d)
     d.set_defaults(func=cmd_demo)
 
     x = sub.add_parser("export-habitat-dataset",

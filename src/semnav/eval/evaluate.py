@@ -50,7 +50,7 @@ import os
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from semnav.config import to_dict
 from semnav.errors import SemNavError
@@ -62,6 +62,9 @@ from semnav.eval.worker import Job, Worker, WorkerSetup, error_record, init_work
 from semnav.outcomes.metrics import EpisodeRecord, spl
 from semnav.sim.episodes import EpisodeSpec, load_episodes, save_episodes
 from semnav.sim.houses import HouseSource
+
+if TYPE_CHECKING:
+    from semnav.viz.live_view import ViewTarget
 
 log = logging.getLogger(__name__)
 
@@ -101,6 +104,8 @@ class EvalPlan:
         backend: ``"process"`` (this process or a process pool of ``workers``) or ``"ray"`` (actors on a Ray
             cluster, :mod:`semnav.eval.ray_backend`); results do not depend on it.
         ray: how the ``"ray"`` backend uses the cluster (address, actors, resources per episode, retries).
+        view: stream every step to Rerun (``--view`` / ``--view-save``, :mod:`semnav.viz.live_view`), or None;
+            results do not depend on it (one worker, the process backend).
     """
 
     agents: tuple[str, ...]
@@ -122,6 +127,7 @@ class EvalPlan:
     extra_files: Mapping[str, Any] = field(default_factory=dict)
     backend: str = "process"
     ray: RayOptions = field(default_factory=RayOptions)
+    view: ViewTarget | None = None
 
     def __post_init__(self) -> None:
         if not self.agents:
@@ -134,6 +140,9 @@ class EvalPlan:
             raise SemNavError(f"save_videos must be >= 0, got {self.save_videos}")
         if self.backend not in BACKENDS:
             raise SemNavError(f"unknown backend {self.backend!r}: one of {', '.join(BACKENDS)}")
+        if self.view is not None and (self.workers > 1 or self.backend != "process"):
+            raise SemNavError("the live view (--view, --view-save) streams from one process: use --workers 1 "
+                              "and the process backend")
         ids = [e.episode_id for e in self.episodes]
         if len(set(ids)) != len(ids):
             raise SemNavError("episode ids repeat")
@@ -525,7 +534,7 @@ def run_eval(plan: EvalPlan) -> dict[str, Any]:
 
         setup = WorkerSetup(houses=plan.houses, run_config=plan.run_config, agent_factory=plan.agent_factory,
                             run_seed=plan.seed, media_dir=out / VIDEOS_DIR, video_height=plan.video_height,
-                            env_factory=plan.env_factory)
+                            env_factory=plan.env_factory, view=plan.view)
         try:
             if jobs:
                 _dispatch(plan, setup, jobs, sink, session)

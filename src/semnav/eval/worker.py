@@ -24,13 +24,16 @@ import traceback
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from semnav.errors import DependencyNotInstalled, RendererUnavailable, SemNavError, VLMFatalError
 from semnav.eval.agents import AgentFactory, build_agent
-from semnav.eval.runner import episode_seed, run_episode
+from semnav.eval.runner import StepHook, episode_seed, run_episode
 from semnav.interfaces import Agent
 from semnav.sim.episodes import EpisodeSpec
+
+if TYPE_CHECKING:
+    from semnav.viz.live_view import ViewTarget
 
 log = logging.getLogger(__name__)
 
@@ -53,6 +56,7 @@ class WorkerSetup:
         video_height: minimum panel height in pixels of the videos.
         env_factory: a picklable ``() -> env`` used instead of an :class:`~semnav.sim.env.ObjectNavEnv` of
             ``houses`` (e.g. :class:`semnav.envs.habitat.env.HabitatEnvFactory`).
+        view: stream every step to Rerun (:mod:`semnav.viz.live_view`; one worker only), or None.
     """
 
     houses: Any
@@ -63,6 +67,7 @@ class WorkerSetup:
     video_fps: int = 8
     video_height: int = 360
     env_factory: Callable[[], Any] | None = None
+    view: ViewTarget | None = None
 
 
 @dataclass(frozen=True)
@@ -103,12 +108,29 @@ class Worker:
         self.env: Any = (setup.env_factory() if setup.env_factory is not None
                          else ObjectNavEnv(setup.houses, setup.run_config.sim))
         self.agents: dict[str, Agent] = {}
+        self._view_stream: Any = None
 
     def close(self) -> None:
-        """Release the agents' background work (e.g. scorer threads) and the renderer."""
+        """Release the agents' background work (e.g. scorer threads), the renderer and the live view's stream."""
         for agent in self.agents.values():
             agent.close()
         self.env.close()
+        if self._view_stream is not None:
+            self._view_stream.flush()
+            self._view_stream.disconnect()
+            self._view_stream = None
+
+    def _view(self, job: Job) -> StepHook | None:
+        """The live view's step hook of a job (None without a view)."""
+        if self.setup.view is None:
+            return None
+        from semnav.viz.live_view import EpisodeView, open_stream
+
+        if self._view_stream is None:
+            self._view_stream = open_stream(self.setup.view)
+        s = job.spec
+        return EpisodeView(self._view_stream, job.agent, s.episode_id, s.object_category,
+                           (s.start_position[0], s.start_position[1], s.start_yaw), self.env.camera)
 
     def agent(self, name: str) -> Agent:
         """The agent instance for ``name``."""
@@ -126,16 +148,17 @@ class Worker:
         agent = self.agent(job.agent)
         try:
             seed = episode_seed(self.setup.run_seed, job.agent, job.spec.episode_id)
+            view = self._view(job)
             if job.media and self.setup.media_dir is not None:
-                return self._run_with_media(agent, job, seed)
-            return run_episode(self.env, agent, job.spec, job.agent, seed=seed).to_json()
+                return self._run_with_media(agent, job, seed, view)
+            return run_episode(self.env, agent, job.spec, job.agent, on_step=view, seed=seed).to_json()
         except FATAL_ERRORS:
             raise
         except Exception as e:  # noqa: BLE001 - recorded, the run goes on
             log.warning("episode %s (agent %s) crashed: %s", job.spec.episode_id, job.agent, e)
             return error_record(job, e)
 
-    def _run_with_media(self, agent: Agent, job: Job, seed: int) -> dict[str, Any]:
+    def _run_with_media(self, agent: Agent, job: Job, seed: int, view: StepHook | None = None) -> dict[str, Any]:
         from semnav.viz.episode import save_topdown
         from semnav.viz.topdown import EpisodeTopDown, TopDownCanvas
         from semnav.viz.video import EpisodeVideoRecorder, VideoWriter
@@ -152,7 +175,8 @@ class Worker:
         writer = VideoWriter(out / f"{spec.episode_id}.mp4", fps=self.setup.video_fps)
         rec_hook = EpisodeVideoRecorder(td, writer, ph, target=spec.object_category)
         try:
-            rec = run_episode(self.env, agent, spec, job.agent, on_step=rec_hook, seed=seed)
+            rec = run_episode(self.env, agent, spec, job.agent, on_step=rec_hook if view is None else both(rec_hook, view),
+                              seed=seed)
         except BaseException:
             writer.abort()
             raise
@@ -162,6 +186,16 @@ class Worker:
         d = rec.to_json()
         d["extra"] = dict(d["extra"] or {}, media=[str(video.name), str(png.name)])
         return d
+
+
+def both(first: StepHook, second: StepHook) -> StepHook:
+    """A step hook that calls ``first`` then ``second``."""
+
+    def hook(obs: dict[str, Any], info: dict[str, Any], action: Any, record: Any) -> None:
+        first(obs, info, action, record)
+        second(obs, info, action, record)
+
+    return hook
 
 
 _WORKER: Worker | None = None

@@ -15,6 +15,7 @@ from semnav.datatypes import (
     Embodiment,
     LabelFrames,
     Observation,
+    Pose2D,
     Privileged,
     StepRecord,
 )
@@ -156,19 +157,146 @@ class AgentBase:
         """Nothing to close."""
 
 
+class UsageCounts(Protocol):
+    """A snapshot of a part's VLM usage (:class:`~semnav.scoring.usage.VLMUsage` is one)."""
+
+    def as_dict(self) -> dict[str, int]:
+        """The counters as a plain dict (for records)."""
+        ...
+
+
 @runtime_checkable
-class FrontierScorer(Protocol):
+class Part(Protocol):
+    """The capabilities every part declares (:class:`PartBase` gives their defaults).
+
+    Attributes:
+        needs_labels: the part reads :attr:`Privileged.labels <semnav.datatypes.Privileged>`
+            (simulator truth): an agent using it declares the privileged field ``labels``.
+        remote: the part calls a service over the network (its calls may run in the background).
+    """
+
+    needs_labels: bool
+    remote: bool
+
+    def usage(self) -> UsageCounts | None:
+        """Cumulative VLM usage so far; None for a part that calls no VLM."""
+        ...
+
+    def reset(self) -> None:
+        """A new episode begins: forget per-episode state."""
+        ...
+
+    def close(self) -> None:
+        """Release background work and connections (the part may not be used after)."""
+        ...
+
+
+class PartBase:
+    """Defaults of :class:`Part`: needs no labels, local, no VLM, nothing per episode, nothing to close."""
+
+    needs_labels: bool = False
+    remote: bool = False
+
+    def usage(self) -> UsageCounts | None:
+        """No VLM: None."""
+        return None
+
+    def reset(self) -> None:
+        """Nothing per episode."""
+
+    def close(self) -> None:
+        """Nothing to release."""
+
+
+@runtime_checkable
+class FrontierScorer(Part, Protocol):
     """Image + target -> likelihood in [0, 1] of finding the target by moving in this direction."""
 
     def score(self, rgb: NDArray[np.uint8], target: str, labels: LabelFrames | None = None) -> float:
         """Score one (H, W, 3) uint8 view for a target category name. Never raises into the agent."""
         ...
 
+    @property
+    def vlm_model(self) -> str | None:
+        """The model name its usage is priced by (:mod:`semnav.eval.cost`); None: not a priced model."""
+        ...
+
+
+class ScorerBase(PartBase):
+    """Defaults of :class:`FrontierScorer` beyond :class:`PartBase`: no model name."""
+
+    @property
+    def vlm_model(self) -> str | None:
+        """No priced model: None."""
+        return None
+
 
 @runtime_checkable
-class Detector(Protocol):
+class Detector(Part, Protocol):
     """Image -> detections of one target category."""
 
     def detect(self, rgb: NDArray[np.uint8], target: str, labels: LabelFrames | None = None) -> list[Detection]:
         """Detect instances of ``target`` in an (H, W, 3) uint8 image."""
         ...
+
+    @property
+    def reported_confusions(self) -> frozenset[int]:
+        """Ids of the distractor instances reported as the target this episode (known only in a simulator)."""
+        ...
+
+
+class DetectorBase(PartBase):
+    """Defaults of :class:`Detector` beyond :class:`PartBase`: no confusions known."""
+
+    @property
+    def reported_confusions(self) -> frozenset[int]:
+        """None known: empty."""
+        return frozenset()
+
+
+@runtime_checkable
+class Verifier(Part, Protocol):
+    """A second look at a detection: does the crop of its box show the target?
+
+    Attributes:
+        asks: whether :meth:`verify` asks anything (False: every goal is kept and the agent skips it).
+    """
+
+    asks: bool
+
+    def verify(self, rgb: NDArray[np.uint8], box: tuple[int, int, int, int], target: str,
+               labels: LabelFrames | None = None) -> bool | None:
+        """Whether the crop of ``box`` (x0, y0, x1, y1 pixels, exclusive end) of an (H, W, 3) image
+        shows ``target``; None: no answer (keep the goal)."""
+        ...
+
+
+class VerifierBase(PartBase):
+    """Defaults of :class:`Verifier` beyond :class:`PartBase`: it asks."""
+
+    asks: bool = True
+
+
+@runtime_checkable
+class GoalPointExtractor(Part, Protocol):
+    """A detection's mask + the depth image -> the goal point on the floor."""
+
+    def extract(self, mask: NDArray[np.bool_], depth_m: NDArray[np.floating[Any]], camera: CameraSpec,
+                pose: Pose2D) -> NDArray[np.float64] | None:
+        """(2,) episode-frame (x, y) metres of the goal point of an (H, W) bool mask over (H, W)
+        metric depth, or None."""
+        ...
+
+    def height_range(self, mask: NDArray[np.bool_], depth_m: NDArray[np.floating[Any]],
+                     camera: CameraSpec) -> tuple[float, float] | None:
+        """(lowest, highest) metres above the floor of the object; None: unknown."""
+        ...
+
+
+class GoalPointBase(PartBase):
+    """Defaults of :class:`GoalPointExtractor` beyond :class:`PartBase`: heights unknown."""
+
+    def height_range(self, mask: NDArray[np.bool_], depth_m: NDArray[np.floating[Any]],
+                     camera: CameraSpec) -> tuple[float, float] | None:
+        """Unknown: None."""
+        return None

@@ -53,11 +53,11 @@ from semnav.datatypes import (
     wrap_angle,
 )
 from semnav.errors import NoFrontiers
-from semnav.interfaces import AgentBase, Detector, FrontierScorer
+from semnav.interfaces import AgentBase, Detector, FrontierScorer, GoalPointExtractor, Verifier
 from semnav.mapping.episode_map import EpisodeMap, MapConfig
 from semnav.mapping.explored import ViewWedge
 from semnav.mapping.sight import sees, sees_from
-from semnav.navigation.controller import NavStatus
+from semnav.navigation.controller import Controller, NavStatus
 from semnav.perception.goal_point import GoalTracker, TrackerConfig, in_view, min_view_distance
 from semnav.planning.base import FrontierCandidates, Planner
 from semnav.planning.fields import NavGrid, frontier_fields, goal_disk
@@ -211,19 +211,19 @@ class SemNavAgent(AgentBase):
         self.detector: Detector = (detector if detector is not None
                                    else build("detector", cfg.detector))
         self.planner: Planner = planner if planner is not None else build("planner", cfg.planner)
-        self.goal_points = build("goal_point", cfg.goal_point)
-        self.verifier = build("verifier", cfg.verifier)
-        self.follower = build("controller", cfg.controller, embodiment)
+        self.goal_points: GoalPointExtractor = build("goal_point", cfg.goal_point)
+        self.verifier: Verifier = build("verifier", cfg.verifier)
+        self.follower: Controller = build("controller", cfg.controller, embodiment)
         self.map = EpisodeMap(self.camera, cfg.map, agent_radius_m=embodiment.agent_radius_m)
         self.tracker = GoalTracker(cfg.tracker)
         self.selector = FrontierSelector(cfg.selection)
         sc = cfg.scoring
         self.background_scoring = sc.background == "on" or (sc.background == "auto" and
-                                                            bool(getattr(self.scorer, "remote", False)))
+                                                            self.scorer.remote)
         self.pending: PendingScores[ViewWedge] = PendingScores(
             self.scorer, sc.delay_steps, self.background_scoring, exact=sc.deliver == "exact",
             max_workers=sc.max_in_flight)
-        needs = any(getattr(p, "needs_labels", False) for p in (self.scorer, self.detector, self.verifier))
+        needs = any(p.needs_labels for p in (self.scorer, self.detector, self.verifier))
         self.privileged = frozenset({"labels"}) if needs else frozenset()
         factor = cfg.grid_cell_m / cfg.map.resolution_m
         if abs(factor - round(factor)) > 1e-6 or round(factor) < 1:
@@ -247,10 +247,9 @@ class SemNavAgent(AgentBase):
             log.info("target %r is not one of the six ObjectNav targets %s", target, TARGET_CATEGORIES)
         self.target = target
         self.map.reset()
-        getattr(self.follower, "start_episode", self.follower.reset)()
+        self.follower.start_episode()
         self.tracker.reset()
-        if hasattr(self.detector, "reset"):
-            self.detector.reset()
+        self.detector.reset()
         self._steps = 0
         self.pending.clear()
         self._asked_at: Pose2D | None = None
@@ -290,9 +289,7 @@ class SemNavAgent(AgentBase):
         self.map.update(obs)
         score = self._score(obs, labels)
         depth_m = self.camera.denormalize_depth(obs.depth[..., 0])
-        observe = getattr(self.follower, "observe", None)
-        if observe is not None:  # a learned controller (pointnav) acts on the depth image too
-            observe(depth_m, pose)
+        self.follower.observe(depth_m, pose)  # a learned controller (pointnav) acts on the depth image too
         seen = self._detect(obs, depth_m, pose, labels)
         action, hint = self._decide(pose, seen)
         self._steps += 1
@@ -310,16 +307,17 @@ class SemNavAgent(AgentBase):
 
     def usage(self) -> Mapping[str, int] | None:
         """The frontier scorer's cumulative usage counters (None: a scorer that keeps none)."""
-        return self.scorer.usage().as_dict() if hasattr(self.scorer, "usage") else None
+        u = self.scorer.usage()
+        return None if u is None else u.as_dict()
 
     def episode_facts(self) -> dict[str, Any]:
         """``confusions_reported`` by the detector (when any) and the scorer's ``vlm_model`` (when named)."""
         facts: dict[str, Any] = {}
-        confused = getattr(self.detector, "reported_confusions", None)
+        confused = self.detector.reported_confusions
         if confused:
             facts["confusions_reported"] = sorted(int(i) for i in confused)
-        model = getattr(getattr(self.scorer, "config", None), "model", None)
-        if isinstance(model, str):
+        model = self.scorer.vlm_model
+        if model is not None:
             facts["vlm_model"] = model
         return facts
 
@@ -368,9 +366,7 @@ class SemNavAgent(AgentBase):
                     n = np.array([-d[1], d[0]])
                     pts = [pose.xy + d * (r + 0.1) + n * o for o in np.linspace(-0.12, 0.12, 5)]
                     self.map.mark_obstacles(np.array(pts))
-                note = getattr(self.follower, "note_collision", None)
-                if note is not None:
-                    note(pose)
+                self.follower.note_collision(pose)
                 self.follower.invalidate()
                 return
         if self._last_action == Action.MOVE_FORWARD:
@@ -380,14 +376,13 @@ class SemNavAgent(AgentBase):
         """Detect the target, track its goal point (``depth_m``: (H, W) metres), and verify a new goal."""
         dets = self.detector.detect(obs.rgb, self.target, labels)
         pts, hts = [], []
-        heights_of = getattr(self.goal_points, "height_range", None)
         self._frame_dets = []
         self._frame = (obs.rgb, labels)
         for d in dets:
             p = self.goal_points.extract(d.mask, depth_m, self.camera, pose)
             if p is not None:
                 pts.append(p)
-                hts.append(heights_of(d.mask, depth_m, self.camera) if heights_of is not None else None)
+                hts.append(self.goal_points.height_range(d.mask, depth_m, self.camera))
                 self._frame_dets.append((p, d))
         seen = self.tracker.update(pts, pose, self.camera, hts, occluded=lambda p, h: not self._in_sight(p, pose.xy, h))
         if pts and self._saw_target_step is None:
@@ -405,7 +400,7 @@ class SemNavAgent(AgentBase):
         Without a detection of the goal in this frame (nothing to crop) nothing is asked.
         """
         goal, goal_id = self.tracker.point, self.tracker.goal_id
-        if goal is None or goal_id is None or not getattr(self.verifier, "asks", False) or self._frame is None:
+        if goal is None or goal_id is None or not self.verifier.asks or self._frame is None:
             return True
         near = [(float(np.linalg.norm(p - goal)), i) for i, (p, _) in enumerate(self._frame_dets)]
         near = [x for x in near if x[0] <= self.tracker.config.associate_m]

@@ -24,11 +24,13 @@ import enum
 import logging
 import math
 from dataclasses import dataclass
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 from numpy.typing import NDArray
 
 from semnav.datatypes import Action, Embodiment, Pose2D, wrap_angle
+from semnav.interfaces import Part, PartBase
 from semnav.mapping.grid import GridFrame
 from semnav.planning.fields import DistanceField
 
@@ -42,6 +44,64 @@ class NavStatus(enum.Enum):
     REACHED = "reached"
     UNREACHABLE = "unreachable"
     STUCK = "stuck"
+
+
+@runtime_checkable
+class Controller(Part, Protocol):
+    """A local controller: follows the distance field the agent hands it with discrete actions.
+
+    Registered in :data:`semnav.navigation.CONTROLLERS`; :class:`ControllerBase` gives defaults of
+    :meth:`start_episode`, :meth:`observe` and :meth:`note_collision`. ``reset`` (of
+    :class:`~semnav.interfaces.Part`) forgets the current goal, not the episode.
+    """
+
+    def start_episode(self) -> None:
+        """A new episode: forget everything (the goal and what the episode taught)."""
+        ...
+
+    def observe(self, depth_m: NDArray[np.floating[Any]], pose: Pose2D) -> None:
+        """This step's (H, W) metric depth image and episode-frame pose, before :meth:`step`."""
+        ...
+
+    def note_collision(self, pose: Pose2D) -> None:
+        """A forward move from ``pose`` did not move the robot."""
+        ...
+
+    def invalidate(self) -> None:
+        """Ask for a fresh field at the next step (after a collision or a map edit)."""
+        ...
+
+    def wants_field(self, goal_key: object) -> bool:
+        """Whether the agent should hand a fresh field for ``goal_key`` before :meth:`step`."""
+        ...
+
+    def set_field(self, field: DistanceField, goal_key: object) -> None:
+        """Follow ``field`` toward the goal ``goal_key``."""
+        ...
+
+    def step(self, frame: GridFrame, navigable: NDArray[np.bool_], pose: Pose2D) -> tuple[Action | None, NavStatus]:
+        """One control step: (action, status), action None when REACHED, UNREACHABLE or STUCK."""
+        ...
+
+    @property
+    def path(self) -> NDArray[np.float64]:
+        """(K, 2) episode-frame metres: the path from the agent toward the goal (for records)."""
+        ...
+
+
+class ControllerBase(PartBase):
+    """Defaults of :class:`Controller`: a new episode is a :meth:`reset`; depth images and
+    collisions are not used."""
+
+    def start_episode(self) -> None:
+        """Forget the goal (:meth:`reset`)."""
+        self.reset()
+
+    def observe(self, depth_m: NDArray[np.floating[Any]], pose: Pose2D) -> None:
+        """Not used."""
+
+    def note_collision(self, pose: Pose2D) -> None:
+        """Not used (the agent invalidates the field)."""
 
 
 @dataclass(frozen=True)
@@ -69,7 +129,7 @@ class ControllerConfig:
             raise ValueError("lookahead_m and stuck_progress_m must be >= 0 metres")
 
 
-class PathFollower:
+class PathFollower(ControllerBase):
     """Follows distance fields to goal regions on a changing map (state per instance).
 
     Args:

@@ -67,7 +67,7 @@ from numpy.typing import NDArray
 from semnav.datatypes import Action, Embodiment, Pose2D, wrap_angle
 from semnav.errors import ConfigError
 from semnav.mapping.grid import GridFrame
-from semnav.navigation.controller import ControllerConfig, NavStatus, PathFollower
+from semnav.navigation.controller import ControllerBase, ControllerConfig, NavStatus, PathFollower
 from semnav.navigation.pointnav_net import (
     TRAINED_STEP_M,
     TRAINED_TURN_RAD,
@@ -182,7 +182,7 @@ class PointNavConfig:
 # --------------------------------------------------------------------------------------------
 
 
-class PointNavController:
+class PointNavController(ControllerBase):
     """A local controller that asks VLFM's point-goal policy for each action (see module docstring).
 
     Same interface as :class:`~semnav.navigation.controller.PathFollower` (``wants_field``,

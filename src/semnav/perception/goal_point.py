@@ -23,6 +23,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from semnav.datatypes import CameraSpec, Pose2D, wrap_angle
+from semnav.interfaces import GoalPointBase
 
 
 @dataclass(frozen=True)
@@ -71,7 +72,7 @@ class TrackerConfig:
             raise ValueError("associate_m and miss_range_m must be > 0 metres")
 
 
-class ClosestPointExtractor:
+class ClosestPointExtractor(GoalPointBase):
     """The goal-point extractor ``closest`` (the paper's rule): the object point nearest the agent.
 
     Registered in :data:`semnav.perception.GOAL_POINTS`; see :func:`goal_point`.

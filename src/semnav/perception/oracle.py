@@ -44,6 +44,7 @@ from numpy.typing import NDArray
 from semnav.categories import NATURAL_NAMES, SEMANTIC_ID, STRUCTURE_CATEGORIES
 from semnav.config import suggest
 from semnav.datatypes import Detection, LabelFrames
+from semnav.interfaces import DetectorBase
 
 _NON_OBJECT = {SEMANTIC_ID[c] for c in ("wall", "floor", "ceiling", "door_frame", "window")}
 
@@ -190,7 +191,7 @@ def confusion_draw(seed: int, episode: str, instance_id: int) -> float:
     return int.from_bytes(hashlib.blake2b(key, digest_size=8, person=b"semnav-confuse").digest(), "big") / 2.0**64
 
 
-class GroundTruthDetector:
+class GroundTruthDetector(DetectorBase):
     """Detector from simulator labels (see module docstring)."""
 
     config_cls = GroundTruthDetectorConfig

@@ -57,6 +57,7 @@ from numpy.typing import NDArray
 from semnav.categories import NATURAL_NAMES, TARGET_CATEGORIES
 from semnav.datatypes import Detection, LabelFrames
 from semnav.errors import ConfigError, DependencyNotInstalled
+from semnav.interfaces import DetectorBase
 
 log = logging.getLogger(__name__)
 
@@ -370,7 +371,7 @@ def _import_ultralytics() -> ModuleType:
         raise DependencyNotInstalled("UltralyticsDetector", "detect", "ultralytics") from e
 
 
-class UltralyticsDetector:
+class UltralyticsDetector(DetectorBase):
     """YOLO + SAM / MobileSAM detector through ultralytics (see module docstring).
 
     Args:

@@ -32,6 +32,7 @@ from numpy.typing import NDArray
 
 from semnav.categories import SEMANTIC_ID
 from semnav.datatypes import LabelFrames
+from semnav.interfaces import VerifierBase
 from semnav.vlm.prompt import natural_name
 from semnav.vlm.usage import UsageCounter, VLMUsage
 
@@ -59,7 +60,7 @@ class NoVerifierConfig:
     """The ``none`` verifier has no settings."""
 
 
-class NoVerifier:
+class NoVerifier(VerifierBase):
     """Never asks; every goal is kept."""
 
     config_cls = NoVerifierConfig
@@ -105,7 +106,7 @@ class SimVerifierConfig:
             raise ValueError(f"margin must be >= 0, got {self.margin}")
 
 
-class SimVerifier:
+class SimVerifier(VerifierBase):
     """The stand-in: answers from the crop's labels, with its own error rate (module docstring)."""
 
     config_cls = SimVerifierConfig
@@ -167,11 +168,12 @@ class OpenAIVerifierConfig:
             raise ValueError("prompt_template needs a {target} placeholder")
 
 
-class OpenAIVerifier:
+class OpenAIVerifier(VerifierBase):
     """The yes/no question through an OpenAI-compatible endpoint (extra ``vlm``)."""
 
     config_cls = OpenAIVerifierConfig
     asks = True
+    remote = True
 
     def __init__(self, config: OpenAIVerifierConfig | None = None, client: VLMClient | None = None) -> None:
         from semnav.config import from_mapping

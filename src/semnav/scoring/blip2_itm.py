@@ -23,6 +23,7 @@ from numpy.typing import NDArray
 
 from semnav.datatypes import LabelFrames
 from semnav.errors import ConfigError, DependencyNotInstalled, VLMError
+from semnav.interfaces import ScorerBase
 from semnav.vlm.image import check_rgb
 from semnav.vlm.prompt import check_template, format_prompt
 from semnav.vlm.usage import UsageCounter, VLMUsage
@@ -85,7 +86,7 @@ def blip2_weights_available(model_path: str = Blip2ITMConfig.model_path) -> bool
     return isinstance(found, str) and os.path.isfile(found)
 
 
-class Blip2ITMScorer:
+class Blip2ITMScorer(ScorerBase):
     """:class:`~semnav.interfaces.FrontierScorer` from BLIP-2 image-text matching.
 
     Args:

@@ -9,6 +9,7 @@ from numpy.typing import NDArray
 
 from semnav.datatypes import LabelFrames
 from semnav.errors import ConfigError
+from semnav.interfaces import ScorerBase
 from semnav.vlm.image import check_rgb
 from semnav.vlm.usage import UsageCounter, VLMUsage
 
@@ -28,7 +29,7 @@ class ConstantConfig:
             raise ConfigError(f"value must be in [0, 1], got {self.value}")
 
 
-class ConstantScorer:
+class ConstantScorer(ScorerBase):
     """:class:`~semnav.interfaces.FrontierScorer` returning ``config.value`` (frontier choice then
     rests on distances alone: an ablation without semantics).
 

@@ -20,6 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from semnav.datatypes import LabelFrames
+from semnav.interfaces import ScorerBase
 from semnav.vlm.client import OpenAIVLMConfig, VLMClient
 from semnav.vlm.http import safe_url
 from semnav.vlm.image import check_rgb
@@ -29,7 +30,7 @@ from semnav.vlm.retry import SYSTEM_CLOCK, Clock, RetryPolicy
 from semnav.vlm.usage import VLMUsage
 
 
-class OpenAIVLMScorer:
+class OpenAIVLMScorer(ScorerBase):
     """A :class:`~semnav.interfaces.FrontierScorer` backed by an OpenAI-compatible VLM.
 
     Args:
@@ -51,6 +52,11 @@ class OpenAIVLMScorer:
     remote = True
     """Calls wait on the network: the agent sends them in the background by default
     (``agent.scoring.background=auto``, :mod:`semnav.scoring.schedule`)."""
+
+    @property
+    def vlm_model(self) -> str | None:
+        """The model name sent to the endpoint (``config.model``): its usage is priced by it."""
+        return self.config.model
 
     def __init__(
         self,

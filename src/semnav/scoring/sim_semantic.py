@@ -51,6 +51,7 @@ from numpy.typing import NDArray
 from semnav.categories import ALL_CATEGORIES, SEMANTIC_ID
 from semnav.datatypes import LabelFrames
 from semnav.errors import ConfigError
+from semnav.interfaces import ScorerBase
 from semnav.scoring.priors import (
     ROOM_PRIOR,
     generic_room_prior,
@@ -234,7 +235,7 @@ def miscalibrate(raw: float, config: SimSemanticConfig) -> float:
     return p
 
 
-class SimSemanticScorer:
+class SimSemanticScorer(ScorerBase):
     """:class:`~semnav.interfaces.FrontierScorer` stand-in for a VLM on the embedded simulator.
 
     Args:

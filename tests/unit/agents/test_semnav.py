@@ -13,7 +13,7 @@ from semnav.agents import make_agent
 from semnav.agents.semnav import SemNavAgent, SemNavConfig
 from semnav.datatypes import Action, Mode, Observation, Privileged
 from semnav.eval.runner import run_episode
-from semnav.navigation.controller import NavStatus
+from semnav.navigation.controller import ControllerBase, NavStatus
 from semnav.sim.env import ObjectNavEnv, SimConfig
 from semnav.sim.episodes import EpisodeSpec
 from semnav.sim.houses import HouseList
@@ -94,7 +94,7 @@ def test_no_detection_and_no_frontier_left_means_stop(env) -> None:
     assert not info["success"]
 
 
-class _AlwaysStuck:
+class _AlwaysStuck(ControllerBase):
     """A path follower that never gets anywhere (to exercise the blacklist); records every goal handed to it."""
 
     path = np.zeros((0, 2))

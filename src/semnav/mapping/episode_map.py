@@ -26,7 +26,7 @@ from numpy.typing import NDArray
 from semnav.datatypes import CameraSpec, Embodiment, Frontier, Observation, Pose2D
 from semnav.mapping.explored import ExploredConfig, ViewWedge, column_ranges, footprint, visible_wedge
 from semnav.mapping.frontiers import FrontierConfig, FrontierTracker
-from semnav.mapping.grid import GridFrame, Padding, Window
+from semnav.mapping.grid import GridFrame, Padding, Window, flat_view
 from semnav.mapping.obstacle import ObstacleConfig, ObstacleMap, obstacle_points
 from semnav.mapping.projection import DepthProjector, ProjectedDepth
 from semnav.mapping.value import ValueMap, ValueMapConfig
@@ -224,8 +224,9 @@ class EpisodeMap:
         band = obstacle_points(projected, cfg.obstacles)
         ranges = column_ranges(projected, band, cfg.explored.obstacle_margin_m)
         changed = self._clear_seen_through(projected, band, ranges)
-        changed = changed.union(self._obstacles.add_points(projected, band))
-        self._mark_heights(projected)
+        rows, cols = frame.world_to_cell_xy(projected.x, projected.y)
+        changed = changed.union(self._obstacles.add_cells(np.stack([rows[band], cols[band]], axis=-1)))
+        self._mark_heights(projected, rows, cols)
         view = visible_wedge(frame, pose, projected.bearing, ranges)
         if not view.empty:
             self._explored[view.window.slices] |= view.mask
@@ -263,16 +264,31 @@ class EpisodeMap:
         cam = self.camera
         half = math.tan(cam.vfov / 2.0)
         near = max((cam.height_m - cfg.obstacles.min_height_m) / half, (cfg.obstacles.max_height_m - cam.height_m) / half)
-        c = self._frame.cell_centers(through.window)
-        far = (c[..., 0] - projected.pose.x) ** 2 + (c[..., 1] - projected.pose.y) ** 2 >= near * near
-        return self._obstacles.clear_cells(through.window, through.mask & far)
+        win = through.window
+        # Only obstacle cells can be cleared: measure the distance of those alone.
+        local = np.argwhere(through.mask & self._obstacles.obstacles[win.slices])
+        if local.shape[0] == 0:
+            return Window.none()
+        c = self._frame.cell_to_world(local + np.array([win.r0, win.c0]))
+        far = (c[:, 0] - projected.pose.x) ** 2 + (c[:, 1] - projected.pose.y) ** 2 >= near * near
+        seen = np.zeros(win.shape, dtype=np.bool_)
+        seen[local[far, 0], local[far, 1]] = True
+        return self._obstacles.clear_cells(win, seen)
 
-    def _mark_heights(self, projected: ProjectedDepth) -> None:
+    def _mark_heights(self, projected: ProjectedDepth, rows: NDArray[np.int64], cols: NDArray[np.int64]) -> None:
+        """Raise the height layer to the in-band-or-higher points under ``height_cap_m``.
+
+        Args:
+            projected: the view's lifted points.
+            rows, cols: (h, w) int64 frame cell of every point (:meth:`GridFrame.world_to_cell_xy`).
+        """
         cfg = self.config
-        keep = projected.valid & (projected.height >= cfg.obstacles.min_height_m) & (projected.height <= cfg.height_cap_m)
-        rc = self._frame.world_to_cell(np.stack([projected.x[keep], projected.y[keep]], axis=-1))
-        ok = self._frame.contains(rc)
-        np.maximum.at(self._heights, (rc[ok, 0], rc[ok, 1]), projected.height[keep][ok])
+        frame = self._frame
+        h = projected.height
+        keep = projected.valid & (h >= cfg.obstacles.min_height_m) & (h <= cfg.height_cap_m)
+        keep &= (rows >= 0) & (rows < frame.rows) & (cols >= 0) & (cols < frame.cols)
+        flat = rows[keep] * frame.cols + cols[keep]
+        np.maximum.at(flat_view(self._heights), flat, h[keep])  # on a 1-D view: numpy's fast path
 
     def _trace(self, pose: Pose2D) -> None:
         """Mark the cells along the robot centre's move from the last pose to ``pose`` as visited.

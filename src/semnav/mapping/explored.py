@@ -170,7 +170,6 @@ def footprint(frame: GridFrame, pose: Pose2D, radius_m: float) -> tuple[Window, 
     win = Window(max(0, win.r0), min(frame.rows, win.r1), max(0, win.c0), min(frame.cols, win.c1))
     if win.empty:
         return win, np.zeros((0, 0), dtype=np.bool_)
-    rr, cc = np.mgrid[win.r0 : win.r1, win.c0 : win.c1]
-    centres = frame.cell_to_world(np.stack([rr, cc], axis=-1))
+    centres = frame.cell_centers(win)
     d2 = (centres[..., 0] - pose.x) ** 2 + (centres[..., 1] - pose.y) ** 2
     return win, d2 <= radius_m * radius_m

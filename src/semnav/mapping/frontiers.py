@@ -72,7 +72,8 @@ def frontier_mask(free: NDArray[np.bool_], explored: NDArray[np.bool_]) -> NDArr
     >>> frontier_mask(explored, explored).astype(int).tolist()
     [[1, 1, 0], [1, 1, 0]]
     """
-    p = np.pad(~explored, 1, mode="constant", constant_values=True)
+    p = np.ones((explored.shape[0] + 2, explored.shape[1] + 2), dtype=np.bool_)  # unknown all around
+    np.logical_not(explored, out=p[1:-1, 1:-1])
     nb = p[:-2, 1:-1] | p[2:, 1:-1] | p[1:-1, :-2] | p[1:-1, 2:]
     return free & nb
 
@@ -116,6 +117,16 @@ class OrderedSegment:
 
 
 def _segment_graph(cells: NDArray[np.int64]) -> sp.csr_matrix:
+    """The segment's 8-connected graph as a directed (K, K) CSR matrix that scipy's directed
+    Dijkstra walks exactly as its undirected Dijkstra walks the one-way graph of :data:`_NEIGHBOURS`.
+
+    Row ``u`` lists first ``u``'s forward neighbours (offsets of :data:`_NEIGHBOURS`), then its
+    backward ones, each part by increasing node index: the order in which the undirected routine
+    scans the one-way graph's row ``u`` and then its transpose's row ``u``. Same relaxations in the
+    same order give the same distances, predecessors and tie-breaks, bit for bit, without the
+    per-call transpose (two sparse constructions) of ``directed=False``; ``test_map_frontier_graph``
+    checks that equivalence against the undirected call.
+    """
     k = cells.shape[0]
     lo = cells.min(axis=0)
     local = cells - lo + 1
@@ -124,13 +135,22 @@ def _segment_graph(cells: NDArray[np.int64]) -> sp.csr_matrix:
     idx[local[:, 0], local[:, 1]] = np.arange(k)
     src, dst, wts = [], [], []
     ar = np.arange(k)
-    for dr, dc, w in _NEIGHBOURS:
+    for dr, dc, w in _NEIGHBOURS:  # the one-way edges
         nb = idx[local[:, 0] + dr, local[:, 1] + dc]
         ok = nb >= 0
         src.append(ar[ok])
         dst.append(nb[ok])
         wts.append(np.full(int(ok.sum()), w))
-    return sp.csr_matrix((np.concatenate(wts), (np.concatenate(src), np.concatenate(dst))), shape=(k, k))
+    fwd_src, fwd_dst, fwd_w = np.concatenate(src), np.concatenate(dst), np.concatenate(wts)
+    n = fwd_src.size
+    rows = np.concatenate([fwd_src, fwd_dst])  # each edge forward from its source, backward from its target
+    cols = np.concatenate([fwd_dst, fwd_src])
+    back = np.repeat(np.array([0, 1], dtype=np.int8), n)
+    order = np.lexsort((cols, back, rows))  # by row, forward part first, then by node index
+    indptr = np.zeros(k + 1, dtype=np.int32)
+    np.cumsum(np.bincount(rows, minlength=k), out=indptr[1:])
+    data = np.concatenate([fwd_w, fwd_w])[order]
+    return sp.csr_matrix((data, cols[order].astype(np.int32), indptr), shape=(k, k))
 
 
 def order_segment(cells: NDArray[np.int64]) -> OrderedSegment:
@@ -151,9 +171,9 @@ def order_segment(cells: NDArray[np.int64]) -> OrderedSegment:
     if k == 1:
         return OrderedSegment(cells.copy(), 1.0, cells[0].copy())
     g = _segment_graph(cells)
-    d0 = dijkstra(g, directed=False, indices=0)
+    d0 = dijkstra(g, directed=True, indices=0)
     a = int(np.argmax(d0))
-    da, pred = dijkstra(g, directed=False, indices=a, return_predecessors=True)
+    da, pred = dijkstra(g, directed=True, indices=a, return_predecessors=True)
     b = int(np.argmax(da))
     path = [b]
     while path[-1] != a:
@@ -167,7 +187,7 @@ def order_segment(cells: NDArray[np.int64]) -> OrderedSegment:
         pos = np.full(k, -1, dtype=np.int64)
         pos[path_arr] = np.arange(path_arr.size)
         dist, _, source = dijkstra(
-            g, directed=False, indices=path_arr, return_predecessors=True, min_only=True
+            g, directed=True, indices=path_arr, return_predecessors=True, min_only=True
         )
         ordered = cells[np.lexsort((dist, pos[source]))]
     return OrderedSegment(ordered, arc + 1.0, cells[mid].copy())

@@ -29,6 +29,17 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 
+def flat_view(layer: NDArray[Any]) -> NDArray[Any]:
+    """A 1-D view of a C-contiguous layer (writes reach the layer), for flat-index reads and writes.
+
+    Raises:
+        ValueError: the layer is not C-contiguous (a reshape would copy and writes would be lost).
+    """
+    if not layer.flags.c_contiguous:
+        raise ValueError("flat_view needs a C-contiguous layer")
+    return layer.reshape(-1)
+
+
 @dataclass(frozen=True)
 class Padding:
     """Whole cells added on each side of a grid when it grows (all >= 0).
@@ -140,6 +151,19 @@ class GridFrame:
         rc[..., 1] = np.floor(p[..., 0] / self.res).astype(np.int64) - self.col0
         return rc
 
+    def world_to_cell_xy(self, x: ArrayLike, y: ArrayLike) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+        """:meth:`world_to_cell` of points given as separate coordinate arrays (no (..., 2) stack).
+
+        Args:
+            x, y: (...) metres, episode frame (any float dtype; computed in float64).
+
+        Returns:
+            (rows, cols), each (...) int64, the same cells :meth:`world_to_cell` gives.
+        """
+        rows = np.floor(np.asarray(y, dtype=np.float64) / self.res).astype(np.int64) - self.row0
+        cols = np.floor(np.asarray(x, dtype=np.float64) / self.res).astype(np.int64) - self.col0
+        return rows, cols
+
     def world_to_grid(self, xy: ArrayLike) -> NDArray[np.float64]:
         """Episode-frame points -> continuous (row, col) coordinates, cell centres at integers.
 
@@ -185,8 +209,11 @@ class GridFrame:
     def cell_centers(self, window: Window | None = None) -> NDArray[np.float64]:
         """(h, w, 2) float64 (x, y) metres of the centres of the cells of ``window`` (default: all)."""
         win = window if window is not None else Window(0, self.rows, 0, self.cols)
-        rr, cc = np.mgrid[win.r0 : win.r1, win.c0 : win.c1]
-        return self.cell_to_world(np.stack([rr, cc], axis=-1))
+        out = np.empty((win.r1 - win.r0, win.c1 - win.c0, 2), dtype=np.float64)
+        # The expressions of cell_to_world, per column and per row (the same float64 values).
+        out[..., 0] = ((np.arange(win.c0, win.c1, dtype=np.int64) + self.col0 + 0.5) * self.res)[None, :]
+        out[..., 1] = ((np.arange(win.r0, win.r1, dtype=np.int64) + self.row0 + 0.5) * self.res)[:, None]
+        return out
 
     def disk(self, center_xy: ArrayLike, radius_m: float) -> tuple[Window, NDArray[np.bool_]]:
         """The cells whose centres lie within ``radius_m`` of a point, clipped to the frame.

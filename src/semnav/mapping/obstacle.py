@@ -39,7 +39,7 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
-from semnav.mapping.grid import GridFrame, Padding, Window
+from semnav.mapping.grid import GridFrame, Padding, Window, flat_view
 from semnav.mapping.projection import ProjectedDepth
 
 
@@ -149,12 +149,14 @@ class ObstacleMap:
         rc = rc[self.frame.contains(rc)]
         if rc.shape[0] == 0:
             return Window.none()
-        self._seen_through[rc[:, 0], rc[:, 1]] = 0
-        new = ~self.obstacles[rc[:, 0], rc[:, 1]]
+        flat = rc[:, 0] * self.frame.cols + rc[:, 1]  # 1-D indexing: several times faster than (rows, cols)
+        flat_view(self._seen_through)[flat] = 0
+        obstacles = flat_view(self.obstacles)
+        new = ~obstacles[flat]
         if not new.any():
             return Window.none()
         rc = rc[new]
-        self.obstacles[rc[:, 0], rc[:, 1]] = True
+        obstacles[flat[new]] = True
         win = Window.around_cells(rc, self._k + 1, self.frame)
         sl = win.slices
         self.inflated[sl] |= cv2.dilate(self.obstacles[sl].view(np.uint8), self._kernel).view(np.bool_)

@@ -70,6 +70,10 @@ def check_depth(depth: NDArray[Any], camera: CameraSpec) -> None:
                          "e.g. normalize_depth(depth_mm / 1000.0, camera) for millimetres")
     if d.dtype.kind != "f":
         raise ValueError(f"depth must be a float array, got dtype {d.dtype}: {hint}")
+    with np.errstate(invalid="ignore"):
+        above = d > 1.0 + DEPTH_TOLERANCE  # NaN compares False; +inf is True but not finite
+    if not above.any():
+        return
     finite = d[np.isfinite(d)]
     if finite.size and float(finite.max()) > 1.0 + DEPTH_TOLERANCE:
         raise ValueError(f"depth values reach {float(finite.max()):.4g}, above 1 (metres where normalised depth "

@@ -101,8 +101,7 @@ def view_confidence(wedge: ViewWedge, hfov: float, floor: float = 0.0) -> NDArra
     if wedge.empty:
         return conf
     frame, pose, win = wedge.frame, wedge.pose, wedge.window
-    flat = np.flatnonzero(wedge.mask)
-    rr, cc = np.divmod(flat, wedge.mask.shape[1])
+    rr, cc = np.nonzero(wedge.mask)
     # Cell centres relative to the camera, metres.
     dx = (cc + (win.c0 + frame.col0 + 0.5)) * frame.res - pose.x
     dy = (rr + (win.r0 + frame.row0 + 0.5)) * frame.res - pose.y
@@ -112,7 +111,7 @@ def view_confidence(wedge: ViewWedge, hfov: float, floor: float = 0.0) -> NDArra
     if floor > 0.0:
         c = floor + (1.0 - floor) * c
     c[np.abs(theta) >= hfov / 2.0] = 0.0
-    conf.reshape(-1)[flat] = c
+    conf.reshape(-1)[rr * wedge.mask.shape[1] + cc] = c  # a flat index: faster than (rr, cc)
     return conf
 
 

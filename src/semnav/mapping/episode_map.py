@@ -266,14 +266,12 @@ class EpisodeMap:
         near = max((cam.height_m - cfg.obstacles.min_height_m) / half, (cfg.obstacles.max_height_m - cam.height_m) / half)
         win = through.window
         # Only obstacle cells can be cleared: measure the distance of those alone.
-        local = np.argwhere(through.mask & self._obstacles.obstacles[win.slices])
-        if local.shape[0] == 0:
+        rc = np.argwhere(through.mask & self._obstacles.obstacles[win.slices]) + np.array([win.r0, win.c0])
+        if rc.shape[0] == 0:
             return Window.none()
-        c = self._frame.cell_to_world(local + np.array([win.r0, win.c0]))
+        c = self._frame.cell_to_world(rc)
         far = (c[:, 0] - projected.pose.x) ** 2 + (c[:, 1] - projected.pose.y) ** 2 >= near * near
-        seen = np.zeros(win.shape, dtype=np.bool_)
-        seen[local[far, 0], local[far, 1]] = True
-        return self._obstacles.clear_cells(win, seen)
+        return self._obstacles.clear_cells(rc[far])
 
     def _mark_heights(self, projected: ProjectedDepth, rows: NDArray[np.int64], cols: NDArray[np.int64]) -> None:
         """Raise the height layer to the in-band-or-higher points under ``height_cap_m``.

@@ -39,7 +39,7 @@ from numpy.typing import NDArray
 from scipy.sparse.csgraph import dijkstra
 
 from semnav.datatypes import Frontier
-from semnav.mapping.grid import GridFrame, Padding, Window
+from semnav.mapping.grid import GridFrame, Padding, Window, flat_view
 
 _SQRT2 = math.sqrt(2.0)
 _NEIGHBOURS = ((0, 1, 1.0), (1, 0, 1.0), (1, 1, _SQRT2), (1, -1, _SQRT2))
@@ -194,6 +194,26 @@ def order_segment(cells: NDArray[np.int64]) -> OrderedSegment:
 
 
 @dataclass(frozen=True, eq=False)
+class _Segments:
+    """One update's segments that can reach the minimum length.
+
+    Attributes:
+        cells: (K, 2) int64 (row, col) of every mask cell, grouped by segment (raster order within).
+        starts: (S,) int64 first row of ``cells`` of each kept segment.
+        sizes: (S,) int64 cells of each kept segment.
+        seg_of_cell: (K,) index among the kept segments of each cell's segment (meaningful where
+            ``cell_keep``).
+        cell_keep: (K,) bool, the cell's segment is kept.
+    """
+
+    cells: NDArray[np.int64]
+    starts: NDArray[np.int64]
+    sizes: NDArray[np.int64]
+    seg_of_cell: NDArray[np.int64]
+    cell_keep: NDArray[np.bool_]
+
+
+@dataclass(frozen=True, eq=False)
 class _Tracked:
     """A frontier as the tracker remembers it: global lattice cells (immune to growth) and the
     :class:`Frontier` built for the current frame."""
@@ -264,8 +284,36 @@ class FrontierTracker:
         if explored.shape != self.frame.shape or navigable.shape != self.frame.shape:
             raise ValueError(f"layers must have the frame's shape {self.frame.shape}")
         self._update_mask(explored, navigable, changed)
-        frame, cfg = self.frame, self.config
-        res = frame.res
+        segs = self._segments()
+        assigned, claimed, identical = self._match_by_overlap(segs)
+        result: dict[int, _Tracked] = {}
+        fresh: list[_Tracked] = []  # segments without an overlap match
+        for i in range(segs.starts.size):
+            if i in identical:
+                j = assigned[i]
+                result[j] = self._tracked[j]
+                continue
+            t = self._build(segs.cells[segs.starts[i] : segs.starts[i] + segs.sizes[i]])
+            if t is None:  # shorter than min_length_m along its spine
+                if i in assigned:
+                    claimed.discard(assigned.pop(i))
+            elif i in assigned:
+                j = assigned[i]
+                result[j] = _Tracked(t.cells_global, dataclasses.replace(t.frontier, id=j))
+            else:
+                fresh.append(t)
+        for t, fid in zip(fresh, self._match_by_distance(fresh, claimed)):
+            if fid is None:
+                fid = self._next_id
+                self._next_id += 1
+            result[fid] = _Tracked(t.cells_global, dataclasses.replace(t.frontier, id=fid))
+        self._refresh_ids(result)
+        self._tracked = dict(sorted(result.items()))
+        self.frontiers = tuple(t.frontier for t in self._tracked.values())
+        return self.frontiers
+
+    def _segments(self) -> _Segments:
+        """The 8-connected segments of the mask that can reach ``min_length_m``."""
         act = self._active
         if act.empty:
             cells = np.zeros((0, 2), dtype=np.int64)
@@ -276,19 +324,22 @@ class FrontierTracker:
         # Segments: [start, stop) ranges of ``cells``; drop those that cannot reach min length.
         bounds = np.concatenate([[0], np.flatnonzero(np.diff(lab)) + 1, [lab.size]]).astype(np.int64)
         sizes = np.diff(bounds)
-        keep = (sizes - 1) * _SQRT2 + 1.0 >= cfg.min_length_m / res - 1e-9
-        seg_of_cell = np.repeat(np.cumsum(keep) - 1, sizes)  # index among kept segments
-        kept_starts, kept_sizes = bounds[:-1][keep], sizes[keep]
-        cell_keep = np.repeat(keep, sizes)
-        # Overlap with the previous frontiers: counts of (segment, previous id) pairs.
-        prev = self._ids[cells[:, 0], cells[:, 1]]
-        hit = cell_keep & (prev > 0)
+        keep = (sizes - 1) * _SQRT2 + 1.0 >= self.config.min_length_m / self.frame.res - 1e-9
+        return _Segments(cells, bounds[:-1][keep], sizes[keep], np.repeat(np.cumsum(keep) - 1, sizes),
+                         np.repeat(keep, sizes))
+
+    def _match_by_overlap(self, segs: _Segments) -> tuple[dict[int, int], set[int], set[int]]:
+        """Previous ids by shared cells, one-to-one, greedy by count: (segment -> id, claimed ids,
+        segments identical to their previous frontier)."""
+        cells = segs.cells
+        prev = self._ids.reshape(-1)[cells[:, 0] * self.frame.cols + cells[:, 1]]
+        hit = segs.cell_keep & (prev > 0)
         pairs: list[tuple[int, int, int]] = []
         if hit.any():
-            key = seg_of_cell[hit].astype(np.int64) * (self._next_id + 1) + prev[hit]
+            key = segs.seg_of_cell[hit].astype(np.int64) * (self._next_id + 1) + prev[hit]
             uk, counts = np.unique(key, return_counts=True)
-            segs, ids = np.divmod(uk, self._next_id + 1)
-            pairs = sorted(zip((-counts).tolist(), segs.tolist(), ids.tolist()))
+            seg_ids, ids = np.divmod(uk, self._next_id + 1)
+            pairs = sorted(zip((-counts).tolist(), seg_ids.tolist(), ids.tolist()))
         assigned: dict[int, int] = {}
         claimed: set[int] = set()
         identical: set[int] = set()
@@ -297,37 +348,29 @@ class FrontierTracker:
                 continue
             assigned[i] = j
             claimed.add(j)
-            if -neg_count == kept_sizes[i] == self._tracked[j].cells_global.shape[0]:
+            if -neg_count == segs.sizes[i] == self._tracked[j].cells_global.shape[0]:
                 identical.add(i)
-        # Order every changed segment; drop the short ones.
-        result: dict[int, _Tracked] = {}
-        fresh: list[tuple[int, _Tracked]] = []  # segments without an overlap match
-        for i in range(kept_starts.size):
-            if i in identical:
-                j = assigned[i]
-                result[j] = self._tracked[j]
-                continue
-            seg_cells = cells[kept_starts[i] : kept_starts[i] + kept_sizes[i]]
-            seg = order_segment(seg_cells)
-            if seg.length_cells * res < cfg.min_length_m - 1e-9:
-                if i in assigned:
-                    claimed.discard(assigned.pop(i))
-                continue
-            wp = frame.cell_to_world(seg.midpoint)
-            f = Frontier(id=-1, waypoint=(float(wp[0]), float(wp[1])), length_m=seg.length_cells * res, cells=seg.cells)
-            t = _Tracked(frame.to_global(seg.cells), f)
-            if i in assigned:
-                j = assigned[i]
-                result[j] = _Tracked(t.cells_global, dataclasses.replace(f, id=j))
-            else:
-                fresh.append((i, t))
-        # No shared cell: the nearest unclaimed previous waypoint within the tolerance, else a new id.
+        return assigned, claimed, identical
+
+    def _build(self, seg_cells: NDArray[np.int64]) -> _Tracked | None:
+        """The frontier (id -1) of one segment's cells, or None when its spine is too short."""
+        frame, res = self.frame, self.frame.res
+        seg = order_segment(seg_cells)
+        if seg.length_cells * res < self.config.min_length_m - 1e-9:
+            return None
+        wp = frame.cell_to_world(seg.midpoint)
+        f = Frontier(id=-1, waypoint=(float(wp[0]), float(wp[1])), length_m=seg.length_cells * res, cells=seg.cells)
+        return _Tracked(frame.to_global(seg.cells), f)
+
+    def _match_by_distance(self, fresh: list[_Tracked], claimed: set[int]) -> list[int | None]:
+        """For each fresh segment, the nearest unclaimed previous id whose waypoint lies within
+        ``match_distance_m`` (greedy by distance), or None; ``claimed`` gains the ids taken."""
         free_old = [t.frontier for j, t in self._tracked.items() if j not in claimed]
         cand: list[tuple[float, int, int]] = []
-        for n, (_, t) in enumerate(fresh):
+        for n, t in enumerate(fresh):
             for o in free_old:
                 d = math.hypot(t.frontier.waypoint[0] - o.waypoint[0], t.frontier.waypoint[1] - o.waypoint[1])
-                if d <= cfg.match_distance_m:
+                if d <= self.config.match_distance_m:
                     cand.append((d, n, o.id))
         cand.sort()
         by_fresh: dict[int, int] = {}
@@ -336,24 +379,19 @@ class FrontierTracker:
                 continue
             by_fresh[n] = oid
             claimed.add(oid)
-        for n, (_, t) in enumerate(fresh):
-            fid = by_fresh.get(n)
-            if fid is None:
-                fid = self._next_id
-                self._next_id += 1
-            result[fid] = _Tracked(t.cells_global, dataclasses.replace(t.frontier, id=fid))
-        # Refresh the id image where it changed.
+        return [by_fresh.get(n) for n in range(len(fresh))]
+
+    def _refresh_ids(self, result: dict[int, _Tracked]) -> None:
+        """Rewrite the id image where the frontiers changed."""
+        ids, cols = flat_view(self._ids), self.frame.cols
         for j, t in self._tracked.items():
             if result.get(j) is not t:
                 rc = t.frontier.cells
-                self._ids[rc[:, 0], rc[:, 1]] = 0
+                ids[rc[:, 0] * cols + rc[:, 1]] = 0
         for j, t in result.items():
             if self._tracked.get(j) is not t:
                 rc = t.frontier.cells
-                self._ids[rc[:, 0], rc[:, 1]] = j
-        self._tracked = dict(sorted(result.items()))
-        self.frontiers = tuple(t.frontier for t in self._tracked.values())
-        return self.frontiers
+                ids[rc[:, 0] * cols + rc[:, 1]] = j
 
     def _update_mask(self, explored: NDArray[np.bool_], navigable: NDArray[np.bool_], changed: Window | None) -> None:
         if changed is None:

@@ -162,28 +162,31 @@ class ObstacleMap:
         self.inflated[sl] |= cv2.dilate(self.obstacles[sl].view(np.uint8), self._kernel).view(np.bool_)
         return win
 
-    def clear_cells(self, window: Window, seen_through: NDArray[np.bool_]) -> Window:
-        """Count one view through the obstacle cells of ``seen_through`` ((h, w) bool over
-        ``window``); clear those seen through ``clear_after`` times since their last hit.
+    def clear_cells(self, rc: NDArray[np.int64]) -> Window:
+        """Count one view through the (N, 2) (row, col) cells ``rc`` (distinct, inside the frame);
+        clear the obstacle cells among them seen through ``clear_after`` times since their last hit.
 
         Call it before :meth:`add_points` with the same view, so that a cell hit in this view keeps
         a count of 0. Returns the window whose navigability may have changed (empty if none).
         """
         n = self.config.clear_after
-        if n == 0 or window.empty:
+        if n == 0 or rc.shape[0] == 0:
             return Window.none()
-        sl = window.slices
-        hit = seen_through & self.obstacles[sl]
+        flat = rc[:, 0] * self.frame.cols + rc[:, 1]
+        obstacles = flat_view(self.obstacles)
+        hit = obstacles[flat]
         if not hit.any():
             return Window.none()
-        cnt = self._seen_through[sl]
-        cnt[hit] += 1
-        gone = hit & (cnt >= n)
+        flat, rc = flat[hit], rc[hit]
+        counts = flat_view(self._seen_through)
+        seen = counts[flat] + np.uint8(1)  # at most clear_after <= 250: a count is reset when it clears
+        counts[flat] = seen
+        gone = seen >= n
         if not gone.any():
             return Window.none()
-        rc = np.argwhere(gone) + np.array([window.r0, window.c0])
-        self.obstacles[rc[:, 0], rc[:, 1]] = False
-        cnt[gone] = 0
+        rc = rc[gone]
+        obstacles[flat[gone]] = False
+        counts[flat[gone]] = 0
         win = Window.around_cells(rc, self._k + 1, self.frame)
         src = win.expanded(self._k + 1, self.frame)  # the obstacles that can reach into ``win``
         grown = cv2.dilate(self.obstacles[src.slices].view(np.uint8), self._kernel).view(np.bool_)

@@ -44,7 +44,7 @@ import logging
 import random
 import sys
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -56,14 +56,9 @@ from semnav.measures.base import EpisodeStart, MeasureSet, StepFacts
 from semnav.measures.steps import RecordedUsage, step_measures
 from semnav.outcomes.metrics import EpisodeRecord, record_of
 from semnav.sim.episodes import EpisodeSpec
-from semnav.sim.wrappers import PrivilegedInfo
+from semnav.sim.wrappers import PrivilegedInfo, StepHook, StepRecorder
 
 log = logging.getLogger(__name__)
-
-StepHook = Callable[[dict[str, Any], dict[str, Any], Any, "StepRecord | None"], None]
-"""Called after every action with (observation dict, env info, action, the agent's step record), and once
-more at the end with the final observation and info, action None and record None (e.g. to record video
-frames: :class:`~semnav.viz.video.EpisodeVideoRecorder`)."""
 
 TIMING_KEYS: tuple[str, ...] = ("agent_ms_per_step", "wall_s")
 """``extra`` keys that hold timings (they differ between runs of the same episode)."""
@@ -92,7 +87,7 @@ def _facts(info: Mapping[str, Any], action: Action | None = None, record: StepRe
 
 
 def _drive(env: PrivilegedInfo, agent: Agent, measures: MeasureSet, agent_name: str,
-           first: tuple[dict[str, Any], dict[str, Any]], on_step: StepHook | None) -> tuple[dict[str, Any], dict[str, Any], float]:
+           first: tuple[dict[str, Any], dict[str, Any]]) -> tuple[dict[str, Any], dict[str, Any], float]:
     """Act until the episode ends; return the last observation and info, and the agent's seconds."""
     obs, info = first
     agent_time = 0.0
@@ -103,8 +98,6 @@ def _drive(env: PrivilegedInfo, agent: Agent, measures: MeasureSet, agent_name: 
             agent_time += time.perf_counter() - t0
             if not isinstance(rec, StepRecord):
                 raise TypeError(f"agent {agent_name} returned {type(rec).__name__}, not a StepRecord, from act()")
-            if on_step is not None:
-                on_step(obs, info, action, rec)
             obs, _, terminated, truncated, info = env.step(action)
             measures.update(_facts(info, Action(int(action)), rec))
             if terminated or truncated:
@@ -124,7 +117,9 @@ def run_episode(env: Env, agent: Agent, spec: EpisodeSpec, agent_name: str,
         agent: the agent (reset here with the episode's target).
         spec: the episode.
         agent_name: written into the record.
-        on_step: see :data:`StepHook` (e.g. to record video frames).
+        on_step: a :data:`~semnav.sim.wrappers.StepHook` (e.g. video frames,
+            :class:`~semnav.viz.video.EpisodeVideoRecorder`): the env and the agent are then driven
+            through a :class:`~semnav.sim.wrappers.StepRecorder`.
         seed: if given, seeds Python's and numpy's global generators and calls ``agent.seed(seed)``
             before ``reset`` (for agents with randomness).
 
@@ -143,15 +138,16 @@ def run_episode(env: Env, agent: Agent, spec: EpisodeSpec, agent_name: str,
         np.random.seed(seed)  # noqa: NPY002 - guards agents that use numpy's legacy global generator
         agent.seed(seed)
     usage0 = _usage(agent.usage())
+    if on_step is not None:
+        recorder = StepRecorder(env, on_step)
+        env, agent = recorder, recorder.watch(agent)
     penv = PrivilegedInfo(env, frozenset(agent.privileged))
     obs, info = penv.reset(options={"episode": spec})
     agent.reset(spec.object_category)
     measures = MeasureSet([*step_measures(env.camera.max_depth), RecordedUsage()])
     measures.reset(EpisodeStart(spec))
     measures.update(_facts(info))
-    obs, info, agent_time = _drive(penv, agent, measures, agent_name, (obs, info), on_step)
-    if on_step is not None:
-        on_step(obs, info, None, None)
+    obs, info, agent_time = _drive(penv, agent, measures, agent_name, (obs, info))
     steps = int(info["steps"])
     extra = measures.result()  # the records' usage (RecordedUsage, last) unless the agent counts its own:
     u1 = _usage(agent.usage())
@@ -173,4 +169,4 @@ def run_episode(env: Env, agent: Agent, spec: EpisodeSpec, agent_name: str,
     return record_of(spec, agent_name, info, to_jsonable(extra))
 
 
-__all__ = ["StepHook", "TIMING_KEYS", "append_record", "episode_seed", "run_episode"]
+__all__ = ["TIMING_KEYS", "append_record", "episode_seed", "run_episode"]

@@ -5,7 +5,8 @@ memory) and writes to a temporary file renamed into place on :meth:`VideoWriter.
 killed run never leaves a truncated video under the final name. If no MP4 writer can be opened it
 falls back to a GIF (frames halved in size, kept in memory until closed).
 
-:class:`EpisodeVideoRecorder` is a :data:`~semnav.eval.runner.StepHook`: pass it as ``on_step``.
+:class:`EpisodeVideoRecorder` is a :data:`~semnav.sim.wrappers.StepHook`: the hook of a
+:class:`~semnav.sim.wrappers.StepRecorder` (``run_episode(..., on_step=recorder)`` wraps the env in one).
 """
 
 from __future__ import annotations

@@ -160,6 +160,31 @@ def test_privileged_info_hands_out_only_the_declared_fields() -> None:
         PrivilegedInfo(env, frozenset({"house"}))
 
 
+def test_step_recorder_hands_each_step_and_the_end_to_its_hook() -> None:
+    from semnav.datatypes import Mode, Observation, Privileged, StepRecord
+    from semnav.eval.runner import run_episode
+    from semnav.interfaces import AgentBase
+
+    class Turner(AgentBase):
+        privileged = frozenset({"pose"})
+
+        def reset(self, target: str) -> None:
+            self.n = 0
+
+        def act(self, observation: Observation, privileged: Privileged | None = None) -> tuple[Action, StepRecord]:
+            self.n += 1
+            assert privileged is not None and privileged.pose is not None  # declared fields pass the recorder
+            return (Action.STOP if self.n == 3 else Action.TURN_LEFT), StepRecord(Mode.SPIN, f"turn {self.n}")
+
+    env, _ = make_env()
+    seen: list[tuple[int, object, object]] = []
+    rec = run_episode(env, Turner(), spec(), "turner",
+                      on_step=lambda o, i, a, r: seen.append((i["steps"], a, None if r is None else r.reason)))
+    assert seen == [(0, Action.TURN_LEFT, "turn 1"), (1, Action.TURN_LEFT, "turn 2"), (2, Action.STOP, "turn 3"),
+                    (3, None, None)]
+    assert rec.steps == 3 and rec.stopped and rec.extra is not None and rec.extra["modes"] == {"spin": 3}
+
+
 def test_close_releases_the_renderer_once() -> None:
     env, r = make_env()
     env.reset(options={"episode": spec()})

@@ -28,9 +28,10 @@ from typing import TYPE_CHECKING, Any
 
 from semnav.errors import DependencyNotInstalled, RendererUnavailable, SemNavError, VLMFatalError
 from semnav.eval.agents import AgentFactory, build_agent
-from semnav.eval.runner import StepHook, episode_seed, run_episode
+from semnav.eval.runner import episode_seed, run_episode
 from semnav.interfaces import Agent
 from semnav.sim.episodes import EpisodeSpec
+from semnav.sim.wrappers import StepHook
 
 if TYPE_CHECKING:
     from semnav.viz.live_view import ViewTarget

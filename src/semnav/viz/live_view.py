@@ -115,7 +115,7 @@ def _map_image(amap: Any) -> NDArray[np.uint8]:
 
 
 class EpisodeView:
-    """A step hook (:data:`semnav.eval.runner.StepHook`) that logs one episode's steps to a Rerun stream.
+    """A step hook (:data:`semnav.sim.wrappers.StepHook`) that logs one episode's steps to a Rerun stream.
 
     Args:
         stream: the Rerun recording stream (:func:`open_stream`).

@@ -73,6 +73,13 @@ class CachedAnswer:
     value: float | None
 
 
+class _ThreadConnection(threading.local):
+    """This thread's connection and the process that opened it (None until the thread connects)."""
+
+    conn: sqlite3.Connection | None = None
+    pid: int | None = None
+
+
 class AnswerCache:
     """SQLite answer cache in ``cache_dir`` (created if missing).
 
@@ -85,7 +92,7 @@ class AnswerCache:
         self.path = Path(cache_dir) / CACHE_FILENAME
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._busy_ms = max(0, int(busy_timeout_s * 1000))
-        self._local = threading.local()
+        self._local = _ThreadConnection()
         self._lock = threading.Lock()
         self._connections: list[tuple[int, sqlite3.Connection]] = []
         self._connect()  # create the schema now, so errors show at construction
@@ -94,8 +101,8 @@ class AnswerCache:
         return f"AnswerCache(path={str(self.path)!r})"
 
     def _connect(self) -> sqlite3.Connection:
-        conn: sqlite3.Connection | None = getattr(self._local, "conn", None)
-        if conn is not None and getattr(self._local, "pid", None) == os.getpid():
+        conn = self._local.conn
+        if conn is not None and self._local.pid == os.getpid():
             return conn
         conn = sqlite3.connect(
             self.path, timeout=self._busy_ms / 1000.0, isolation_level=None, check_same_thread=False
@@ -148,4 +155,4 @@ class AnswerCache:
                 c.close()
             except sqlite3.Error:  # pragma: no cover - closing is best effort
                 pass
-        self._local = threading.local()
+        self._local = _ThreadConnection()

@@ -47,17 +47,13 @@ class VLMUsage:
         """Field-wise sum (e.g. of the snapshots of several evaluation workers)."""
         if not isinstance(other, VLMUsage):
             return NotImplemented
-        return VLMUsage(
-            **{f.name: getattr(self, f.name) + getattr(other, f.name) for f in dataclasses.fields(self)}
-        )
+        return VLMUsage(*(a + b for a, b in zip(dataclasses.astuple(self), dataclasses.astuple(other))))
 
     def __sub__(self, other: VLMUsage) -> VLMUsage:
         """Field-wise difference (usage between two snapshots, e.g. of one episode)."""
         if not isinstance(other, VLMUsage):
             return NotImplemented
-        return VLMUsage(
-            **{f.name: getattr(self, f.name) - getattr(other, f.name) for f in dataclasses.fields(self)}
-        )
+        return VLMUsage(*(a - b for a, b in zip(dataclasses.astuple(self), dataclasses.astuple(other))))
 
     def as_dict(self) -> dict[str, int]:
         """The counters as a plain dict (for JSONL records)."""

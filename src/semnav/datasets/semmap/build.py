@@ -116,8 +116,9 @@ class SemMapConfig:
     floor_tolerance: float = 1.0
 
     def __post_init__(self) -> None:
-        for name in ("agent_radius", "object_clearance", "margin", "snap_start", "floor_tolerance"):
-            v = getattr(self, name)
+        lengths = {"agent_radius": self.agent_radius, "object_clearance": self.object_clearance, "margin": self.margin,
+                   "snap_start": self.snap_start, "floor_tolerance": self.floor_tolerance}
+        for name, v in lengths.items():
             if not (math.isfinite(v) and v >= 0):
                 raise ConfigError(f"SemMapConfig.{name} must be a finite number >= 0 metres, got {v}")
         if not (math.isfinite(self.wall_height) and self.wall_height > 0):

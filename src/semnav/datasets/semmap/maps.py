@@ -244,7 +244,7 @@ def _floor_entry(path: Path, scene: str, floor: Any, entry: Any) -> FloorMap:
     sem = entry["sem_map"]
     if not isinstance(sem, np.ndarray) or sem.ndim != 3:
         raise SemMapFormatError(f"{where}: sem_map must be a (16, H, W) array, got "
-                                f"{getattr(sem, 'shape', type(sem).__name__)}")
+                                f"{sem.shape if isinstance(sem, np.ndarray) else type(sem).__name__}")
     if sem.shape[0] != N_CHANNELS:
         raise SemMapFormatError(f"{where}: sem_map has {sem.shape[0]} channels, expected {N_CHANNELS} (navigable floor, "
                                 "6 goal and 9 other categories)")

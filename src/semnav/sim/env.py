@@ -94,20 +94,18 @@ class SimConfig:
     grid_resolution: float = 0.05
 
     def __post_init__(self) -> None:
-        for name in ("width", "height", "max_steps"):
-            v = getattr(self, name)
+        for name, v in (("width", self.width), ("height", self.height), ("max_steps", self.max_steps)):
             if isinstance(v, bool) or not isinstance(v, numbers.Integral):
                 raise ValueError(f"{name} must be an integer, got {v!r}")
-        for name in ("width", "height"):
-            v = getattr(self, name)
+        for name, v in (("width", self.width), ("height", self.height)):
             if not MIN_IMAGE_SIDE <= v <= MAX_IMAGE_SIDE:
                 raise ValueError(f"{name} must be in [{MIN_IMAGE_SIDE}, {MAX_IMAGE_SIDE}] pixels, got {v}")
         if self.max_steps < 1:
             raise ValueError(f"max_steps must be >= 1, got {self.max_steps}")
-        for name in ("forward_step", "turn_deg", "camera_height", "success_distance"):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v > 0):
-                raise ValueError(f"{name} must be a positive number, got {v}")
+        for name, x in (("forward_step", self.forward_step), ("turn_deg", self.turn_deg),
+                        ("camera_height", self.camera_height), ("success_distance", self.success_distance)):
+            if not (math.isfinite(x) and x > 0):
+                raise ValueError(f"{name} must be a positive number, got {x}")
         if not (math.isfinite(self.hfov_deg) and 0.0 < self.hfov_deg < 180.0):
             raise ValueError(f"hfov_deg must be in (0, 180) degrees, got {self.hfov_deg}")
         if not (math.isfinite(self.min_depth) and self.min_depth >= 0.0):

@@ -38,7 +38,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         install()
     import habitat
     from semnav.agents import make_agent
-    from semnav.cli import _run_config
+    from semnav.cli.common import run_config
     from semnav.datasets.habitat.objectnav import episode_specs, export_dataset
     from semnav.datasets.sources import house_source
     from semnav.envs.habitat.agent import HabitatAgent
@@ -48,9 +48,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     from semnav.sim.env import ObjectNavEnv
     from semnav.sim.episodes import sample_episodes
 
-    cfg0 = _run_config(a.set)
-    houses, ident = house_source(a.houses, a.asset_sizes)
-    eps = sample_episodes(houses, a.episodes, a.seed, cfg0.sampler, cfg0.sim.occupancy, cfg0.sim.camera_height)
+    cfg0 = run_config(a.set)
+    houses, ident = house_source(a.houses, a.asset_sizes, cfg0.procedural)
+    eps = sample_episodes(houses, a.episodes, a.seed, cfg0.sampler, cfg0.sim.occupancy, cfg0.sim.camera_height,
+                          cfg0.sim.success_distance)
     with tempfile.TemporaryDirectory() as tmp:
         path = export_dataset(houses, ident, eps, tmp, cfg0.sim)
         cfg = habitat_config(path)

@@ -356,14 +356,14 @@ def test_bad_settings_are_config_errors() -> None:
         ObjectNavGymEnv(houses=houses(), sim={"widht": 40})
     with pytest.raises(ConfigError, match="sim.width"):
         ObjectNavGymEnv(houses=houses(), sim={"width": 2})
-    with pytest.raises(ConfigError, match="success_distance"):
-        ObjectNavGymEnv(houses=houses(), sampler=SamplerConfig(success_distance=0.5))
+    with pytest.raises(ConfigError, match=r"sampler.success_distance is not a setting: .*sim.success_distance"):
+        ObjectNavGymEnv(houses=houses(), sampler={"success_distance": 0.5})
     with pytest.raises(ConfigError, match="asset_sizes"):
         ObjectNavGymEnv(houses=houses(), asset_sizes="sizes.json")
     with pytest.raises(ConfigError, match="houses"):
         ObjectNavGymEnv(houses=3)  # type: ignore[arg-type]
     e = ObjectNavGymEnv(houses=houses(), sim={"success_distance": 0.8}, sampler={"min_geodesic": 2.0})
-    assert e.sampler == SamplerConfig(min_geodesic=2.0, success_distance=0.8)
+    assert e.sampler == SamplerConfig(min_geodesic=2.0)
 
 
 def test_close_twice_and_reset_after_close(env) -> None:

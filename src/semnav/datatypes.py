@@ -252,6 +252,16 @@ ALL_ACTIONS: tuple[Action, ...] = (Action.STOP, Action.MOVE_FORWARD, Action.TURN
 """The ObjectNav action set (habitat's ``look_up`` / ``look_down`` are not used)."""
 
 
+AGENT_RADIUS_M = 0.18
+"""The robot's radius in metres (habitat-lab ObjectNav HM3D): the default of every radius setting
+(``sim.agent_radius``, from which the occupancy grid, procedural house generation and the agent's
+:class:`Embodiment` take theirs)."""
+
+SUCCESS_DISTANCE_M = 1.0
+"""Metres from a target object within which its view points lie (habitat-lab ObjectNav): the default of
+``sim.success_distance``, the one radius episodes are sampled for and scored against."""
+
+
 @dataclass(frozen=True)
 class Embodiment:
     """The robot an agent drives: owned by the environment, handed to every agent factory.
@@ -275,7 +285,7 @@ class Embodiment:
     camera: CameraSpec = field(default_factory=CameraSpec)
     forward_step_m: float = 0.25
     turn_rad: float = math.radians(30.0)
-    agent_radius_m: float = 0.18
+    agent_radius_m: float = AGENT_RADIUS_M
     max_steps: int = 500
     actions: tuple[Action, ...] = ALL_ACTIONS
 

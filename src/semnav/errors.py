@@ -4,7 +4,13 @@ from __future__ import annotations
 
 
 class SemNavError(Exception):
-    """Base class of every error semnav raises on purpose."""
+    """Base class of every error semnav raises on purpose.
+
+    Attributes:
+        exit_code: the command line's exit status for it (2: a user-facing error; see :mod:`semnav.cli`).
+    """
+
+    exit_code: int = 2
 
 
 class DependencyNotInstalled(SemNavError, ImportError):

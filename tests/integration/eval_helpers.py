@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 from tests.integration.eval_agents import factory
 
-from semnav.cli import RunConfig
+from semnav.config import RunConfig
 from semnav.eval.evaluate import EvalPlan
 from semnav.eval.runner import TIMING_KEYS
 from semnav.sim.env import SimConfig

@@ -12,7 +12,7 @@ from tests.integration.eval_agents import factory
 from tests.integration.eval_helpers import SMALL, lines, plan, six_episodes
 
 from semnav._compat import strict_zip
-from semnav.cli import RunConfig
+from semnav.config import RunConfig
 from semnav.datatypes import Mode, StepRecord
 from semnav.eval.evaluate import run_eval
 from semnav.eval.records import RecordFile

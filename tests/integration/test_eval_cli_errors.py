@@ -20,7 +20,8 @@ from tests.integration.eval_helpers import SMALL, plan, six_episodes
 
 import semnav.eval.agents
 from semnav.agents.oracle import OracleAgent
-from semnav.cli import EXIT_ALL_ERRORED, error_status, main
+from semnav.cli import main
+from semnav.cli.common import EXIT_ALL_ERRORED, error_status
 from semnav.datatypes import Action, Embodiment, Observation, Privileged, StepRecord
 from semnav.errors import SemNavError, VLMFailureRateExceeded
 from semnav.eval.evaluate import run_eval
@@ -113,12 +114,12 @@ def test_a_full_disk_mid_run_is_one_line_and_the_run_resumes(tmp_path: Path, cap
 # ----------------------------------------------------------------------------- item 4: settings
 def test_a_value_error_of_the_config_layer_is_one_line_and_creates_nothing(tmp_path: Path, capsys,
                                                                           monkeypatch) -> None:
-    import semnav.cli as cli
+    from semnav.config import RunConfig
 
     def bad(*a: Any, **kw: Any) -> Any:
         raise ValueError("sim.hfov_deg must be in (0, 180) degrees, got -10.0\n(second line)")
 
-    monkeypatch.setattr(cli, "from_mapping", bad)
+    monkeypatch.setattr(RunConfig, "from_overrides", bad)
     assert main(eval_argv(tmp_path / "run")) == 2
     assert_one_error_line(capsys.readouterr().err, "sim.hfov_deg must be in (0, 180)")
     assert not (tmp_path / "run").exists()
@@ -251,10 +252,10 @@ class _FakeBench:
 
 
 def test_bench_options_pass_through_to_the_script(capsys, monkeypatch) -> None:
-    import semnav.cli as cli
+    import semnav.cli.report as cli_report
 
     fake = _FakeBench()
-    monkeypatch.setattr(cli, "_benchmark_module", lambda what: fake)
+    monkeypatch.setattr(cli_report, "_benchmark_module", lambda what: fake)
     assert main(["bench", "mapping", "--source", "synthetic", "--seed", "3"]) == 0
     assert fake.got == [["synthetic", "3"]]
     assert main(["bench", "mapping", "--source", "nope"]) == 2  # the script's own error, as one line

@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 from tests.integration.eval_helpers import SMALL, lines, plan, six_episodes
 
-from semnav.cli import RunConfig
+from semnav.config import RunConfig
 from semnav.errors import SemNavError
 from semnav.eval.evaluate import run_eval
 from semnav.eval.records import RecordFile, record_key

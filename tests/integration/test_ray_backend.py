@@ -23,7 +23,8 @@ import pytest
 from tests.integration.eval_helpers import lines, plan, six_episodes, without_timing
 from tests.integration.proc_helpers import alive, cmdline, descendants, require_proc, wait_gone
 
-from semnav.cli import RunConfig, main
+from semnav.cli import main
+from semnav.config import RunConfig
 from semnav.eval.evaluate import run_eval
 from semnav.eval.ray_backend import DIED_MESSAGE, RayOptions
 from semnav.eval.report import strip_timing

@@ -13,7 +13,9 @@ from pathlib import Path
 import pytest
 from tests.integration.eval_helpers import lines, six_episodes
 
-from semnav.cli import RunConfig, _with_agents, main
+from semnav.cli import main
+from semnav.cli.common import with_agents
+from semnav.config import RunConfig
 from semnav.errors import ConfigError
 from semnav.eval.report import _fmt
 from semnav.eval.sweep import (
@@ -160,7 +162,7 @@ def test_bad_grids_are_one_line_errors(tmp_path: Path, grid: list[str], extra: l
 
 
 def test_two_keys_labels_and_a_categorical_plot(tmp_path: Path) -> None:
-    cfg, agents = _with_agents(RunConfig(), ["semnav", "vlfm@v:planner.name=greedy"], None, "semnav")
+    cfg, agents = with_agents(RunConfig(), ["semnav", "vlfm@v:planner.name=greedy"], None, "semnav")
     axes = parse_grids(["agent.scorer.noise_sigma=0,0.25", "agent.use_values=true,false"])
     cfg, sweep = expand(cfg, agents, axes)
     assert list(sweep.labels)[:4] == ["semnav.noise_sigma-0.use_values-true", "semnav.noise_sigma-0.use_values-false",
@@ -174,7 +176,7 @@ def test_two_keys_labels_and_a_categorical_plot(tmp_path: Path) -> None:
     axes = parse_grids(["agent.scorer.noise_sigma=0", "agent.detector.noise_sigma=0", "agent.map.kind=a/b"])
     assert grid_settings(axes)[0].name == "scorer_noise_sigma-0.detector_noise_sigma-0.kind-a_b"
     # a categorical sweep.png and a sweep.md from a summary with some settings missing
-    cfg, agents = _with_agents(RunConfig(), ["semnav", "semnav-greedy"], None, "semnav")
+    cfg, agents = with_agents(RunConfig(), ["semnav", "semnav-greedy"], None, "semnav")
     cfg, sweep = expand(cfg, agents, parse_grids(["agent.use_values=true,false"]))
     iv = {"mean": 0.5, "lo": 0.25, "hi": 0.75, "n": 4}
     summary = {"bootstrap": {"confidence": 0.95, "resamples": 2000, "seed": 0}, "comparisons": [],

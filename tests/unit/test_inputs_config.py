@@ -24,14 +24,15 @@ from hypothesis import strategies as st
 from semnav._compat import type_hints
 from semnav.agents.oracle import OracleConfig
 from semnav.agents.semnav import SemNavConfig
-from semnav.cli import RunConfig, main
-from semnav.config import Choice, from_mapping, parse_overrides, to_dict
+from semnav.cli import main
+from semnav.config import NOT_SETTINGS, Choice, RunConfig, from_mapping, parse_overrides, to_dict
 from semnav.datatypes import CameraSpec, Embodiment
 from semnav.errors import ConfigError, SemNavError
 from semnav.planning.lsp import LSPConfig
 from semnav.registry import lookup, table
 from semnav.sim.env import SimConfig
 from semnav.sim.episodes import SamplerConfig
+from semnav.sim.procedural import ProceduralConfig
 
 
 def _run(*sets: str) -> RunConfig:
@@ -57,7 +58,8 @@ def _config_classes() -> list[tuple[type, str]]:
             elif dataclasses.is_dataclass(hints[f.name]):
                 walk(hints[f.name], f"{where}.{f.name}")
 
-    for cls, where in ((SimConfig, "sim"), (SamplerConfig, "sampler"), (SemNavConfig, "agent"), (OracleConfig, "agent")):
+    for cls, where in ((SimConfig, "sim"), (SamplerConfig, "sampler"), (ProceduralConfig, "procedural"),
+                       (SemNavConfig, "agent"), (OracleConfig, "agent")):
         walk(cls, where)
     return out
 
@@ -72,7 +74,7 @@ def _numeric_fields() -> list[tuple[type, str, str, Any]]:
         for f in dataclasses.fields(cls):
             tp = hints[f.name]
             args = typing.get_args(tp) if typing.get_origin(tp) is typing.Union else (tp,)
-            if any(a in (int, float) for a in args):
+            if any(a in (int, float) for a in args) and f"{where}.{f.name}" not in NOT_SETTINGS:
                 rows.append((cls, where, f.name, tp))
     return rows
 
@@ -83,7 +85,7 @@ NUMERIC = _numeric_fields()
 def test_the_walk_covers_the_settings_of_the_issue() -> None:
     keys = {f"{where}.{name}" for _, where, name, _ in NUMERIC}
     assert {"sim.hfov_deg", "sim.min_depth", "sim.grid_resolution", "sim.camera_height", "sim.agent_radius",
-            "agent.planner.success_cost", "agent.map.max_extent_m", "sampler.success_distance"} <= keys
+            "agent.planner.success_cost", "agent.map.max_extent_m", "sampler.min_geodesic", "procedural.clutter"} <= keys
     assert len(NUMERIC) > 80
 
 
@@ -109,7 +111,9 @@ def test_every_numeric_field_refuses_non_finite_numbers(bad: Any) -> None:
     ("sim.width=.nan", r"^sim\.width: expected a finite number, got nan$"),
     ("sim.width=64.5", r"^sim\.width: expected an integer"),
     ("sim.max_steps=1e400", r"^sim\.max_steps: expected a finite number"),
-    ("sampler.success_distance=.nan", r"^sampler\.success_distance: expected a finite number"),
+    ("sampler.success_distance=1.5", r"^sampler\.success_distance is not a setting: .*sim\.success_distance"),
+    ("procedural.agent_radius=0.3", r"^procedural\.agent_radius is not a setting: .*sim\.agent_radius"),
+    ("procedural.clutter=-1", r"^procedural: ProceduralConfig: clutter must be >= 0"),
     ("sampler.min_geodesic=40", r"^sampler\.max_geodesic must be finite and >= min_geodesic"),
     ("sampler.episodes_per_house=0", r"^sampler\.episodes_per_house must be >= 1"),
     ("agent.lsp.success_cost=.nan", r"^agent\.lsp\.success_cost: expected a finite number, got nan$"),

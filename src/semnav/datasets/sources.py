@@ -8,10 +8,13 @@ from __future__ import annotations
 
 import logging
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from semnav.errors import SemNavError
 from semnav.sim.houses import HouseSource
+
+if TYPE_CHECKING:
+    from semnav.sim.procedural import ProceduralConfig
 
 log = logging.getLogger(__name__)
 
@@ -31,7 +34,8 @@ def _asset_sizes_path(houses: str, asset_sizes: str | None) -> Path:
     return Path(asset_sizes).resolve()
 
 
-def house_source(houses: str, asset_sizes: str | None = None) -> tuple[HouseSource, dict[str, Any]]:
+def house_source(houses: str, asset_sizes: str | None = None,
+                 procedural: ProceduralConfig | None = None) -> tuple[HouseSource, dict[str, Any]]:
     """Build the house source named by ``--houses`` (and ``--asset-sizes``).
 
     Args:
@@ -42,6 +46,8 @@ def house_source(houses: str, asset_sizes: str | None = None) -> tuple[HouseSour
         asset_sizes: ProcTHOR asset-sizes JSON, the reduced table or procthor's ``asset-database.json``.
             With ProcTHOR houses and no value, the asset database of an installed ``procthor`` package
             (``pip install "semnav[procthor]"``).
+        procedural: the generator's settings for ``"procedural"`` (a run's ``RunConfig.procedural``, made
+            for its ``sim.agent_radius``); default settings when None.
 
     Returns:
         The source and its identity ``{"houses": ..., "asset_sizes": ...}`` (absolute paths; the asset
@@ -54,7 +60,7 @@ def house_source(houses: str, asset_sizes: str | None = None) -> tuple[HouseSour
     from semnav.sim.houses import HouseList, ProceduralHouses
 
     if houses == "procedural":
-        return ProceduralHouses(), {"houses": "procedural", "asset_sizes": None}
+        return ProceduralHouses(procedural), {"houses": "procedural", "asset_sizes": None}
     if is_prior(houses):
         split = parse_prior(houses)
         require_prior(houses)

@@ -131,13 +131,13 @@ def _sim_config(sim: SimConfig | Mapping[str, Any] | None) -> SimConfig:
     raise ConfigError(f"sim must be a SimConfig or a mapping of its settings, got {type(sim).__name__}")
 
 
-def _sampler_config(sampler: SamplerConfig | Mapping[str, Any] | None, sim: SimConfig) -> SamplerConfig:
+def _sampler_config(sampler: SamplerConfig | Mapping[str, Any] | None) -> SamplerConfig:
     from semnav.config import from_mapping
 
     if sampler is None:
-        return SamplerConfig(success_distance=sim.success_distance)
+        return SamplerConfig()
     if isinstance(sampler, Mapping):
-        return from_mapping(SamplerConfig, {"success_distance": sim.success_distance, **sampler}, "sampler")
+        return from_mapping(SamplerConfig, sampler, "sampler")
     if isinstance(sampler, SamplerConfig):
         return sampler
     raise ConfigError(f"sampler must be a SamplerConfig or a mapping of its settings, got {type(sampler).__name__}")
@@ -196,7 +196,7 @@ class ObjectNavGymEnv(gymnasium.Env[dict[str, Any], np.int64]):
         sim: simulator settings, a :class:`~semnav.sim.env.SimConfig` or a mapping of its fields
             (e.g. ``{"width": 160, "height": 120}``); default ``SimConfig()``.
         sampler: episode sampling, a :class:`~semnav.sim.episodes.SamplerConfig` or a mapping of its
-            fields; its ``success_distance`` defaults to (and must equal) ``sim``'s.
+            fields (episodes are drawn for ``sim``'s ``success_distance``, the radius they are scored against).
         episodes: a fixed list of episodes to cycle through (or the path of an episode set written
             by :func:`~semnav.sim.episodes.save_episodes`) instead of sampling one per reset.
         reward: ``"sparse"`` or ``"progress"`` (see the module docstring).
@@ -230,10 +230,7 @@ class ObjectNavGymEnv(gymnasium.Env[dict[str, Any], np.int64]):
         if reward not in REWARDS:
             raise ConfigError(f"reward must be one of {list(REWARDS)}, got {reward!r}")
         self.config: SimConfig = _sim_config(sim)
-        self.sampler: SamplerConfig = _sampler_config(sampler, self.config)
-        if self.sampler.success_distance != self.config.success_distance:
-            raise ConfigError(f"sampler.success_distance ({self.sampler.success_distance} m) must equal "
-                              f"sim.success_distance ({self.config.success_distance} m)")
+        self.sampler: SamplerConfig = _sampler_config(sampler)
         self.houses: HouseSource = _house_source(houses, asset_sizes)
         self._episodes = _episode_list(episodes)
         self._cursor = -1
@@ -319,7 +316,7 @@ class ObjectNavGymEnv(gymnasium.Env[dict[str, Any], np.int64]):
             return self._episodes[self._cursor]
         episode_seed = seed if seed is not None else int(self.np_random.integers(2**31))
         return sample_episodes(self.houses, 1, episode_seed, self.sampler, self.config.occupancy,
-                               self.config.camera_height)[0]
+                               self.config.camera_height, self.config.success_distance)[0]
 
     def _reward(self, info: Mapping[str, Any]) -> float:
         success = bool(info["success"])

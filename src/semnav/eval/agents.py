@@ -17,19 +17,18 @@ nearest), then the label's own overrides on top.
 
 from __future__ import annotations
 
-import dataclasses
 import re
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from semnav.config import merge, parse_overrides, read_config_file, suggest, to_dict
+from semnav.config import RunConfig, merge, parse_overrides, read_config_file, suggest
 from semnav.datatypes import Embodiment
 from semnav.errors import ConfigError
 from semnav.interfaces import Agent
 
-AgentFactory = Callable[[str, Any], Agent]
+AgentFactory = Callable[[str, "RunConfig"], Agent]
 """``(agent label, run config) -> Agent``; must be picklable (a module-level function) for workers."""
 
 _LABEL = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.+-]*$")
@@ -167,30 +166,21 @@ def check_global_keys(variants: Sequence[str], global_overrides: Mapping[str, An
                               "(no agent of this run takes it)")
 
 
-def agent_overrides(run_config: Any) -> dict[str, Any]:
-    """The global ``agent`` section of a run config as a plain dict (empty when there is none)."""
-    section = getattr(run_config, "agent", None)
-    if section is None:
-        return {}
-    if isinstance(section, Mapping):
-        return dict(section)
-    if dataclasses.is_dataclass(section) and not isinstance(section, type):
-        return dict(to_dict(section, redact=False))  # handed on to the agent: keep credentials
-    raise TypeError(f"run_config.agent must be a mapping or a dataclass, got {type(section).__name__}")
+def agent_overrides(run_config: RunConfig | None) -> dict[str, Any]:
+    """The global ``agent`` section of a run config as a plain dict (empty without a run config)."""
+    return dict(run_config.agent) if run_config is not None else {}
 
 
-def run_embodiment(run_config: Any) -> Embodiment:
-    """The robot of the run's simulator (``run_config.sim.embodiment``), default if absent."""
-    sim = getattr(run_config, "sim", None)
-    emb = getattr(sim, "embodiment", None)
-    return emb if isinstance(emb, Embodiment) else Embodiment()
+def run_embodiment(run_config: RunConfig | None) -> Embodiment:
+    """The robot of the run's simulator (``run_config.sim.embodiment``; the default without a run config)."""
+    return run_config.embodiment if run_config is not None else Embodiment()
 
 
-def label_overrides(label: str, run_config: Any) -> tuple[str, dict[str, Any]]:
+def label_overrides(label: str, run_config: RunConfig | None) -> tuple[str, dict[str, Any]]:
     """(variant, merged overrides) of ``label`` in the run (see the module docstring)."""
     from semnav.agents import agent_keys
 
-    specs = getattr(run_config, "agents", None) or {}
+    specs = run_config.agents if run_config is not None else {}
     entry = specs.get(label)
     variant = str(entry.get("variant", label)) if entry else label
     own = dict(entry.get("set") or {}) if entry else {}
@@ -202,7 +192,7 @@ def label_overrides(label: str, run_config: Any) -> tuple[str, dict[str, Any]]:
     return variant, merge(glob, own)
 
 
-def build_agent(label: str, run_config: Any = None) -> Agent:
+def build_agent(label: str, run_config: RunConfig | None = None) -> Agent:
     """Construct the agent of ``label`` (see the module docstring).
 
     Raises:

@@ -52,7 +52,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from semnav.config import to_dict
+from semnav.config import RunConfig, to_dict
 from semnav.errors import SemNavError
 from semnav.eval.agents import AgentFactory, build_agent
 from semnav.eval.ray_backend import RayOptions, RaySession, ray_session, require_ray
@@ -83,7 +83,7 @@ class EvalPlan:
         agents: agent names (order kept in tables and comparisons).
         episodes: the episodes, in order (the first ``save_videos`` get videos).
         out_dir: the run folder.
-        run_config: the resolved run config (``sim`` at least; given to the agent factory).
+        run_config: the resolved run config (given to the agent factory; its ``sim`` makes the embedded env).
         houses: the house source the episodes refer to (picklable).
         source: identity of the episode source, e.g. ``{"houses": "procedural", "asset_sizes": None}``.
         seed: the episode sampling seed (also the root of the per-episode seeds).
@@ -111,7 +111,7 @@ class EvalPlan:
     agents: tuple[str, ...]
     episodes: tuple[EpisodeSpec, ...]
     out_dir: Path
-    run_config: Any
+    run_config: RunConfig
     houses: HouseSource
     source: Mapping[str, Any] = field(default_factory=dict)
     seed: int = 0

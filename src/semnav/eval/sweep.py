@@ -44,7 +44,7 @@ from typing import Any
 import yaml
 
 from semnav._compat import strict_zip
-from semnav.config import merge
+from semnav.config import RunConfig, merge
 from semnav.errors import ConfigError, SemNavError
 from semnav.eval.agents import AgentSpec, resolve_specs
 
@@ -222,14 +222,14 @@ def _lookup(nested: Mapping[str, Any], path: Sequence[str]) -> bool:
     return True
 
 
-def expand(run_config: Any, agents: Sequence[str], axes: Sequence[GridAxis]) -> tuple[Any, Sweep]:
+def expand(run_config: RunConfig, agents: Sequence[str], axes: Sequence[GridAxis]) -> tuple[RunConfig, Sweep]:
     """The run config whose ``agents`` section holds one label per agent x setting, and the :class:`Sweep`.
 
     Labels are agent-major (every setting of the first agent, then the next agent's), so in the
     summary's pairs the first agent is the reference of each comparison at a setting.
 
     Args:
-        run_config: a :class:`~semnav.cli.RunConfig` whose ``agents`` section holds ``agents``.
+        run_config: a :class:`~semnav.config.RunConfig` whose ``agents`` section holds ``agents``.
         agents: the user's agent labels, in order.
         axes: the grid.
 
@@ -240,7 +240,7 @@ def expand(run_config: Any, agents: Sequence[str], axes: Sequence[GridAxis]) -> 
     from semnav.agents import agent_keys
 
     specs: Mapping[str, Any] = run_config.agents
-    glob: Mapping[str, Any] = run_config.agent or {}
+    glob: Mapping[str, Any] = run_config.agent
     settings = grid_settings(axes)
     for a in axes:
         if _lookup(glob, a.path):

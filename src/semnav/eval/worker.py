@@ -26,6 +26,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from semnav.config import RunConfig
 from semnav.errors import DependencyNotInstalled, RendererUnavailable, SemNavError, VLMFatalError
 from semnav.eval.agents import AgentFactory, build_agent
 from semnav.eval.runner import episode_seed, run_episode
@@ -49,7 +50,7 @@ class WorkerSetup:
 
     Attributes:
         houses: the house source (a :class:`~semnav.sim.houses.HouseSource`).
-        run_config: the resolved run config (has ``sim``; passed to the agent factory).
+        run_config: the resolved run config (its ``sim`` makes the env; passed to the agent factory).
         agent_factory: ``(name, run_config) -> Agent``.
         run_seed: the evaluation seed (episode seeds derive from it).
         media_dir: where videos and top-down PNGs go (``<media_dir>/<agent>/<episode_id>.mp4|.png``).
@@ -61,7 +62,7 @@ class WorkerSetup:
     """
 
     houses: Any
-    run_config: Any
+    run_config: RunConfig
     agent_factory: AgentFactory = build_agent
     run_seed: int = 0
     media_dir: Path | None = None

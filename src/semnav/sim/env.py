@@ -35,7 +35,15 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from semnav.datatypes import Action, CameraSpec, Embodiment, Pose2D, wrap_angle
+from semnav.datatypes import (
+    AGENT_RADIUS_M,
+    SUCCESS_DISTANCE_M,
+    Action,
+    CameraSpec,
+    Embodiment,
+    Pose2D,
+    wrap_angle,
+)
 from semnav.measures.base import StepFacts
 from semnav.sim.episodes import EpisodeSpec, HouseTask, SamplerConfig, sample_episodes
 from semnav.sim.houses import HouseSource
@@ -70,9 +78,11 @@ class SimConfig:
         max_depth: metres, depth normalisation upper bound (finite, > min_depth).
         forward_step: metres per MOVE_FORWARD (> 0).
         turn_deg: degrees per TURN_LEFT / TURN_RIGHT, in (0, 180].
-        agent_radius: metres (>= 0).
+        agent_radius: metres (>= 0): the one robot radius, of the embodiment, the occupancy grid and
+            generated houses (:meth:`ProceduralHouses.for_agent <semnav.sim.houses.ProceduralHouses.for_agent>`).
         max_steps: episode step limit (STOP counts as a step; >= 1).
-        success_distance: metres from the object's footprint for view points (> 0).
+        success_distance: metres from the object's footprint for view points (> 0): the one radius episodes
+            are sampled for (:func:`~semnav.sim.episodes.sample_episodes`) and scored against.
         grid_resolution: metres per cell of the ground-truth occupancy grid, in [0.01, 1].
 
     Raises:
@@ -88,9 +98,9 @@ class SimConfig:
     max_depth: float = 5.0
     forward_step: float = 0.25
     turn_deg: float = 30.0
-    agent_radius: float = 0.18
+    agent_radius: float = AGENT_RADIUS_M
     max_steps: int = 500
-    success_distance: float = 1.0
+    success_distance: float = SUCCESS_DISTANCE_M
     grid_resolution: float = 0.05
 
     def __post_init__(self) -> None:
@@ -194,8 +204,8 @@ class ObjectNavEnv:
         spec = (options or {}).get("episode")
         if spec is None:
             spec = sample_episodes(self.houses, 1, seed if seed is not None else 0,
-                                   SamplerConfig(episodes_per_house=1, success_distance=self.config.success_distance),
-                                   self.config.occupancy, self.config.camera_height)[0]
+                                   SamplerConfig(episodes_per_house=1), self.config.occupancy, self.config.camera_height,
+                                   self.config.success_distance)[0]
         if not isinstance(spec, EpisodeSpec):
             raise TypeError(f"options['episode'] must be an EpisodeSpec, got {type(spec).__name__}")
         truth = self.house_task(spec.house_id)

@@ -33,6 +33,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from semnav.categories import TARGET_CATEGORIES
+from semnav.datatypes import SUCCESS_DISTANCE_M
 from semnav.errors import EpisodeSamplingError
 from semnav.sim.geodesic import GoalField, GoalRegions, field_from_regions, footprint_goal_field, goal_regions
 from semnav.sim.house import House
@@ -103,13 +104,15 @@ class SamplerConfig:
         episodes_per_house: episodes drawn in each house before moving to the next.
         min_geodesic: shortest allowed start-to-goal geodesic distance, metres.
         max_geodesic: longest allowed, metres (Habitat's ObjectNav: 30 m).
-        success_distance: view points lie within this many metres of the object.
+
+    The view points episodes are drawn for lie within ``sim.success_distance`` of the object, the radius
+    they are scored against: there is no second setting (``sampler.success_distance`` is refused,
+    naming ``sim.success_distance``), :func:`sample_episodes` takes it from the simulator's settings.
     """
 
     episodes_per_house: int = 5
     min_geodesic: float = 1.0
     max_geodesic: float = 30.0
-    success_distance: float = 1.0
 
     def __post_init__(self) -> None:
         if self.episodes_per_house < 1:
@@ -119,8 +122,6 @@ class SamplerConfig:
         if not (math.isfinite(self.max_geodesic) and self.max_geodesic >= self.min_geodesic):
             raise ValueError(f"max_geodesic must be finite and >= min_geodesic ({self.min_geodesic} m), "
                              f"got {self.max_geodesic}")
-        if not (math.isfinite(self.success_distance) and self.success_distance > 0.0):
-            raise ValueError(f"success_distance must be a positive number of metres, got {self.success_distance}")
 
 
 class HouseTask:
@@ -337,8 +338,19 @@ def _measure_or_redraw(task: HouseTask, comp: NDArray[np.bool_], config: Sampler
 
 
 def sample_episodes(houses: HouseSource, count: int, seed: int, config: SamplerConfig = SamplerConfig(),
-                    occupancy: OccupancyConfig = OccupancyConfig(), camera_height: float = 0.88) -> list[EpisodeSpec]:
+                    occupancy: OccupancyConfig = OccupancyConfig(), camera_height: float = 0.88,
+                    success_distance: float = SUCCESS_DISTANCE_M) -> list[EpisodeSpec]:
     """Sample ``count`` episodes deterministically from ``seed``.
+
+    Args:
+        houses: where the houses come from.
+        count: how many episodes.
+        seed: the sampling seed.
+        config: the sampler's settings.
+        occupancy: the simulator's occupancy-grid settings (``sim.occupancy``).
+        camera_height: metres (``sim.camera_height``): view points are tested for visibility from it.
+        success_distance: metres (``sim.success_distance``): the view points the starts are measured to
+            are the ones the episodes are scored against.
 
     Houses are drawn from ``houses.sample_ids``; a house that yields no episode is skipped (logged).
 
@@ -358,7 +370,7 @@ def sample_episodes(houses: HouseSource, count: int, seed: int, config: SamplerC
         if len(out) >= count:
             break
         attempts += 1
-        task = HouseTask(houses.get(hid), occupancy, camera_height, config.success_distance)
+        task = HouseTask(houses.get(hid), occupancy, camera_height, success_distance)
         n = min(per, count - len(out))
         got = sample_in_house(task, rng, n, config, id_prefix=f"s{seed}-{len(out):05d}")
         if hid not in gapped:

@@ -7,10 +7,13 @@ from __future__ import annotations
 
 from collections import OrderedDict
 from collections.abc import Sequence
-from typing import Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Protocol, runtime_checkable
 
 from semnav.errors import ConfigError
 from semnav.sim.house import House
+
+if TYPE_CHECKING:
+    from semnav.sim.procedural import ProceduralConfig
 
 
 @runtime_checkable
@@ -34,12 +37,22 @@ class ProceduralHouses:
         cache_size: how many generated houses to keep in memory.
     """
 
-    def __init__(self, config: object | None = None, cache_size: int = 8) -> None:
+    def __init__(self, config: ProceduralConfig | None = None, cache_size: int = 8) -> None:
         from semnav.sim.procedural import ProceduralConfig
 
-        self._config = config if config is not None else ProceduralConfig()
+        self.config: ProceduralConfig = config if config is not None else ProceduralConfig()
         self._cache: OrderedDict[str, House] = OrderedDict()
         self._cache_size = cache_size
+
+    @classmethod
+    def for_agent(cls, agent_radius: float, config: ProceduralConfig | None = None) -> ProceduralHouses:
+        """Houses generated for a robot of ``agent_radius`` metres (``sim.agent_radius``): its radius is the
+        generator's (door widths, the navigability check), whatever ``config`` (default settings) says."""
+        from dataclasses import replace
+
+        from semnav.sim.procedural import ProceduralConfig
+
+        return cls(replace(config if config is not None else ProceduralConfig(), agent_radius=agent_radius))
 
     def get(self, house_id: str) -> House:
         from semnav.sim.procedural import generate_house
@@ -53,7 +66,7 @@ class ProceduralHouses:
             seed = int(house_id[len("proc-") :])
         except ValueError:
             raise KeyError(f"{house_id!r} is not a procedural house id (expected 'proc-<seed>')") from None
-        house = generate_house(seed, self._config)  # type: ignore[arg-type]
+        house = generate_house(seed, self.config)
         self._cache[house_id] = house
         while len(self._cache) > self._cache_size:
             self._cache.popitem(last=False)

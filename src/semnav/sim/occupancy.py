@@ -16,6 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy import ndimage
 
+from semnav.datatypes import AGENT_RADIUS_M
 from semnav.sim.house import House, HouseObject
 
 _SHIFT = 4  # cv2 sub-pixel bits for polygon rasterisation
@@ -33,7 +34,7 @@ class OccupancyConfig:
     """
 
     resolution: float = 0.05
-    agent_radius: float = 0.18
+    agent_radius: float = AGENT_RADIUS_M
     agent_height: float = 0.88
     margin: float = 0.5
 

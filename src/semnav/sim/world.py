@@ -66,14 +66,14 @@ class World:
     """Houses, the agent's pose and its camera.
 
     Args:
-        houses: where houses come from.
+        houses: where houses come from (default: procedural houses made for ``config.agent_radius``).
         config: the simulator settings (a :class:`~semnav.sim.env.SimConfig`).
         renderer: a :class:`HouseRenderer`; by default a :class:`~semnav.sim.render.Renderer` created
             on first use.
     """
 
     def __init__(self, houses: HouseSource | None, config: SimConfig, renderer: HouseRenderer | None = None) -> None:
-        self.houses: HouseSource = houses if houses is not None else ProceduralHouses()
+        self.houses: HouseSource = houses if houses is not None else ProceduralHouses.for_agent(config.agent_radius)
         self.config = config
         self.camera: CameraSpec = config.camera
         self.embodiment: Embodiment = config.embodiment

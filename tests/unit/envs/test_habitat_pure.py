@@ -211,8 +211,8 @@ SIM = SimConfig(width=64, height=48)
 @pytest.fixture(scope="module")
 def exported(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
     houses = ProceduralHouses()
-    eps = sample_episodes(houses, 6, 0, SamplerConfig(episodes_per_house=3, success_distance=SIM.success_distance),
-                          SIM.occupancy, SIM.camera_height)
+    eps = sample_episodes(houses, 6, 0, SamplerConfig(episodes_per_house=3), SIM.occupancy, SIM.camera_height,
+                          SIM.success_distance)
     assert len(eps) == 6 and len({e.house_id for e in eps}) >= 2
     out = tmp_path_factory.mktemp("habitat_ds")
     cfg = ds.export_dataset(houses, {"houses": "procedural", "asset_sizes": None}, eps, out, SIM, "val")

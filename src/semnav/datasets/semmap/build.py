@@ -22,7 +22,7 @@ from semnav.datasets.semmap.maps import (
     SEMEXP_OTHERS,
     FloorMap,
 )
-from semnav.datatypes import wrap_angle
+from semnav.datatypes import AGENT_RADIUS_M, wrap_angle
 from semnav.errors import ConfigError
 from semnav.sim.house import House, HouseObject, Room, Wall
 from semnav.sim.occupancy import OccupancyConfig, OccupancyGrid, build_occupancy
@@ -104,7 +104,7 @@ class SemMapConfig:
         ConfigError: a negative distance, a non-positive height, an object clearance not below the radius.
     """
 
-    agent_radius: float = 0.18
+    agent_radius: float = AGENT_RADIUS_M
     object_clearance: float = 0.10
     closing_cells: int = 2
     min_object_cells: int = 4

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from semnav.datatypes import AGENT_RADIUS_M
 from semnav.errors import ConfigError
 
 
@@ -18,7 +19,8 @@ class ProceduralConfig:
         max_area: largest total floor area.
         wall_height: wall height.
         wall_thickness: wall thickness, centred on room boundaries.
-        door_width: (min, max) door hole width.
+        door_slack: (min, max) door hole width beyond the robot's diameter (``2 * agent_radius``): the
+            holes are :attr:`door_width` wide, sized for the robot (0.9 to 1.0 m for the 0.18 m default).
         door_height: top of door holes above the floor.
         door_corner_margin: least distance from a door edge to the end of the shared boundary
             (beyond half a wall thickness).
@@ -33,7 +35,8 @@ class ProceduralConfig:
         clutter: multiplies the probability of every optional distractor (0 = required furniture only).
         plant_prob: base chance of a floor plant in a room.
         twin_bed_prob: chance that a bedroom gets two single beds instead of a double.
-        agent_radius: robot radius for the navigability check.
+        agent_radius: robot radius for the navigability check and the door widths; in a run,
+            ``sim.agent_radius`` (:meth:`~semnav.sim.houses.ProceduralHouses.for_agent`).
         nav_margin: extra clearance beyond the radius that door connections and target reach must
             keep (covers other rasterisations of the same house, e.g. the env's occupancy grid).
         nav_resolution: raster cell size of the check.
@@ -48,7 +51,7 @@ class ProceduralConfig:
     max_area: float = 200.0
     wall_height: float = 2.5
     wall_thickness: float = 0.1
-    door_width: tuple[float, float] = (0.9, 1.0)
+    door_slack: tuple[float, float] = (0.54, 0.64)
     door_height: float = 2.05
     door_corner_margin: float = 0.3
     door_clearance: float = 0.9
@@ -61,7 +64,7 @@ class ProceduralConfig:
     clutter: float = 1.0
     plant_prob: float = 0.5
     twin_bed_prob: float = 0.25
-    agent_radius: float = 0.18
+    agent_radius: float = AGENT_RADIUS_M
     nav_margin: float = 0.06
     nav_resolution: float = 0.05
     target_reach: float = 0.8
@@ -76,8 +79,8 @@ class ProceduralConfig:
         need(3 <= self.min_rooms <= self.max_rooms <= 12, f"need 3 <= min_rooms <= max_rooms <= 12, got {self.min_rooms}, {self.max_rooms}")
         need(0.0 < self.min_area < self.max_area, f"need 0 < min_area < max_area, got {self.min_area}, {self.max_area}")
         need(0.0 < self.wall_thickness <= 0.4, f"wall_thickness must be in (0, 0.4], got {self.wall_thickness}")
-        need(self.door_width[0] <= self.door_width[1], f"door_width must be (min, max), got {self.door_width}")
-        need(self.door_width[0] >= 2.0 * self.agent_radius + 0.2, f"door_width {self.door_width} too narrow for agent_radius {self.agent_radius}")
+        need(self.door_slack[0] <= self.door_slack[1], f"door_slack must be (min, max), got {self.door_slack}")
+        need(self.door_slack[0] >= 0.2, f"door_slack {self.door_slack} leaves under 0.2 m beside the robot in a door")
         need(self.door_width[1] <= 1.4, f"door_width max must be <= 1.4 m, got {self.door_width[1]}")
         need(0.0 < self.door_height <= self.wall_height, f"need 0 < door_height <= wall_height, got {self.door_height}")
         need(0.0 <= self.window_bottom < self.window_top <= self.wall_height, f"need 0 <= window_bottom < window_top <= wall_height, got {self.window_bottom}, {self.window_top}")
@@ -93,3 +96,9 @@ class ProceduralConfig:
         need(0.005 <= self.nav_resolution <= 0.2, f"nav_resolution must be in [0.005, 0.2], got {self.nav_resolution}")
         need(self.target_reach > 0.0, f"target_reach must be > 0, got {self.target_reach}")
         need(self.max_layout_attempts >= 1, "max_layout_attempts must be >= 1")
+
+    @property
+    def door_width(self) -> tuple[float, float]:
+        """(min, max) door hole width in metres: the robot's diameter plus :attr:`door_slack`."""
+        diameter = 2.0 * self.agent_radius
+        return diameter + self.door_slack[0], diameter + self.door_slack[1]

@@ -1,0 +1,247 @@
+"""What the commands share: exit statuses, signals as interrupts, the run config of ``--set``, agents, plans.
+
+Every error a user can cause ends in one clear line on stderr and exit status 2 (see :mod:`semnav.cli`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import logging
+import signal
+import sys
+import threading
+from collections.abc import Iterator, Mapping
+from dataclasses import replace
+from pathlib import Path
+from types import FrameType
+from typing import TYPE_CHECKING, Any, NoReturn
+
+from semnav.config import RunConfig, parse_overrides
+from semnav.errors import SemNavError
+from semnav.sim.episodes import EpisodeSpec
+from semnav.sim.houses import HouseSource
+
+if TYPE_CHECKING:
+    from semnav.eval.evaluate import EvalPlan
+
+log = logging.getLogger("semnav")
+
+
+EXIT_ALL_ERRORED = 1
+"""Exit status of an ``eval`` in which every episode of an agent ended in an error record."""
+
+
+EXIT_USAGE = 2
+"""Exit status of a user-facing error (one line on stderr)."""
+
+
+MOST_ERRORED_FRACTION = 0.5
+"""Above this fraction of error records for an agent, ``eval`` prints a warning line."""
+
+
+TERMINATION_SIGNALS: tuple[str, ...] = ("SIGTERM", "SIGHUP")
+"""Signals that stop a command the way SIGINT (Ctrl-C) does (names; those absent on a platform are skipped)."""
+
+
+class Terminated(KeyboardInterrupt):
+    """Raised in the main thread by SIGTERM or SIGHUP so that they unwind like SIGINT (pool stopped, lock freed)."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signum)
+        self.signum = signum
+
+
+@contextlib.contextmanager
+def termination_as_interrupt() -> Iterator[None]:
+    """While inside, SIGTERM and SIGHUP raise :class:`Terminated` in the main thread (like SIGINT's KeyboardInterrupt).
+
+    The first signal raises; the handler then goes back to the default action, so a second one ends the
+    process at once (workers still exit with their parent; see :mod:`semnav.eval.worker`).
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def handler(signum: int, frame: FrameType | None) -> None:
+        signal.signal(signum, signal.SIG_DFL)
+        raise Terminated(signum)
+
+    old: dict[int, Any] = {}
+    for name in TERMINATION_SIGNALS:
+        sig = getattr(signal, name, None)
+        if sig is not None:
+            old[sig] = signal.signal(sig, handler)
+    try:
+        yield
+    finally:
+        for sig, h in old.items():
+            signal.signal(sig, h)
+
+
+@contextlib.contextmanager
+def config_errors() -> Iterator[None]:
+    """Report a ``ValueError`` of the config layer as a one-line :class:`SemNavError` (``ConfigError`` is one)."""
+    try:
+        yield
+    except SemNavError:
+        raise
+    except ValueError as e:
+        raise SemNavError(one_line(e)) from e
+
+
+def run_config(sets: list[str]) -> RunConfig:
+    """The :class:`~semnav.config.RunConfig` of ``--set KEY=VALUE`` items (its ``agents`` section empty)."""
+    with config_errors():
+        return RunConfig.from_overrides(parse_overrides(sets))
+
+
+def with_agents(cfg: RunConfig, agent_args: list[str] | None, agents_file: str | None,
+                 default: str) -> tuple[RunConfig, list[str]]:
+    """The run config with its ``agents`` section from ``--agent`` specs and ``--agents FILE``; the labels."""
+    from semnav.eval.agents import AgentSpec, load_agents_file, resolve_specs
+
+    with config_errors():
+        specs = [AgentSpec.parse(a) for a in (agent_args or [])]
+        if agents_file:
+            specs += load_agents_file(agents_file)
+    if not specs:
+        specs = [AgentSpec(default, default)]
+    seen: dict[str, AgentSpec] = {}
+    for s in specs:
+        if s.label in seen and seen[s.label] == s:
+            continue  # the same --agent twice: once
+        if s.label in seen:
+            raise SemNavError(f"agent label {s.label!r} is given twice with different settings")
+        seen[s.label] = s
+    with config_errors():
+        resolved = resolve_specs(list(seen.values()), cfg.agent)
+    return replace(cfg, agents=resolved), list(seen)
+
+
+def check_counts(episodes: int | None, workers: int | None = None, save_videos: int | None = None) -> None:
+    """Refuse ``--episodes`` or ``--workers`` below 1 and ``--save-videos`` below 0 (None: not given)."""
+    for flag, v, low in (("--episodes", episodes, 1), ("--workers", workers, 1), ("--save-videos", save_videos, 0)):
+        if v is not None and v < low:
+            raise SemNavError(f"{flag} must be >= {low}, got {v}")
+
+
+def check_run_options(args: argparse.Namespace) -> None:
+    """The counts and ``--ray-*`` options of ``eval`` / ``sweep`` (:func:`add_run_options`), refused before
+    anything runs."""
+    check_counts(args.episodes, args.workers, args.save_videos)
+    ray_options(args)  # --ray-* without --backend ray, or a bad value
+
+
+RAY_FLAGS: tuple[str, ...] = ("ray_address", "ray_cpus_per_episode", "ray_gpus_per_episode")
+"""The ``--ray-*`` options of ``eval`` and ``sweep`` (argparse names); they go with ``--backend ray``."""
+
+
+def ray_options(args: argparse.Namespace) -> Any:
+    """The :class:`~semnav.eval.ray_backend.RayOptions` of ``--backend ray`` and its ``--ray-*`` options (``None``
+    with another backend), ``--workers N`` as the number of actors (absent: as many as the cluster fits).
+
+    Raises:
+        SemNavError: a ``--ray-*`` option without ``--backend ray``, or a value Ray cannot take.
+    """
+    values = (args.ray_address, args.ray_cpus_per_episode, args.ray_gpus_per_episode)
+    given = [name for name, v in zip(RAY_FLAGS, values) if v is not None]
+    if args.backend != "ray":
+        if given:
+            flags = ", ".join(f"--{name.replace('_', '-')}" for name in given)
+            raise SemNavError(f"{flags} go{'es' if len(given) == 1 else ''} with --backend ray")
+        return None
+    from semnav.eval.ray_backend import RayOptions
+
+    kw: dict[str, Any] = {"address": args.ray_address, "actors": args.workers}
+    if args.ray_cpus_per_episode is not None:
+        kw["cpus_per_episode"] = args.ray_cpus_per_episode
+    if args.ray_gpus_per_episode is not None:
+        kw["gpus_per_episode"] = args.ray_gpus_per_episode
+    return RayOptions(**kw)
+
+
+def error_status(summary: Mapping[str, Any], agents: list[str]) -> tuple[int, list[str]]:
+    """The exit status of a finished ``eval`` from its summary, and the lines to print on stderr.
+
+    :data:`EXIT_ALL_ERRORED` when every episode of one of ``agents`` is an error record (nothing was
+    measured for it); a warning line for an agent with more than :data:`MOST_ERRORED_FRACTION` errors.
+    """
+    status, lines = 0, []
+    for a in agents:
+        s = (summary.get("agents") or {}).get(a) or {}
+        ok, errors = int(s.get("episodes", 0) or 0), int(s.get("errors", 0) or 0)
+        total = ok + errors
+        if not total or not errors:
+            continue
+        who = f"agent {a}: " if len(agents) > 1 else ""
+        if not ok:
+            status = EXIT_ALL_ERRORED
+            lines.append(f"semnav: error: {who}every episode ({errors} of {total}) ended in an error; nothing was "
+                         "measured (errors in summary.md, tracebacks in episodes.jsonl)")
+        elif errors > MOST_ERRORED_FRACTION * total:
+            lines.append(f"semnav: warning: {who}{errors} of {total} episodes ({100 * errors / total:.0f}%) ended in an "
+                         "error; the figures cover the others only (errors in summary.md, tracebacks in episodes.jsonl)")
+    return status, lines
+
+
+def sampled(args: argparse.Namespace, cfg: RunConfig, count: int) -> tuple[HouseSource, dict[str, Any], list[EpisodeSpec]]:
+    """The houses of ``--houses`` / ``--asset-sizes`` (procedural ones generated with ``cfg.procedural``), their
+    identity, and ``count`` episodes sampled from ``--seed`` with the run's sampler and simulator settings (the
+    view points of ``sim.success_distance``, which they are scored against)."""
+    from semnav.datasets.sources import house_source
+    from semnav.sim.episodes import sample_episodes
+
+    houses, ident = house_source(args.houses or "procedural", args.asset_sizes, cfg.procedural)
+    sim = cfg.sim
+    episodes = sample_episodes(houses, count, args.seed, cfg.sampler, sim.occupancy, sim.camera_height,
+                               sim.success_distance)
+    return houses, ident, episodes
+
+
+def sets_section(sets: list[str], section: str) -> bool:
+    """Whether any ``--set KEY=VALUE`` names a key of ``section`` (``"sim"``, ``"sampler"``, ...)."""
+    return any(s.split("=", 1)[0].strip().startswith(f"{section}.") for s in sets)
+
+
+def eval_plan(args: argparse.Namespace, labels: list[str], episodes: Any, cfg: RunConfig, houses: HouseSource,
+              ident: Mapping[str, Any], **kw: Any) -> EvalPlan:
+    """The EvalPlan of ``eval`` / ``sweep`` from their shared options (:func:`add_run_options`)."""
+    from semnav.eval.agents import build_agent
+    from semnav.eval.cost import PRICES_JSON, load_prices
+    from semnav.eval.evaluate import EvalPlan
+
+    if args.prices:
+        kw["extra_files"] = {**kw.get("extra_files", {}), PRICES_JSON: load_prices(args.prices).as_dict()}
+    ray = ray_options(args)
+    if ray is not None:
+        kw.update(backend="ray", ray=ray)
+    return EvalPlan(agents=tuple(labels), episodes=tuple(episodes), out_dir=Path(args.out), run_config=cfg,
+                    houses=houses, source=ident, seed=args.seed, workers=args.workers or 1, save_videos=args.save_videos,
+                    force=args.force, retry_errors=args.retry_errors, progress=not args.quiet,
+                    agent_factory=build_agent, **kw)
+
+
+def finish(summary: Mapping[str, Any], labels: list[str], table: Path, where: str) -> int:
+    """Print a finished run's table and where it is; the exit status of :func:`error_status`."""
+    print(table.read_text(encoding="utf-8"))
+    print(where, file=sys.stderr)
+    status, lines = error_status(summary, labels)
+    for line in lines:
+        print(line, file=sys.stderr)
+    return status
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (``semnav: error: ...``, exit status 2), like every other error."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"semnav: error: {message} (see `{self.prog} --help`)\n")
+
+
+def one_line(e: BaseException) -> str:
+    """The error as one line: an ``OSError`` as ``file: reason``, anything else its first line."""
+    if isinstance(e, OSError) and not isinstance(e, SemNavError) and e.strerror:
+        return f"{e.filename}: {e.strerror}" if e.filename else e.strerror
+    parts = [line.strip() for line in str(e).splitlines() if line.strip()]
+    return "; ".join(parts) if parts else type(e).__name__

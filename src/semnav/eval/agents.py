@@ -28,7 +28,7 @@ from semnav.datatypes import Embodiment
 from semnav.errors import ConfigError
 from semnav.interfaces import Agent
 
-AgentFactory = Callable[[str, "RunConfig"], Agent]
+AgentFactory = Callable[[str, RunConfig], Agent]
 """``(agent label, run config) -> Agent``; must be picklable (a module-level function) for workers."""
 
 _LABEL = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.+-]*$")

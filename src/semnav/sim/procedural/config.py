@@ -88,8 +88,8 @@ class ProceduralConfig:
         lo, hi = self.hallway_width
         need(2.0 * self.agent_radius + self.wall_thickness + 0.3 <= lo <= hi <= 3.0, f"hallway_width must be (min, max) within [{2 * self.agent_radius + self.wall_thickness + 0.3:.2f}, 3.0], got {self.hallway_width}")
         need(2.0 <= self.min_room_side <= 4.0, f"min_room_side must be in [2.0, 4.0], got {self.min_room_side}")
-        for name in ("extra_door_prob", "window_prob", "plant_prob", "twin_bed_prob"):
-            v = getattr(self, name)
+        for name, v in (("extra_door_prob", self.extra_door_prob), ("window_prob", self.window_prob),
+                         ("plant_prob", self.plant_prob), ("twin_bed_prob", self.twin_bed_prob)):
             need(0.0 <= v <= 1.0, f"{name} must be a probability, got {v}")
         need(self.clutter >= 0.0, f"clutter must be >= 0, got {self.clutter}")
         need(self.agent_radius > 0.0 and self.nav_margin >= 0.0, "agent_radius must be > 0 and nav_margin >= 0")

@@ -28,17 +28,13 @@ import typing
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, TypeVar
+from typing import Any, TypeVar
 
 import yaml
 
 from semnav._compat import type_hints
 from semnav.errors import ConfigError
 from semnav.vlm.redact import redact_url
-
-if TYPE_CHECKING:
-    from semnav.datatypes import Embodiment
-    from semnav.registry import Kind
 
 T = TypeVar("T")
 
@@ -52,7 +48,7 @@ class Choice:
     """A part chosen by name from a registry, with that part's own frozen config.
 
     Written ``{"name": NAME, <fields of NAME's config>...}`` in mappings and ``--set``
-    (``agent.scorer.name=openai``, ``agent.scorer.model=gpt-4o``); see :func:`choice_field`.
+    (``agent.scorer.name=openai``, ``agent.scorer.model=gpt-4o``); see :func:`semnav.registry.choice_field`.
 
     Attributes:
         name: the registered name.
@@ -63,23 +59,11 @@ class Choice:
     config: Any
 
 
-def choice_field(kind: Kind, default: str) -> Any:
-    """A dataclass field holding a :class:`Choice` of ``kind`` (:mod:`semnav.registry`).
-
-    Args:
-        kind: the kind of part (``"scorer"``); its classes have a ``config_cls`` frozen dataclass.
-        default: the default name (built with its config's defaults).
-    """
-    from semnav.registry import choose
-
-    return dataclasses.field(default_factory=lambda: choose(kind, {"name": default}),
-                             metadata={"choice": (kind, default)})
-
-
 NOT_SETTINGS: dict[str, str] = {
     "sampler.success_distance": "the success distance is one setting, sim.success_distance (episodes are sampled "
                                 "for the view points they are scored against)",
     "procedural.agent_radius": "generated houses are made for the robot's radius, sim.agent_radius",
+    "semmap.agent_radius": "walls are placed for the robot's radius, sim.agent_radius",
 }
 """Dotted keys that name no setting of their own, with what to set instead: values derived from another key."""
 
@@ -256,11 +240,9 @@ def from_mapping(cls: type[T], data: Mapping[str, Any], where: str = "") -> T:
             raise ConfigError(f"{name} is not a setting: {NOT_SETTINGS[name]}")
         if key not in fields:
             raise ConfigError(f"unknown config key {name!r}{_suggest(str(key), list(fields))}")
-        spec = fields[key].metadata.get("choice")
-        if spec is not None:
-            from semnav.registry import choose
-
-            kwargs[key] = choose(spec[0], value, name, spec[1])
+        choose = fields[key].metadata.get("choose")
+        if choose is not None:  # a part chosen by name (semnav.registry.choice_field)
+            kwargs[key] = choose(value, name)
         else:
             kwargs[key] = _coerce(value, hints[key], name)
     try:
@@ -362,56 +344,3 @@ def to_dict(cfg: Any, *, redact: bool = True) -> Any:
         return redact_url(cfg)
     return cfg
 
-
-from semnav.sim.env import SimConfig  # noqa: E402  (the root of the tree needs its sections; they need the helpers above)
-from semnav.sim.episodes import SamplerConfig  # noqa: E402
-from semnav.sim.procedural.config import ProceduralConfig  # noqa: E402
-
-
-@dataclass(frozen=True)
-class RunConfig:
-    """The root of a run's settings: everything ``--set KEY=VALUE`` can change, plus the run's agents.
-
-    Sections (each key of a section is a ``--set`` key under its name):
-
-    * ``sim``: :class:`~semnav.sim.env.SimConfig`, the simulator and the robot. Its ``agent_radius`` and
-      ``success_distance`` are the only copies of those numbers: the occupancy grid, generated houses, view
-      points, episode sampling, scoring and the agent's :class:`~semnav.datatypes.Embodiment` all take them
-      from here (see :data:`NOT_SETTINGS` for the keys refused because they are derived).
-    * ``sampler``: :class:`~semnav.sim.episodes.SamplerConfig`, how episodes are drawn.
-    * ``procedural``: :class:`~semnav.sim.procedural.config.ProceduralConfig`, the generator of
-      ``--houses procedural``; its ``agent_radius`` is always ``sim.agent_radius``.
-    * ``agent``: overrides of the agents' own configs (e.g. ``agent.planner.name=greedy``,
-      ``agent.planner.success_cost=2``, ``agent.detector.false_positive_rate=0.1``), applied to every
-      agent that has the key and checked against its config class when it is built (unknown keys are
-      an error naming the nearest).
-    * ``agents``: each label's variant and own overrides (``--agent VARIANT@LABEL:KEY=VALUE`` or
-      ``--agents FILE``; see :mod:`semnav.eval.agents`); not a ``--set`` section.
-    """
-
-    sim: SimConfig = dataclasses.field(default_factory=SimConfig)
-    sampler: SamplerConfig = dataclasses.field(default_factory=SamplerConfig)
-    procedural: ProceduralConfig = dataclasses.field(default_factory=ProceduralConfig)
-    agent: dict[str, Any] = dataclasses.field(default_factory=dict)
-    agents: dict[str, Any] = dataclasses.field(default_factory=dict)
-
-    def __post_init__(self) -> None:
-        if self.procedural.agent_radius != self.sim.agent_radius:  # derived: the robot's radius, one owner
-            object.__setattr__(self, "procedural", dataclasses.replace(self.procedural, agent_radius=self.sim.agent_radius))
-
-    @classmethod
-    def from_overrides(cls, overrides: Mapping[str, Any]) -> RunConfig:
-        """The run config of nested ``--set`` overrides (:func:`parse_overrides`).
-
-        Raises:
-            ConfigError: an unknown or derived key, a bad value, or an ``agents.*`` key (agents are
-                given with ``--agent`` or ``--agents FILE``).
-        """
-        if "agents" in overrides:
-            raise ConfigError("--set agents.* is not a setting: give agents with --agent or --agents FILE")
-        return from_mapping(cls, overrides)
-
-    @property
-    def embodiment(self) -> Embodiment:
-        """The robot of the run's simulator (what its agents are built with)."""
-        return self.sim.embodiment

@@ -22,6 +22,7 @@ resolved by name like any entry here).
 
 from __future__ import annotations
 
+import dataclasses
 import difflib
 import importlib
 from collections.abc import Mapping
@@ -178,6 +179,18 @@ def choose(kind: Kind, value: Any, where: str | None = None, default: str | None
     return Choice(name, from_mapping(cls.config_cls, data, where))
 
 
+def choice_field(kind: Kind, default: str) -> Any:
+    """A dataclass field holding a :class:`~semnav.config.Choice` of ``kind``, ``default`` when not given.
+
+    :func:`semnav.config.from_mapping` builds it with :func:`choose` (the field's ``"choose"`` metadata), so
+    ``{"name": NAME, **fields}`` in a mapping or ``--set agent.<field>.name=NAME`` picks the part; the
+    metadata ``"choice"`` is ``(kind, default)``.
+    """
+    return dataclasses.field(default_factory=lambda: choose(kind, {"name": default}),
+                             metadata={"choice": (kind, default),
+                                       "choose": lambda value, where: choose(kind, value, where, default)})
+
+
 @overload
 def build(kind: Literal["scorer"], choice: Choice, *context: Any) -> FrontierScorer: ...
 @overload
@@ -209,4 +222,4 @@ def make(kind: Kind, name: str, mapping: Mapping[str, Any] | None = None, *conte
 
 
 __all__ = ["CONTROLLERS", "DETECTORS", "GOAL_POINTS", "Kind", "PLANNERS", "PartClass", "SCORERS", "VERIFIERS",
-           "build", "check_name", "choose", "load_attr", "lookup", "make", "names", "table"]
+           "build", "check_name", "choice_field", "choose", "load_attr", "lookup", "make", "names", "table"]

@@ -9,8 +9,8 @@ from pathlib import Path
 import pytest
 from tests.integration.eval_agents import factory
 
-from semnav.config import RunConfig
 from semnav.eval.evaluate import EvalPlan
+from semnav.eval.run_config import RunConfig
 from semnav.eval.runner import TIMING_KEYS
 from semnav.sim.env import SimConfig
 from semnav.sim.episodes import EpisodeSpec, sample_episodes

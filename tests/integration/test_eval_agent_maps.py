@@ -12,10 +12,10 @@ from tests.integration.eval_agents import factory
 from tests.integration.eval_helpers import SMALL, lines, plan, six_episodes
 
 from semnav._compat import strict_zip
-from semnav.config import RunConfig
 from semnav.datatypes import Mode, StepRecord
 from semnav.eval.evaluate import run_eval
 from semnav.eval.records import RecordFile
+from semnav.eval.run_config import RunConfig
 from semnav.eval.runner import run_episode
 from semnav.outcomes.agent_map import AGENT_MAP_KEY, agent_maps
 from semnav.sim.env import ObjectNavEnv

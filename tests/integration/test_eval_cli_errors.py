@@ -114,7 +114,7 @@ def test_a_full_disk_mid_run_is_one_line_and_the_run_resumes(tmp_path: Path, cap
 # ----------------------------------------------------------------------------- item 4: settings
 def test_a_value_error_of_the_config_layer_is_one_line_and_creates_nothing(tmp_path: Path, capsys,
                                                                           monkeypatch) -> None:
-    from semnav.config import RunConfig
+    from semnav.eval.run_config import RunConfig
 
     def bad(*a: Any, **kw: Any) -> Any:
         raise ValueError("sim.hfov_deg must be in (0, 180) degrees, got -10.0\n(second line)")

@@ -10,10 +10,10 @@ from pathlib import Path
 import pytest
 from tests.integration.eval_helpers import SMALL, lines, plan, six_episodes
 
-from semnav.config import RunConfig
 from semnav.errors import SemNavError
 from semnav.eval.evaluate import run_eval
 from semnav.eval.records import RecordFile, record_key
+from semnav.eval.run_config import RunConfig
 from semnav.sim.episodes import EpisodeSpec
 
 

@@ -24,10 +24,10 @@ from tests.integration.eval_helpers import lines, plan, six_episodes, without_ti
 from tests.integration.proc_helpers import alive, cmdline, descendants, require_proc, wait_gone
 
 from semnav.cli import main
-from semnav.config import RunConfig
 from semnav.eval.evaluate import run_eval
 from semnav.eval.ray_backend import DIED_MESSAGE, RayOptions
 from semnav.eval.report import strip_timing
+from semnav.eval.run_config import RunConfig
 from semnav.sim.env import SimConfig
 from semnav.sim.episodes import EpisodeSpec, sample_episodes
 from semnav.sim.houses import ProceduralHouses

@@ -15,9 +15,9 @@ from tests.integration.eval_helpers import lines, six_episodes
 
 from semnav.cli import main
 from semnav.cli.common import with_agents
-from semnav.config import RunConfig
 from semnav.errors import ConfigError
 from semnav.eval.report import _fmt
+from semnav.eval.run_config import RunConfig
 from semnav.eval.sweep import (
     SWEEP_JSON,
     SWEEP_MD,

@@ -1,6 +1,6 @@
 """Every setting of a run can be set: each field of the config tree has a ``--set`` key (issue 25).
 
-The tree is :class:`semnav.config.RunConfig` with its sections, every part a
+The tree is :class:`semnav.eval.run_config.RunConfig` with its sections, every part a
 :class:`~semnav.config.Choice` may name and every agent's config under ``agent``. A field with no key of
 its own is one derived from another key (:data:`semnav.config.NOT_SETTINGS`, which names that key). The
 ``*Config`` classes of ``src/semnav`` outside the tree are listed in :data:`OUTSIDE_THE_TREE`, each with
@@ -19,8 +19,9 @@ import pytest
 
 import semnav
 from semnav._compat import type_hints
-from semnav.config import NOT_SETTINGS, RunConfig, from_mapping, parse_overrides
+from semnav.config import NOT_SETTINGS, from_mapping, parse_overrides
 from semnav.errors import ConfigError
+from semnav.eval.run_config import RunConfig
 from semnav.registry import lookup, names, table
 
 SRC = Path(semnav.__file__).parent
@@ -29,7 +30,7 @@ OUTSIDE_THE_TREE: dict[str, str] = {
     "BootstrapConfig": "report statistics: eval.report.DEFAULT_BOOTSTRAP, a module constant",
     "FailureConfig": "failure-mode thresholds of the report: eval.report.DEFAULT_FAILURES, a module constant",
     "GeodesicConfig": "the planner's geodesic helper: its callers use the defaults",
-    "OccupancyConfig": "derived from sim (SimConfig.occupancy: grid_resolution, agent_radius, camera_height)",
+    "OccupancyConfig": "derived from sim: SimConfig.occupancy (grid_resolution, agent_radius, camera_height)",
     "RenderConfig": "the renderer's lighting: the Renderer's defaults",
     "VisibilityConfig": "the view-point test: camera_height from sim, the rest the definition of a view point",
 }
@@ -115,6 +116,6 @@ def test_the_derived_values_follow_their_owner() -> None:
 
 
 def test_keys_are_many_and_reach_every_section() -> None:
-    assert {k.split(".", 1)[0] for k in KEYS} == {"sim", "sampler", "procedural", "agent"}
+    assert {k.split(".", 1)[0] for k in KEYS} == {"sim", "sampler", "procedural", "procthor", "semmap", "agent"}
     assert len(KEYS) > 180
     assert typing.get_origin(type_hints(RunConfig)["agent"]) is dict

@@ -25,9 +25,10 @@ from semnav._compat import type_hints
 from semnav.agents.oracle import OracleConfig
 from semnav.agents.semnav import SemNavConfig
 from semnav.cli import main
-from semnav.config import NOT_SETTINGS, Choice, RunConfig, from_mapping, parse_overrides, to_dict
+from semnav.config import NOT_SETTINGS, Choice, from_mapping, parse_overrides, to_dict
 from semnav.datatypes import CameraSpec, Embodiment
 from semnav.errors import ConfigError, SemNavError
+from semnav.eval.run_config import RunConfig
 from semnav.planning.lsp import LSPConfig
 from semnav.registry import lookup, table
 from semnav.sim.env import SimConfig

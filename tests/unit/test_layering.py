@@ -93,9 +93,6 @@ KNOWN_VIOLATIONS: dict[tuple[str, str], str] = {
 
 KNOWN_CYCLES: dict[frozenset[str], str] = {
     # units on a known runtime cycle: who removes it, and how (the test fails once it is gone).
-    frozenset({"config", "registry"}): "config helper (issue 25): config.from_mapping imports registry.choose "
-                                       "and registry.choose imports config.from_mapping/Choice (both local "
-                                       "imports); one of the two must own the choice of a part",
 }
 """Cycles between units that exist today, each with its owner (empty when the graph is acyclic)."""
 

@@ -81,7 +81,7 @@ def test_strict_zip_takes_arrays_and_mixed_arguments() -> None:
 def _config_classes() -> list[type]:
     """Every config dataclass the config layer reads: the run config tree, each agent's config,
     every part a :class:`~semnav.config.Choice` field may name, and every dataclass nested in them."""
-    from semnav.config import RunConfig
+    from semnav.eval.run_config import RunConfig
 
     out: list[type] = []
 

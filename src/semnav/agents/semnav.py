@@ -40,7 +40,7 @@ from numpy.typing import NDArray
 from scipy import ndimage
 
 from semnav.categories import TARGET_CATEGORIES
-from semnav.config import Choice, choice_field
+from semnav.config import Choice
 from semnav.datatypes import (
     Action,
     Embodiment,
@@ -62,7 +62,7 @@ from semnav.perception.goal_point import GoalTracker, TrackerConfig, in_view, mi
 from semnav.planning.base import FrontierCandidates, Planner
 from semnav.planning.fields import NavGrid, frontier_fields, goal_disk
 from semnav.planning.selection import FrontierSelector, SelectionConfig, ranking
-from semnav.registry import build
+from semnav.registry import build, choice_field
 from semnav.scoring.pending import PendingScores
 from semnav.scoring.schedule import ScoringConfig, decide
 

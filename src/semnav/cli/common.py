@@ -17,8 +17,9 @@ from pathlib import Path
 from types import FrameType
 from typing import TYPE_CHECKING, Any, NoReturn
 
-from semnav.config import RunConfig, parse_overrides
+from semnav.config import parse_overrides
 from semnav.errors import SemNavError
+from semnav.eval.run_config import RunConfig
 from semnav.sim.episodes import EpisodeSpec
 from semnav.sim.houses import HouseSource
 
@@ -91,7 +92,7 @@ def config_errors() -> Iterator[None]:
 
 
 def run_config(sets: list[str]) -> RunConfig:
-    """The :class:`~semnav.config.RunConfig` of ``--set KEY=VALUE`` items (its ``agents`` section empty)."""
+    """The :class:`~semnav.eval.run_config.RunConfig` of ``--set KEY=VALUE`` items (its ``agents`` section empty)."""
     with config_errors():
         return RunConfig.from_overrides(parse_overrides(sets))
 
@@ -192,7 +193,7 @@ def sampled(args: argparse.Namespace, cfg: RunConfig, count: int) -> tuple[House
     from semnav.datasets.sources import house_source
     from semnav.sim.episodes import sample_episodes
 
-    houses, ident = house_source(args.houses or "procedural", args.asset_sizes, cfg.procedural)
+    houses, ident = house_source(args.houses or "procedural", args.asset_sizes, cfg.procedural, cfg.procthor)
     sim = cfg.sim
     episodes = sample_episodes(houses, count, args.seed, cfg.sampler, sim.occupancy, sim.camera_height,
                                sim.success_distance)

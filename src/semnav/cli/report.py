@@ -101,12 +101,12 @@ def cmd_show_house(args: argparse.Namespace) -> int:
         raise SemNavError("--scene goes with --semmap")
     written: list[Path] = []
     if args.semmap:
-        from semnav.datasets.semmap.build import SemMapConfig, navigable_agreement
+        from semnav.datasets.semmap.build import navigable_agreement
         from semnav.datasets.semmap.episodes import floor_starts
         from semnav.datasets.semmap.source import semmap_source
         from semnav.viz.semmap_plot import save_semmap_floor
 
-        houses, _, content = semmap_source(args.semmap, SemMapConfig(agent_radius=cfg.sim.agent_radius), args.scene)
+        houses, _, content = semmap_source(args.semmap, cfg.semmap, args.scene)
         for hid in houses.house_ids():
             build, fm = houses.build(hid), houses.floor_map(hid)
             grid = build_occupancy(build.house, cfg.sim.occupancy, cfg.sim.camera_height)
@@ -122,7 +122,7 @@ def cmd_show_house(args: argparse.Namespace) -> int:
         from semnav.datasets.sources import house_source
         from semnav.viz.house_plot import save_house_topdown
 
-        source, _ = house_source(args.houses, args.asset_sizes, cfg.procedural)
+        source, _ = house_source(args.houses, args.asset_sizes, cfg.procedural, cfg.procthor)
         for hid in dict.fromkeys(source.sample_ids(args.limit, args.seed)):
             name = "".join(ch if ch.isalnum() or ch in "-_." else "_" for ch in hid)
             with folder_errors(out):

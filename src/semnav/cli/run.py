@@ -21,8 +21,8 @@ from semnav.cli.common import (
     sets_section,
     with_agents,
 )
-from semnav.config import RunConfig
 from semnav.errors import SemNavError
+from semnav.eval.run_config import RunConfig
 
 log = logging.getLogger("semnav")
 
@@ -101,12 +101,11 @@ def _semmap_plan(args: argparse.Namespace, cfg: RunConfig) -> tuple[Any, dict[st
         raise SemNavError("--semmap and --houses are two house sources: give one of them")
     if sets_section(args.set, "sampler"):
         raise SemNavError("with --semmap the episodes come from the split's episode files: sampler.* settings do not apply")
-    from semnav.datasets.semmap.build import SemMapConfig
     from semnav.datasets.semmap.episodes import import_episodes
     from semnav.datasets.semmap.source import semmap_source
 
     sim = cfg.sim
-    houses, ident, content = semmap_source(args.semmap, SemMapConfig(agent_radius=sim.agent_radius))
+    houses, ident, content = semmap_source(args.semmap, cfg.semmap)
     result = import_episodes(houses, content, sim.occupancy, sim.camera_height, sim.success_distance)
     if not result.episodes:
         first = f" (first: {result.skipped[0].reason})" if result.skipped else ""

@@ -10,6 +10,7 @@ import logging
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from semnav.datasets.procthor.convert import ProcTHORConfig
 from semnav.errors import SemNavError
 from semnav.sim.houses import HouseSource
 
@@ -34,8 +35,8 @@ def _asset_sizes_path(houses: str, asset_sizes: str | None) -> Path:
     return Path(asset_sizes).resolve()
 
 
-def house_source(houses: str, asset_sizes: str | None = None,
-                 procedural: ProceduralConfig | None = None) -> tuple[HouseSource, dict[str, Any]]:
+def house_source(houses: str, asset_sizes: str | None = None, procedural: ProceduralConfig | None = None,
+                 procthor: ProcTHORConfig | None = None) -> tuple[HouseSource, dict[str, Any]]:
     """Build the house source named by ``--houses`` (and ``--asset-sizes``).
 
     Args:
@@ -48,6 +49,7 @@ def house_source(houses: str, asset_sizes: str | None = None,
             (``pip install "semnav[procthor]"``).
         procedural: the generator's settings for ``"procedural"`` (a run's ``RunConfig.procedural``, made
             for its ``sim.agent_radius``); default settings when None.
+        procthor: the conversion settings of ProcTHOR houses (a run's ``RunConfig.procthor``); default when None.
 
     Returns:
         The source and its identity ``{"houses": ..., "asset_sizes": ...}`` (absolute paths; the asset
@@ -67,7 +69,7 @@ def house_source(houses: str, asset_sizes: str | None = None,
         sizes = _asset_sizes_path(houses, asset_sizes)
         from semnav.datasets.procthor.assets import load_asset_sizes
 
-        loaded = load_prior_houses(split, load_asset_sizes(sizes))
+        loaded = load_prior_houses(split, load_asset_sizes(sizes), procthor or ProcTHORConfig())
         return HouseList(loaded), {"houses": split.name, "asset_sizes": str(sizes)}
     path = Path(houses)
     if not path.exists():
@@ -81,7 +83,7 @@ def house_source(houses: str, asset_sizes: str | None = None,
         raise SemNavError(f"--houses {houses!r}: the folder holds no .jsonl.gz / .jsonl house file")
     loaded = []
     for f in files:
-        result = load_houses(f, sizes)
+        result = load_houses(f, sizes, procthor or ProcTHORConfig())
         for p in result.problems:
             log.warning("%s", p)
         loaded += list(result.houses)

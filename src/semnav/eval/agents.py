@@ -23,9 +23,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from semnav.config import RunConfig, merge, parse_overrides, read_config_file, suggest
+from semnav.config import merge, parse_overrides, read_config_file, suggest
 from semnav.datatypes import Embodiment
 from semnav.errors import ConfigError
+from semnav.eval.run_config import RunConfig
 from semnav.interfaces import Agent
 
 AgentFactory = Callable[[str, RunConfig], Agent]

@@ -52,12 +52,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from semnav.config import RunConfig, to_dict
+from semnav.config import to_dict
 from semnav.errors import SemNavError
 from semnav.eval.agents import AgentFactory, build_agent
 from semnav.eval.ray_backend import RayOptions, RaySession, ray_session, require_ray
 from semnav.eval.records import RECORDS_FILENAME, LoadedRecords, RecordFile, is_error, record_key
 from semnav.eval.report import CONFIG_JSON, write_json, write_report
+from semnav.eval.run_config import RunConfig
 from semnav.eval.worker import Job, Worker, WorkerSetup, error_record, init_worker, run_job
 from semnav.outcomes.metrics import EpisodeRecord, spl
 from semnav.sim.episodes import EpisodeSpec, load_episodes, save_episodes

@@ -44,9 +44,10 @@ from typing import Any
 import yaml
 
 from semnav._compat import strict_zip
-from semnav.config import RunConfig, merge
+from semnav.config import merge
 from semnav.errors import ConfigError, SemNavError
 from semnav.eval.agents import AgentSpec, resolve_specs
+from semnav.eval.run_config import RunConfig
 
 SWEEP_JSON = "sweep.json"
 SWEEP_MD = "sweep.md"
@@ -229,7 +230,7 @@ def expand(run_config: RunConfig, agents: Sequence[str], axes: Sequence[GridAxis
     summary's pairs the first agent is the reference of each comparison at a setting.
 
     Args:
-        run_config: a :class:`~semnav.config.RunConfig` whose ``agents`` section holds ``agents``.
+        run_config: a :class:`~semnav.eval.run_config.RunConfig` whose ``agents`` section holds ``agents``.
         agents: the user's agent labels, in order.
         axes: the grid.
 

@@ -26,9 +26,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from semnav.config import RunConfig
 from semnav.errors import DependencyNotInstalled, RendererUnavailable, SemNavError, VLMFatalError
 from semnav.eval.agents import AgentFactory, build_agent
+from semnav.eval.run_config import RunConfig
 from semnav.eval.runner import episode_seed, run_episode
 from semnav.interfaces import Agent
 from semnav.sim.episodes import EpisodeSpec

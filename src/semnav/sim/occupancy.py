@@ -22,6 +22,10 @@ from semnav.sim.house import House, HouseObject
 _SHIFT = 4  # cv2 sub-pixel bits for polygon rasterisation
 
 
+GRID_MARGIN_M = 0.5
+"""Metres of empty border the ground-truth grid keeps around the house."""
+
+
 @dataclass(frozen=True)
 class OccupancyConfig:
     """Parameters of the ground-truth occupancy grid.
@@ -30,13 +34,11 @@ class OccupancyConfig:
         resolution: cell size in metres.
         agent_radius: robot radius in metres (Habitat ObjectNav: 0.18).
         agent_height: objects whose bottom is below this height (metres) block the robot.
-        margin: metres of empty border around the house.
     """
 
     resolution: float = 0.05
     agent_radius: float = AGENT_RADIUS_M
     agent_height: float = 0.88
-    margin: float = 0.5
 
 
 @dataclass(frozen=True, eq=False)
@@ -159,7 +161,7 @@ def build_occupancy(house: House, config: OccupancyConfig = OccupancyConfig(), c
     View blockers are wall pieces and objects spanning ``camera_height``.
     """
     res = config.resolution
-    xmin, ymin, xmax, ymax = house.bounds(margin=config.margin)
+    xmin, ymin, xmax, ymax = house.bounds(margin=GRID_MARGIN_M)
     w = int(math.ceil((xmax - xmin) / res))
     h = int(math.ceil((ymax - ymin) / res))
     origin = (xmin, ymin)

@@ -8,10 +8,10 @@ from typing import Any
 import pytest
 
 from semnav.agents.oracle import OracleAgent, OracleConfig
-from semnav.config import RunConfig
 from semnav.datatypes import CameraSpec, Embodiment
 from semnav.errors import ConfigError
 from semnav.eval.agents import agent_overrides, build_agent, check_agent_names, run_embodiment
+from semnav.eval.run_config import RunConfig
 from semnav.sim.env import SimConfig
 
 

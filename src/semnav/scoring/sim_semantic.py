@@ -113,13 +113,16 @@ class SimSemanticConfig:
     seed: int = 0
 
     def __post_init__(self) -> None:
-        for name in ("neutral", "base", "target_visible", "beyond_weight", "flip_prob"):
-            v = getattr(self, name)
+        shares = {"neutral": self.neutral, "base": self.base, "target_visible": self.target_visible,
+                  "beyond_weight": self.beyond_weight, "flip_prob": self.flip_prob}
+        for name, v in shares.items():
             if not 0.0 <= v <= 1.0:
                 raise ConfigError(f"{name} must be in [0, 1], got {v}")
-        for name in ("target_scale", "room_scale", "object_scale", "door_scale", "hall_scale", "far_scale"):
-            if not getattr(self, name) > 0.0:
-                raise ConfigError(f"{name} must be > 0, got {getattr(self, name)}")
+        scales = {"target_scale": self.target_scale, "room_scale": self.room_scale, "object_scale": self.object_scale,
+                  "door_scale": self.door_scale, "hall_scale": self.hall_scale, "far_scale": self.far_scale}
+        for name, v in scales.items():
+            if not v > 0.0:
+                raise ConfigError(f"{name} must be > 0, got {v}")
         if not self.temperature > 0.0:
             raise ConfigError(f"temperature must be > 0, got {self.temperature}")
         if self.noise_sigma < 0.0:

@@ -250,7 +250,7 @@ def bench_planning_step(agent: Any, repeats: int = 5) -> dict[str, Any]:
             win, mk = m.frame.disk(f.waypoint, cfg.waypoint_tolerance_m)
             if not win.empty:
                 keep[win.slices] |= mk
-        grid = agent._grid(agent._explore_traversable(), keep, pose)  # the agent's own rule (margin cost included)
+        grid = agent.shared.grid(agent.explore.traversable(), keep, pose)  # the agent's own rule (margin cost included)
         goals = [goal_disk(grid, f.waypoint, cfg.waypoint_tolerance_m) for f in frontiers]
         dm, _ = frontier_fields(grid, pose.xy, goals)
         times.append(1000.0 * (time.perf_counter() - t0))

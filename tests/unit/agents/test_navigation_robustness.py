@@ -93,7 +93,7 @@ def test_a_goal_behind_a_wall_is_approached_from_its_own_side() -> None:
     fr = agent.map.frame
     goal = np.array([1.15, 0.0])  # on the wall's far face
     nav = np.ones(fr.shape, dtype=bool)  # every cell a candidate: only the sight test decides
-    options = agent._approach_cells(goal, (1.0, 1.5), nav)
+    options = agent.approach.cells(goal, (1.0, 1.5), nav)
     first = options[0]
     xs = fr.cell_to_world(np.argwhere(first))[:, 0]
     assert xs.size > 0 and np.all(xs > 1.05), "cells on the near side of the wall cannot see the goal"

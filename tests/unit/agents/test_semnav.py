@@ -143,7 +143,7 @@ def test_unreachable_frontiers_are_blacklisted_not_looped_on(env) -> None:
     ids = [k[1] for k in stuck.goals]  # every field handed over, in order, duplicates kept
     assert len(ids) >= 2, "the agent should have tried several frontiers"
     assert len(ids) == len(set(ids)), ids  # each frontier tried once, then blacklisted
-    assert set(ids) <= agent._blacklist_ids
+    assert set(ids) <= agent.episode.explore.blacklist_ids
     assert action == Action.STOP
 
 
@@ -188,5 +188,5 @@ def test_a_stuck_frontier_is_set_aside_first_and_blacklisted_on_the_second_failu
     ids = [k[1] for k in stuck.goals]
     counts = {i: ids.count(i) for i in set(ids)}
     assert counts and all(c == 2 for c in counts.values()), counts  # each tried twice, then never again
-    assert set(ids) <= agent._blacklist_ids
+    assert set(ids) <= agent.episode.explore.blacklist_ids
     assert action == Action.STOP

@@ -314,6 +314,34 @@ class Embodiment:
         return max(1, int(round(2.0 * math.pi / self.turn_rad)))
 
 
+class MoveCheck(typing.Protocol):
+    """Which straight moves stay on navigable ground (:class:`~semnav.sim.occupancy.OccupancyGrid` is one)."""
+
+    def moves_free(self, start: NDArray[np.floating[Any]], ends: NDArray[np.floating[Any]]) -> NDArray[np.bool_]:
+        """Whether each move from ``start`` (2,) to ``ends[i]`` (N, 2), world-frame metres, stays navigable: (N,) bool."""
+        ...
+
+
+class GoalTruth(typing.Protocol):
+    """The simulator's goal of an episode, :attr:`Privileged.goal` (:class:`~semnav.sim.geodesic.GoalField` is one).
+
+    Positions are (2,) world-frame (x, y) metres.
+    """
+
+    @property
+    def grid(self) -> MoveCheck:
+        """The grid the goal's field lives on (its move check)."""
+        ...
+
+    def distance_at(self, xy: NDArray[np.floating[Any]]) -> float:
+        """Geodesic metres from ``xy`` to the success region (inf where unreachable)."""
+        ...
+
+    def is_success(self, xy: NDArray[np.floating[Any]]) -> bool:
+        """Whether ``xy`` lies in the success region."""
+        ...
+
+
 @dataclass(frozen=True, eq=False)
 class Privileged:
     """Simulator truth, handed only to agents that declare they need it (``agent.privileged``).
@@ -330,7 +358,7 @@ class Privileged:
     """
 
     labels: LabelFrames | None = None
-    goal: Any = None
+    goal: GoalTruth | None = None
     pose: Pose2D | None = None
     collided: bool | None = None
     episode_id: str | None = None

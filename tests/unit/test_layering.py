@@ -83,8 +83,6 @@ SAME_LAYER_OK = frozenset({"core", "config"})
 KNOWN_VIOLATIONS: dict[tuple[str, str], str] = {
     # (importing unit, imported unit): who removes it, and how. The rule stands: these edges are the
     # only ones let through, and the test fails once one of them is gone, so that the list shrinks.
-    ("agents", "sim"): "agent helper (issue 25): agents/oracle.py imports sim.geodesic.GoalField; "
-                       "Privileged.goal gets a protocol in interfaces.py instead",
     ("registry", "planning"): "agent helper (issue 25, part protocols in interfaces.py): registry.py types "
                               "lookup('planner') with planning.base.Planner (TYPE_CHECKING); the Planner "
                               "protocol belongs in interfaces.py like the other parts' protocols",

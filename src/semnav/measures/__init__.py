@@ -14,4 +14,11 @@ the named values it adds to an env's info or an episode record's ``extra``.
 
 Imports only :mod:`semnav.datatypes`, :mod:`semnav.categories` and :mod:`semnav.outcomes`, so the
 simulator, the envs and evaluation can all use it.
+
+Adding a measure: write a class with ``reset(episode)``, ``update(facts)`` and ``result()`` (returning
+the keys it adds, in a fixed order; a measure that reads another takes it in its constructor and is
+updated after it). For an env's ``info``, pass it to :class:`~semnav.sim.task.ObjectNavTask`
+(``ObjectNavTask([MyMeasure()])``, read ``env.task.measures.result()``); for every episode record's
+``extra``, add it to :func:`~semnav.measures.steps.step_measures` (the record's key order is that list's
+order, so put it last to keep older records' JSON identical).
 """

@@ -173,6 +173,9 @@ class EpisodeMap:
         self._pose: Pose2D | None = None
         self._view: ViewWedge | None = None
         self._steps = 0
+        # The last footprint and trace cells with what they were computed from (a turn in place reuses them).
+        self._last_footprint: tuple[tuple[GridFrame, float, float], Window, NDArray[np.bool_]] | None = None
+        self._last_trace: tuple[tuple[GridFrame, float, float, float, float], Window, NDArray[np.bool_]] | None = None
 
     # ------------------------------------------------------------------ update
 
@@ -232,7 +235,10 @@ class EpisodeMap:
             self._explored[view.window.slices] |= view.mask
             changed = changed.union(view.window)
         if cfg.explored.mark_footprint:
-            win, mask = footprint(frame, pose, self.agent_radius_m)
+            key = (frame, float(pose.x), float(pose.y))
+            if self._last_footprint is None or self._last_footprint[0] != key:  # a turn in place: the same cells
+                self._last_footprint = (key, *footprint(frame, pose, self.agent_radius_m))
+            _, win, mask = self._last_footprint
             if not win.empty:
                 self._explored[win.slices] |= mask
                 changed = changed.union(win)
@@ -296,7 +302,10 @@ class EpisodeMap:
         """
         prev = self._pose
         start = pose.xy if prev is None or prev.distance_to(pose) > self._reach_m else prev.xy
-        win, mask = self._frame.capsule(start, pose.xy, 0.75 * self._frame.res)
+        key = (self._frame, float(start[0]), float(start[1]), float(pose.x), float(pose.y))
+        if self._last_trace is None or self._last_trace[0] != key:  # a turn in place: the same cells
+            self._last_trace = (key, *self._frame.capsule(start, pose.xy, 0.75 * self._frame.res))
+        _, win, mask = self._last_trace
         if not win.empty:
             self._visited[win.slices] |= mask
 
@@ -316,6 +325,12 @@ class EpisodeMap:
             )
 
     def _ensure_contains(self, pose: Pose2D) -> None:
+        f, r = self._frame, self._reach_m
+        x, y = float(pose.x), float(pose.y)
+        # GridFrame.ensure_contains's test in Python floats (the same float64 arithmetic): inside, no cell is added.
+        if (math.floor((y - r) / f.res) - f.row0 >= 0 and math.floor((y + r) / f.res) - f.row0 <= f.rows - 1
+                and math.floor((x - r) / f.res) - f.col0 >= 0 and math.floor((x + r) / f.res) - f.col0 <= f.cols - 1):
+            return
         frame, pad = self._frame.ensure_contains(pose.xy, self._reach_m, self.config.growth_chunk_m)
         if pad.is_zero:
             return

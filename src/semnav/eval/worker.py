@@ -118,18 +118,17 @@ class Worker:
             agent.close()
         self.env.close()
         if self._view_stream is not None:
-            self._view_stream.flush()
-            self._view_stream.disconnect()
-            self._view_stream = None
+            stream, self._view_stream = self._view_stream, None
+            stream.close()
 
     def _view(self, job: Job) -> StepHook | None:
         """The live view's step hook of a job (None without a view)."""
         if self.setup.view is None:
             return None
-        from semnav.viz.live_view import EpisodeView, open_stream
+        from semnav.viz.live_view import EpisodeView, ViewStream
 
         if self._view_stream is None:
-            self._view_stream = open_stream(self.setup.view)
+            self._view_stream = ViewStream(self.setup.view)
         s = job.spec
         return EpisodeView(self._view_stream, job.agent, s.episode_id, s.object_category,
                            (s.start_position[0], s.start_position[1], s.start_yaw), self.env.camera)

@@ -11,12 +11,14 @@ first observation is step 0), and its own entities under ``<agent>/<episode_id>/
 entity (under the episode's path)    what
 ===================================  ====================================================================
 ``camera/rgb``                       the RGB observation, (H, W, 3) uint8
-``camera/depth``                     the depth observation in metres (``DepthImage``, meter 1)
-``camera/target``                    the simulator's mask of the target category's pixels (truth; absent
-                                     on envs without label frames)
-``map/layers``                       the agent's map: unknown grey, explored white, obstacles brown, too
-                                     close to obstacles tan; one image pixel per map cell, north up
-``map/value``, ``map/confidence``    its value map V (colour map) and confidence C (grey, 0 black, 1 white)
+``camera/depth``                     the depth observation (``DepthImage`` in millimetres, meter 1000)
+``camera/target``                    the simulator's mask of the target category's pixels (truth, a
+                                     segmentation image; absent on envs without label frames)
+``map/layers``                       the agent's map as a segmentation image (:data:`MAP_CLASSES`: unknown
+                                     grey, explored white, too close to obstacles tan, obstacles brown);
+                                     one image pixel per map cell, north up
+``map/value``, ``map/confidence``    its value map V (viridis, 0 dark blue .. 1 yellow) and confidence C
+                                     (grey, 0 black .. 1 white), 8-bit images
 ``map/frontiers``                    the frontiers, coloured by P_S (red 0 .. green 1), labelled ``id P_S``
 ``map/chosen``                       the frontier being pursued (ringed)
 ``map/path``                         the planned path
@@ -28,15 +30,21 @@ entity (under the episode's path)    what
 ===================================  ====================================================================
 
 Map entities are in map-image pixels (column, row from the top); the map is the agent's own (episode
-frame). Viewing only reads what the runner hands its step hook, so results do not depend on it.
+frame). An image that did not change since the episode's last step is not logged again (the viewer
+shows the latest one). Viewing only reads what the runner hands its step hook, so results do not
+depend on it.
 """
 
 from __future__ import annotations
 
+import logging
 import math
 import os
+import queue
 import sys
-from collections.abc import Mapping, Sequence
+import threading
+import zlib
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -47,8 +55,10 @@ from numpy.typing import NDArray
 from semnav.categories import SEMANTIC_ID
 from semnav.datatypes import Action, CameraSpec, StepRecord
 from semnav.errors import DependencyNotInstalled, SemNavError
-from semnav.viz.episode import UNKNOWN_RGB, map_layers_rgba
-from semnav.viz.topdown import colormap_lut, episode_to_world_affine, probability_colour
+from semnav.viz.episode import FREE_RGB, MARGIN_RGB, OBSTACLE_RGB, UNKNOWN_RGB
+from semnav.viz.topdown import episode_to_world_affine, probability_colour
+
+log = logging.getLogger(__name__)
 
 APPLICATION_ID = "semnav"
 GOAL_RGB = (220, 0, 220)
@@ -97,9 +107,11 @@ def check_view_target(target: ViewTarget) -> None:
 
 
 def open_stream(target: ViewTarget) -> Any:
-    """A Rerun recording stream writing to ``target`` (a file, or a spawned viewer)."""
+    """A Rerun recording stream writing to ``target`` (a file, or a spawned viewer); steps are its only time."""
     rr = require_rerun()
     stream = rr.RecordingStream(APPLICATION_ID)
+    stream.set_log_time_enabled(False)
+    stream.set_log_tick_enabled(False)
     if target.save is not None:
         stream.save(str(target.save))
     else:
@@ -107,18 +119,114 @@ def open_stream(target: ViewTarget) -> Any:
     return stream
 
 
-def _map_image(amap: Any) -> NDArray[np.uint8]:
-    """(rows, cols, 3) uint8 of the map's layers, row 0 at the top (north up)."""
-    _, rgba = map_layers_rgba(amap)
-    rgb = rgba[..., :3] * rgba[..., 3:] + np.asarray(UNKNOWN_RGB) * (1.0 - rgba[..., 3:])
-    return np.ascontiguousarray(np.flipud(np.round(255 * rgb)).astype(np.uint8))
+def _rgb255(c: tuple[float, float, float]) -> tuple[int, int, int]:
+    return round(255 * c[0]), round(255 * c[1]), round(255 * c[2])
+
+
+MAP_CLASSES: tuple[tuple[int, str, tuple[int, int, int]], ...] = (
+    (0, "unknown", _rgb255(UNKNOWN_RGB)), (1, "explored free", _rgb255(FREE_RGB)),
+    (2, "too close to obstacles", _rgb255(MARGIN_RGB)), (3, "obstacle", _rgb255(OBSTACLE_RGB)),
+)
+"""The classes of ``map/layers`` (a segmentation image) and their colours (those of the top-down pictures)."""
+
+
+def map_classes(amap: Any) -> NDArray[np.uint8]:
+    """(rows, cols) uint8 :data:`MAP_CLASSES` of an agent map (a :class:`~semnav.mapping.episode_map.MapSnapshot`),
+    row 0 at the top (north up)."""
+    explored = np.asarray(amap.explored, dtype=bool)
+    out = np.zeros(explored.shape, np.uint8)
+    out[explored] = 1
+    if amap.navigable is not None:
+        out[explored & ~np.asarray(amap.navigable, dtype=bool)] = 2
+    out[np.asarray(amap.obstacles, dtype=bool)] = 3
+    return np.ascontiguousarray(np.flipud(out))
+
+
+def unit_image(layer: NDArray[np.float32], colour: bool) -> NDArray[np.uint8]:
+    """A [0, 1] map layer as an image, north up: (rows, cols, 3) viridis RGB if ``colour``, else (rows, cols) grey."""
+    import cv2
+
+    grey = np.flipud(np.round(255.0 * np.clip(layer, 0.0, 1.0)).astype(np.uint8))
+    if not colour:
+        return np.ascontiguousarray(grey)
+    return np.ascontiguousarray(cv2.applyColorMap(np.ascontiguousarray(grey), cv2.COLORMAP_VIRIDIS)[..., ::-1])
+
+
+def _digest(a: NDArray[Any]) -> tuple[tuple[int, ...], int]:
+    return a.shape, zlib.crc32(np.ascontiguousarray(a).tobytes())
+
+
+QUEUE_STEPS = 32
+"""Steps the live view may hold before the run waits for it (nothing is dropped)."""
+
+
+class ViewStream:
+    """A Rerun stream written by a background thread, so that a step waits only for copying its images.
+
+    Args:
+        target: where the stream goes (:func:`open_stream`).
+
+    Everything is logged by the one thread in the order it was put, so a recording is the same whatever
+    the timing; :meth:`close` waits for the last step. An error of the thread is raised by :meth:`close`.
+    """
+
+    def __init__(self, target: ViewTarget) -> None:
+        self.stream = open_stream(target)
+        self.queue: queue.Queue[tuple[Callable[..., None], tuple[Any, ...]] | None] = queue.Queue(QUEUE_STEPS)
+        self.error: BaseException | None = None
+        self.thread = threading.Thread(target=self._run, name="semnav-live-view", daemon=True)
+        self.thread.start()
+
+    def put(self, fn: Callable[..., None], *args: Any) -> None:
+        """Have the thread call ``fn(*args)`` (blocks while :data:`QUEUE_STEPS` calls wait)."""
+        self.queue.put((fn, args))
+
+    def _run(self) -> None:
+        while True:
+            item = self.queue.get()
+            if item is None:
+                return
+            if self.error is None:
+                try:
+                    item[0](*item[1])
+                except Exception as e:  # noqa: BLE001 - raised by close(); the run is not stopped for a view
+                    log.warning("live view: %s (nothing more is logged)", e)
+                    self.error = e
+
+    def close(self) -> None:
+        """Log what is queued, flush and close the stream.
+
+        Raises:
+            SemNavError: the thread failed.
+        """
+        self.queue.put(None)
+        self.thread.join()
+        self.stream.flush()
+        self.stream.disconnect()
+        if self.error is not None:
+            raise SemNavError(f"the live view failed: {self.error}") from self.error
+
+
+@dataclass(frozen=True)
+class _Step:
+    """What the view logs of one step, copied off the run's arrays (episode frame, metres, radians)."""
+
+    step: int
+    rgb: NDArray[np.uint8]
+    depth_mm: NDArray[np.uint16]
+    target_mask: NDArray[np.uint8] | None
+    pose: tuple[float, float, float]
+    action: str
+    record: StepRecord | None
+    success: bool
+    distance_to_goal: float
 
 
 class EpisodeView:
-    """A step hook (:data:`semnav.sim.wrappers.StepHook`) that logs one episode's steps to a Rerun stream.
+    """A step hook (:data:`semnav.sim.wrappers.StepHook`) that logs one episode's steps to a :class:`ViewStream`.
 
     Args:
-        stream: the Rerun recording stream (:func:`open_stream`).
+        sink: the stream.
         agent: the agent's label.
         episode_id: the episode's id.
         target: the target category.
@@ -126,10 +234,11 @@ class EpisodeView:
         camera: the camera (depth range, to turn normalised depth into metres).
     """
 
-    def __init__(self, stream: Any, agent: str, episode_id: str, target: str, start: tuple[float, float, float],
-                 camera: CameraSpec) -> None:
+    def __init__(self, sink: ViewStream, agent: str, episode_id: str, target: str,
+                 start: tuple[float, float, float], camera: CameraSpec) -> None:
         self.rr = require_rerun()
-        self.stream = stream
+        self.sink = sink
+        self.stream = sink.stream
         self.root = f"{agent}/{episode_id}"
         self.timeline = f"{agent}/{episode_id}"
         self.target = target
@@ -137,48 +246,90 @@ class EpisodeView:
         self.world_to_episode = np.linalg.inv(episode_to_world_affine((start[0], start[1]), start[2]))
         self.start_yaw = float(start[2])
         self.trajectory: list[tuple[float, float]] = []
-        self.value_lut = colormap_lut("viridis")
-        self.stream.log(f"{self.root}/camera/target", self.rr.AnnotationContext([(0, "other", (0, 0, 0, 0)),
-                                                                                  (1, target, (255, 0, 0, 140))]),
-                        static=True)
+        self.logged: dict[str, Any] = {}
+        sink.put(self._begin)
 
     def __call__(self, obs: Mapping[str, Any], info: Mapping[str, Any], action: Any, record: StepRecord | None) -> None:
-        rr = self.rr
-        step = int(info.get("steps", 0))
-        self.stream.set_time(self.timeline, sequence=step)
-        self._camera(obs, info)
+        c = self.camera  # depth in millimetres (uint16), metres = mm / 1000
+        depth = np.round(1000.0 * (c.min_depth + np.asarray(obs["depth"], dtype=np.float32)[..., 0]
+                                   * (c.max_depth - c.min_depth))).astype(np.uint16)
+        labels = info.get("labels")
+        mask = None
+        if labels is not None and self.target in SEMANTIC_ID:
+            mask = (np.asarray(labels.semantic) == SEMANTIC_ID[self.target]).astype(np.uint8)
         pose = info["pose"]
         ex, ey = (self.world_to_episode[:2, :2] @ np.array([pose.x, pose.y]) + self.world_to_episode[:2, 2]).tolist()
-        eyaw = float(pose.yaw) - self.start_yaw
+        self.sink.put(self._log, _Step(
+            int(info.get("steps", 0)), np.array(obs["rgb"], dtype=np.uint8, copy=True), depth, mask,
+            (ex, ey, float(pose.yaw) - self.start_yaw), "" if action is None else Action(int(action)).name, record,
+            bool(info.get("success")), float(info.get("distance_to_goal", float("nan")))))
+
+    def _begin(self) -> None:
+        rr = self.rr
+        self.stream.log(f"{self.root}/camera/target", rr.AnnotationContext([(0, "other", (0, 0, 0, 0)),
+                                                                            (1, self.target, (255, 0, 0, 140))]),
+                        static=True)
+        self.stream.log(f"{self.root}/map/layers", rr.AnnotationContext(list(MAP_CLASSES)), static=True)
+
+    def _log(self, s: _Step) -> None:
+        """Log one step (on the stream's thread)."""
+        rr = self.rr
+        self.stream.set_time(self.timeline, sequence=s.step)
+        self.stream.log(f"{self.root}/camera/rgb", rr.Image(s.rgb))
+        self.stream.log(f"{self.root}/camera/depth", rr.DepthImage(s.depth_mm, meter=1000.0))
+        if s.target_mask is not None and self._changed("target", s.target_mask):
+            self.stream.log(f"{self.root}/camera/target", rr.SegmentationImage(s.target_mask))
+        ex, ey, eyaw = s.pose
         self.trajectory.append((ex, ey))
+        record = s.record
         if record is not None:
             if record.map is not None:
-                self._map(record, (ex, ey, eyaw))
-            act = "" if action is None else Action(int(action)).name
+                self._map(record, s.pose)
             det = "" if record.detections is None else f"  detections {record.detections}"
             self.stream.log(f"{self.root}/status", rr.TextLog(
-                f"step {step}  mode {record.mode.value}  action {act}: {record.reason}{det}  "
+                f"step {s.step}  mode {record.mode.value}  action {s.action}: {record.reason}{det}  "
                 f"pose ({ex:.2f}, {ey:.2f}) m, {math.degrees(eyaw):.0f} deg", level="INFO"))
             if record.score is not None:
                 self.stream.log(f"{self.root}/vlm", rr.TextLog(f"scorer answer P={record.score:.3f}", level="DEBUG"))
-        if action is None:  # the end of the episode
-            ok = bool(info.get("success"))
+        if not s.action:  # the end of the episode
             reason = "" if record is None else record.reason
             self.stream.log(f"{self.root}/outcome", rr.TextLog(
-                f"{'SUCCESS' if ok else 'FAILURE'} at step {step}: distance to goal "
-                f"{float(info.get('distance_to_goal', float('nan'))):.2f} m{'; ' + reason if reason else ''}",
-                level="INFO" if ok else "WARN"))
+                f"{'SUCCESS' if s.success else 'FAILURE'} at step {s.step}: distance to goal "
+                f"{s.distance_to_goal:.2f} m{'; ' + reason if reason else ''}", level="INFO" if s.success else "WARN"))
 
-    def _camera(self, obs: Mapping[str, Any], info: Mapping[str, Any]) -> None:
+    def _changed(self, entity: str, a: NDArray[Any]) -> bool:
+        """Whether ``a`` differs from what ``entity`` last showed (an unchanged layer is not logged again)."""
+        return self._new(entity, _digest(a))
+
+    def _new(self, entity: str, key: Any) -> bool:
+        """Whether ``key`` (hashable, what ``entity`` would show now) differs from the last one logged."""
+        if self.logged.get(entity) == key:
+            return False
+        self.logged[entity] = key
+        return True
+
+    def _marks(self, record: StepRecord, frame: Any, root: str) -> None:
+        """The frontiers, the chosen one, the path and the goal point, each logged when it changed (or cleared)."""
         rr = self.rr
-        self.stream.log(f"{self.root}/camera/rgb", rr.Image(np.asarray(obs["rgb"])))
-        c = self.camera
-        depth = c.min_depth + np.asarray(obs["depth"], dtype=np.float32)[..., 0] * (c.max_depth - c.min_depth)
-        self.stream.log(f"{self.root}/camera/depth", rr.DepthImage(depth, meter=1.0))
-        labels = info.get("labels")
-        if labels is not None and self.target in SEMANTIC_ID:
-            mask = (np.asarray(labels.semantic) == SEMANTIC_ID[self.target]).astype(np.uint8)
-            self.stream.log(f"{self.root}/camera/target", rr.SegmentationImage(mask))
+        where = (frame.shape, frame.row0, frame.col0)
+        fr = record.frontiers
+        if self._new("frontiers", (where, fr)):
+            self.stream.log(f"{root}/frontiers", rr.Points2D(
+                self._px(frame, [f.waypoint for f in fr]), radii=2.5, colors=[probability_colour(f.p) for f in fr],
+                labels=[f"{f.id} {f.p:.2f}" for f in fr]) if fr else rr.Clear(recursive=False))
+        chosen = [f.waypoint for f in fr if f.id == record.chosen_frontier]
+        if self._new("chosen", (where, tuple(chosen))):
+            self.stream.log(f"{root}/chosen", rr.Points2D(self._px(frame, chosen), radii=5.0, colors=[(0, 0, 0)])
+                            if chosen else rr.Clear(recursive=False))
+        if self._new("path", (where, record.path)):
+            self.stream.log(f"{root}/path", rr.LineStrips2D([self._px(frame, record.path)], colors=[PATH_RGB])
+                            if len(record.path) > 1 else rr.Clear(recursive=False))
+        gp = record.goal_point
+        if self._new("goal", (where, gp, record.goal_confirmed)):
+            self.stream.log(f"{root}/goal", rr.Points2D(
+                self._px(frame, [gp]), radii=4.0, colors=[GOAL_RGB],
+                labels=["goal (confirmed)" if record.goal_confirmed else "goal"]) if gp is not None
+                else rr.Clear(recursive=False))
 
     def _px(self, frame: Any, xy: Sequence[Sequence[float]] | NDArray[np.float64]) -> NDArray[np.float64]:
         """Episode-frame points -> map-image pixels (x = column, y = row from the top), cell centres at +0.5."""
@@ -191,28 +342,14 @@ class EpisodeView:
         amap = record.map
         frame = amap.frame
         root = f"{self.root}/map"
-        self.stream.log(f"{root}/layers", rr.Image(_map_image(amap)))
-        value = np.clip(np.flipud(np.asarray(amap.value, dtype=np.float32)), 0.0, 1.0)
-        self.stream.log(f"{root}/value", rr.Image(self.value_lut[np.round(255 * value).astype(np.uint8)]))
-        conf = np.clip(np.flipud(np.asarray(amap.confidence, dtype=np.float32)), 0.0, 1.0)
-        self.stream.log(f"{root}/confidence", rr.Image(np.round(255 * conf).astype(np.uint8)))
-        fr = record.frontiers
-        if fr:
-            self.stream.log(f"{root}/frontiers", rr.Points2D(
-                self._px(frame, [f.waypoint for f in fr]), radii=2.5,
-                colors=[probability_colour(f.p) for f in fr], labels=[f"{f.id} {f.p:.2f}" for f in fr]))
-        else:
-            self.stream.log(f"{root}/frontiers", rr.Clear(recursive=False))
-        chosen = [f for f in fr if f.id == record.chosen_frontier]
-        self.stream.log(f"{root}/chosen", rr.Points2D(self._px(frame, [chosen[0].waypoint]), radii=5.0,
-                                                      colors=[(0, 0, 0)]) if chosen else rr.Clear(recursive=False))
-        self.stream.log(f"{root}/path", rr.LineStrips2D([self._px(frame, record.path)], colors=[PATH_RGB])
-                        if len(record.path) > 1 else rr.Clear(recursive=False))
-        gp = record.goal_point
-        self.stream.log(f"{root}/goal", rr.Points2D(
-            self._px(frame, [gp]), radii=4.0, colors=[GOAL_RGB],
-            labels=["goal (confirmed)" if record.goal_confirmed else "goal"]) if gp is not None
-            else rr.Clear(recursive=False))
+        classes = map_classes(amap)
+        if self._changed("layers", classes):
+            self.stream.log(f"{root}/layers", rr.SegmentationImage(classes))
+        for name in ("value", "confidence"):
+            layer = np.asarray(amap.value if name == "value" else amap.confidence, dtype=np.float32)
+            if self._changed(name, layer):
+                self.stream.log(f"{root}/{name}", rr.Image(unit_image(layer, name == "value")))
+        self._marks(record, frame, root)
         x, y, yaw = pose
         head = self._px(frame, [(x, y), (x + 0.4 * math.cos(yaw), y + 0.4 * math.sin(yaw))])
         self.stream.log(f"{root}/agent", rr.Points2D(head[:1], radii=3.0, colors=[TRAJECTORY_RGB]),
@@ -221,5 +358,5 @@ class EpisodeView:
                                                               colors=[TRAJECTORY_RGB]))
 
 
-__all__ = ["APPLICATION_ID", "EpisodeView", "ViewTarget", "check_view_target", "has_display", "open_stream",
-           "require_rerun"]
+__all__ = ["APPLICATION_ID", "MAP_CLASSES", "QUEUE_STEPS", "EpisodeView", "ViewStream", "ViewTarget", "check_view_target", "has_display", "open_stream",
+           "map_classes", "require_rerun"]

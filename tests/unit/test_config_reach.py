@@ -31,7 +31,6 @@ OUTSIDE_THE_TREE: dict[str, str] = {
     "FailureConfig": "failure-mode thresholds of the report: eval.report.DEFAULT_FAILURES, a module constant",
     "GeodesicConfig": "the planner's geodesic helper: its callers use the defaults",
     "OccupancyConfig": "derived from sim: SimConfig.occupancy (grid_resolution, agent_radius, camera_height)",
-    "RenderConfig": "the renderer's lighting: the Renderer's defaults",
     "VisibilityConfig": "the view-point test: camera_height from sim, the rest the definition of a view point",
 }
 """Config classes no run sets, by class name, with the reason."""

@@ -29,7 +29,7 @@ from __future__ import annotations
 import logging
 import math
 import numbers
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -48,6 +48,7 @@ from semnav.measures.base import StepFacts
 from semnav.sim.episodes import EpisodeSpec, HouseTask, SamplerConfig, sample_episodes
 from semnav.sim.houses import HouseSource
 from semnav.sim.occupancy import OccupancyConfig
+from semnav.sim.render import RenderConfig
 from semnav.sim.task import ObjectNavTask
 from semnav.sim.world import HouseRenderer, World
 from semnav.spaces import ACTION_SPACE, BoxSpace, DiscreteSpace, objectnav_observation_space
@@ -84,6 +85,7 @@ class SimConfig:
         success_distance: metres from the object's footprint for view points (> 0): the one radius episodes
             are sampled for (:func:`~semnav.sim.episodes.sample_episodes`) and scored against.
         grid_resolution: metres per cell of the ground-truth occupancy grid, in [0.01, 1].
+        render: the renderer's lighting, background and clip planes (``sim.render.ambient=...``).
 
     Raises:
         ValueError: a setting out of its range (the message starts with the setting's name;
@@ -102,6 +104,7 @@ class SimConfig:
     max_steps: int = 500
     success_distance: float = SUCCESS_DISTANCE_M
     grid_resolution: float = 0.05
+    render: RenderConfig = field(default_factory=RenderConfig)
 
     def __post_init__(self) -> None:
         for name, v in (("width", self.width), ("height", self.height), ("max_steps", self.max_steps)):

@@ -173,7 +173,7 @@ class World:
         if self._renderer is None:
             from semnav.sim.render import Renderer
 
-            self._renderer = Renderer(house, self.camera)
+            self._renderer = Renderer(house, self.camera, self.config.render)
             self._rendered_house = house.id
         elif self._rendered_house != house.id:
             self._renderer.load_house(house)

@@ -62,3 +62,15 @@ def test_show_house_draws_the_houses_of_the_agent_radius(tmp_path: Path) -> None
         (png,) = sorted(out.glob("*.png"))
         pictures[radius] = png.read_bytes()
     assert pictures["0.18"] != pictures["0.25"]
+
+
+def test_a_run_folder_rebuilds_the_houses_of_its_radius() -> None:
+    """Pictures of a finished run (``semnav report --topdown``) rebuild its procedural houses with the run's
+    generator settings, its ``sim.agent_radius`` included."""
+    from semnav.datasets.sources import house_source_from_identity
+    from semnav.sim.procedural import ProceduralConfig
+
+    ident = {"houses": "procedural", "asset_sizes": None}
+    default = house_source_from_identity(ident).get("proc-0")
+    wide = house_source_from_identity(ident, ProceduralConfig(agent_radius=0.25)).get("proc-0")
+    assert all(b > a for a, b in zip(_door_widths(default), _door_widths(wide)))

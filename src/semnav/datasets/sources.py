@@ -93,8 +93,10 @@ def house_source(houses: str, asset_sizes: str | None = None, procedural: Proced
     return HouseList(loaded), ident
 
 
-def house_source_from_identity(ident: dict[str, Any]) -> HouseSource:
-    """Rebuild a source from the identity :func:`house_source` returned.
+def house_source_from_identity(ident: dict[str, Any], procedural: ProceduralConfig | None = None,
+                               procthor: ProcTHORConfig | None = None) -> HouseSource:
+    """Rebuild a source from the identity :func:`house_source` returned (with the run's ``procedural`` and
+    ``procthor`` settings, as :func:`house_source` takes them).
 
     A ``semnav eval --env habitat`` run (``{"env": "habitat", "habitat_config": ...}``) on a dataset of
     ``semnav export-habitat-dataset`` is rebuilt from the scene files beside its config; a ``--semmap``
@@ -115,8 +117,8 @@ def house_source_from_identity(ident: dict[str, Any]) -> HouseSource:
             raise SemNavError("this habitat run's scenes are not semnav houses (no scenes/*.semnav.json beside "
                               f"{ident.get('habitat_config')}): semnav draws top-down pictures of its own houses only")
         scene = SceneFile.read(scenes[0])
-        return house_source(scene.houses, scene.asset_sizes)[0]
-    return house_source(str(ident.get("houses", "procedural")), ident.get("asset_sizes"))[0]
+        return house_source(scene.houses, scene.asset_sizes, procedural, procthor)[0]
+    return house_source(str(ident.get("houses", "procedural")), ident.get("asset_sizes"), procedural, procthor)[0]
 
 
 __all__ = ["house_source", "house_source_from_identity"]

@@ -15,6 +15,7 @@ from __future__ import annotations
 import json
 import logging
 from collections.abc import Mapping, Sequence
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -64,17 +65,23 @@ def draw_episodes(run_dir: Path, rows: Sequence[tuple[Mapping[str, Any], Path]])
     Raises:
         SemNavError: no ``config.json``, or the houses cannot be rebuilt.
     """
+    from semnav.datasets.procthor.convert import ProcTHORConfig
     from semnav.datasets.sources import house_source_from_identity
     from semnav.sim.env import SimConfig
     from semnav.sim.episodes import HouseTask
+    from semnav.sim.procedural import ProceduralConfig
     from semnav.viz.episode import save_topdown
 
     cfg_path = Path(run_dir) / CONFIG_JSON
     if not cfg_path.is_file():
         raise SemNavError(f"{run_dir}: no {CONFIG_JSON}; cannot rebuild the houses for top-down pictures")
     cfg = json.loads(cfg_path.read_text(encoding="utf-8"))
-    sim = from_mapping(SimConfig, (cfg.get("run") or {}).get("sim") or {})
-    houses = house_source_from_identity(cfg.get("source") or {})
+    run = cfg.get("run") or {}
+    sim = from_mapping(SimConfig, run.get("sim") or {}, "sim")
+    generator = {k: v for k, v in (run.get("procedural") or {}).items() if k != "agent_radius"}  # sim's radius
+    procedural = replace(from_mapping(ProceduralConfig, generator, "procedural"), agent_radius=sim.agent_radius)
+    procthor = from_mapping(ProcTHORConfig, run.get("procthor") or {}, "procthor")
+    houses = house_source_from_identity(cfg.get("source") or {}, procedural, procthor)
     tasks: dict[str, HouseTask] = {}
     written: list[Path] = []
     without_map = 0

@@ -12,6 +12,8 @@ from semnav.sim.house import House
 REPO = Path(__file__).resolve().parents[1]
 PROCTHOR_DIR = REPO.parent / "shared" / "data" / "procthor"
 
+pytest_plugins = ("tests.marking",)  # the egl / subprocess / network / slow markers, applied and checked
+
 
 @pytest.fixture
 def house2() -> House:

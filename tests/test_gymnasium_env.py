@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 from tests.conftest import PROCTHOR_DIR
 from tests.houses import two_room_house
+from tests.waiting import HANG_GUARD_S
 
 from semnav.datatypes import Action, Mode, StepRecord
 from semnav.errors import ConfigError, DependencyNotInstalled, SemNavError
@@ -88,10 +89,11 @@ def assert_same(a: list[dict], b: list[dict]) -> None:
 
 
 # ------------------------------------------------------------------ import and registration
+@pytest.mark.subprocess
 def test_import_semnav_does_not_import_gymnasium() -> None:
     code = ("import sys, semnav, semnav.envs, semnav.sim.env, semnav.eval.runner\n"
             "print('gymnasium' in sys.modules)\n")
-    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=HANG_GUARD_S)
     assert res.returncode == 0, res.stderr
     assert res.stdout.strip() == "False"
 

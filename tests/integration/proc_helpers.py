@@ -9,11 +9,15 @@ from __future__ import annotations
 import os
 import signal
 import sys
-import time
 from collections.abc import Iterable
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import pytest
+from tests.waiting import wait_for
+
+if TYPE_CHECKING:
+    import subprocess
 
 
 def require_proc() -> None:
@@ -70,16 +74,29 @@ def workers_of(pid: int) -> list[int]:
     return [c for c in descendants(pid) if "spawn_main" in cmdline(c) and alive(c)]
 
 
-def wait_gone(pids: Iterable[int], timeout_s: float) -> list[int]:
-    """Wait until none of ``pids`` is alive; return those still alive after ``timeout_s``."""
+def wait_gone(pids: Iterable[int], what: str) -> None:
+    """Wait until none of ``pids`` is alive (a killed process exits, and is reaped, asynchronously).
+
+    Fails the test, naming ``what`` and the survivors, only if one is still alive after
+    :data:`~tests.waiting.HANG_GUARD_S` (a process that outlived its parent never goes by itself).
+    """
     pids = list(pids)
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        left = [p for p in pids if alive(p)]
-        if not left:
-            return []
-        time.sleep(0.05)
-    return [p for p in pids if alive(p)]
+    wait_for(lambda: not any(alive(p) for p in pids), f"{what}: processes {pids} gone", poll_s=0.05)
+
+
+def wait_records(path: Path, n: int, proc: subprocess.Popen[Any] | None = None) -> int:
+    """Wait until ``path`` holds at least ``n >= 1`` complete records; return how many it holds.
+
+    Fails the test if ``proc`` (the run writing them) exits first, or after the hang guard.
+    """
+
+    def enough() -> int:
+        k = record_count(path)
+        return k if k >= n else 0
+
+    got = wait_for(enough, f"{n} record(s) in {path}", until=None if proc is None else (lambda: proc.poll() is not None))
+    assert got, f"the run ended (status {None if proc is None else proc.poll()}) before {n} record(s) were in {path}"
+    return got
 
 
 def kill_all(pids: Iterable[int]) -> None:

@@ -7,11 +7,12 @@ import os
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
 from tests.integration.eval_helpers import lines, six_episodes
+from tests.integration.proc_helpers import wait_records
+from tests.waiting import HANG_GUARD_S
 
 from semnav.cli import main
 from semnav.sim.episodes import EpisodeSpec
@@ -29,24 +30,22 @@ def eval_cmd(out: Path, n: int, workers: int) -> list[str]:
             str(workers), "--quiet", "--agent", "oracle", *SMALL_SETS]
 
 
+@pytest.mark.egl
+@pytest.mark.subprocess
 def test_sigkill_mid_run_then_rerun_gives_every_episode_once(tmp_path: Path, eval_episodes) -> None:
     out = tmp_path / "run"
     n = 16
     proc = subprocess.Popen(eval_cmd(out, n, workers=2), start_new_session=True, stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL)
     rec = out / "episodes.jsonl"
-    deadline = time.monotonic() + 90
     try:
-        while time.monotonic() < deadline and proc.poll() is None:
-            if rec.exists() and rec.read_bytes().count(b"\n") >= 3:
-                break
-            time.sleep(0.02)
+        wait_records(rec, 3, proc)  # the event: three records written, thirteen episodes to go
     finally:
         os.killpg(proc.pid, signal.SIGKILL)  # the parent and its workers, at once
         proc.wait()
     done = rec.read_bytes().count(b"\n")
     assert 3 <= done < n, "the kill should land mid-run"
-    r = subprocess.run(eval_cmd(out, n, workers=2), capture_output=True, text=True, timeout=180)
+    r = subprocess.run(eval_cmd(out, n, workers=2), capture_output=True, text=True, timeout=HANG_GUARD_S)
     assert r.returncode == 0, r.stderr
     rows = lines(out)
     ids = [d["episode_id"] for d in rows]

@@ -1,8 +1,8 @@
 """Fault injection: SIGKILL a random worker or the parent at random points, resume, compare (issue 13).
 
 One seeded schedule of 3 kills over one 5-episode ``semnav eval --workers 2`` (64 x 48): each kill picks its
-victim (the parent, or one of the pool workers) and the moment (once a random number of records is written, plus
-a random delay). A killed worker breaks the pool: the parent re-runs its episodes and goes on. A killed parent
+victim (the parent, or one of the pool workers) and the moment: the event of a random number of records written
+(and, for a worker, of a full pool), never a clock, so whether a kill lands does not depend on the machine's speed. A killed worker breaks the pool: the parent re-runs its episodes and goes on. A killed parent
 leaves a possibly torn last line; its workers must die with it (no process outlives the parent) and the same
 command resumes. At the end every episode appears exactly once, with the record of an uninterrupted run
 (timings aside).
@@ -10,12 +10,12 @@ command resumes. At the end every episode appears exactly once, with the record 
 
 from __future__ import annotations
 
+import functools
 import os
 import random
 import signal
 import subprocess
 import sys
-import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -29,6 +29,7 @@ from tests.integration.proc_helpers import (
     wait_gone,
     workers_of,
 )
+from tests.waiting import HANG_GUARD_S, wait_for
 
 from semnav.cli import main
 
@@ -45,20 +46,21 @@ def eval_args(out: Path, workers: int) -> list[str]:
 
 @dataclass(frozen=True)
 class Kill:
-    """Kill ``target`` once ``after_records`` records exist, ``delay_s`` later."""
+    """Kill ``target`` as soon as ``after_records`` records exist."""
 
     target: str  # "parent" | "worker"
     after_records: int
-    delay_s: float
 
 
 def schedule(rng: random.Random) -> list[Kill]:
-    """KILLS kills at non-decreasing record counts, each leaving at least one episode to run."""
+    """KILLS kills at non-decreasing record counts, each leaving at least two episodes to run."""
     counts = sorted(rng.randint(0, N_EPISODES - 2) for _ in range(KILLS))
-    return [Kill(rng.choice(("parent", "worker")), k, round(rng.uniform(0.0, 0.3), 3)) for k in counts]
+    return [Kill(rng.choice(("parent", "worker")), k) for k in counts]
 
 
 @pytest.mark.slow
+@pytest.mark.egl
+@pytest.mark.subprocess
 def test_random_kills_then_resumes_give_every_episode_once_with_the_uninterrupted_result(tmp_path: Path) -> None:
     six_episodes()  # skips without headless GL
     require_proc()
@@ -77,22 +79,22 @@ def test_random_kills_then_resumes_give_every_episode_once_with_the_uninterrupte
         assert proc is not None
         return [w for w in workers_of(proc.pid) if w not in stale]
 
+    def has_ended() -> bool:
+        return proc is not None and proc.poll() is not None
+
+    def its_moment(kill: Kill) -> bool:
+        return record_count(records) >= kill.after_records and (kill.target == "parent" or len(fresh_workers()) == 2)
+
     try:
         for kill in kills:
             if proc is None or proc.poll() is not None:
                 proc = subprocess.Popen([sys.executable, "-m", "semnav.cli", *eval_args(out, workers=2)],
                                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, text=True,
                                         start_new_session=True)
-            deadline = time.monotonic() + 90
-            while time.monotonic() < deadline and proc.poll() is None:
-                # A worker is killed only in a full pool: a death while the parent re-runs episodes one at a
-                # time is blamed on that episode (an error record), by design. The survivors of a broken pool
-                # (stale) may linger a moment beside the new pool's worker.
-                if record_count(records) >= kill.after_records and (kill.target == "parent"
-                                                                    or len(fresh_workers()) == 2):
-                    break
-                time.sleep(0.01)
-            time.sleep(kill.delay_s)
+            # A worker is killed only in a full pool: a death while the parent re-runs episodes one at a
+            # time is blamed on that episode (an error record), by design. The survivors of a broken pool
+            # (stale) may linger a moment beside the new pool's worker.
+            wait_for(functools.partial(its_moment, kill), f"{kill}: its moment", until=has_ended)
             if proc.poll() is not None:
                 happened.append(f"{kill}: the run had ended")
                 continue
@@ -100,8 +102,8 @@ def test_random_kills_then_resumes_give_every_episode_once_with_the_uninterrupte
             seen += kids
             if kill.target == "parent":
                 os.kill(proc.pid, signal.SIGKILL)
-                proc.wait(timeout=30)
-                assert wait_gone(kids, 10) == [], f"{kill}: children outlived the parent"
+                proc.wait(timeout=HANG_GUARD_S)
+                wait_gone(kids, f"{kill}: children outlived the parent")
             else:
                 ws = fresh_workers()
                 if len(ws) != 2:
@@ -111,10 +113,10 @@ def test_random_kills_then_resumes_give_every_episode_once_with_the_uninterrupte
                 stale.update(ws)
             happened.append(f"{kill}: killed at {record_count(records)} records")
         if proc is not None and proc.poll() is None:
-            assert proc.wait(timeout=240) == 0  # a run that lost only workers finishes by itself
+            assert proc.wait(timeout=HANG_GUARD_S) == 0  # a run that lost only workers finishes by itself
         seen += [] if proc is None else descendants(proc.pid)
         r = subprocess.run([sys.executable, "-m", "semnav.cli", *eval_args(out, workers=2)], capture_output=True,
-                           text=True, timeout=240)
+                           text=True, timeout=HANG_GUARD_S)
         assert r.returncode == 0, r.stderr
     finally:
         if proc is not None and proc.poll() is None:

@@ -10,7 +10,6 @@ from __future__ import annotations
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
@@ -23,6 +22,7 @@ from tests.integration.proc_helpers import (
     wait_gone,
     workers_of,
 )
+from tests.waiting import HANG_GUARD_S, wait_for
 
 SMALL_SETS = ["--set", "sim.width=64", "--set", "sim.height=48"]
 
@@ -32,6 +32,8 @@ def eval_cmd(out: Path, n: int, workers: int) -> list[str]:
             str(workers), "--quiet", "--agent", "oracle", *SMALL_SETS]
 
 
+@pytest.mark.egl
+@pytest.mark.subprocess
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGHUP], ids=["SIGTERM", "SIGHUP"])
 def test_a_termination_signal_stops_the_pool_and_a_resume_finishes(tmp_path: Path, sig: signal.Signals) -> None:
     six_episodes()  # skips without headless GL
@@ -41,19 +43,17 @@ def test_a_termination_signal_stops_the_pool_and_a_resume_finishes(tmp_path: Pat
                             text=True, start_new_session=True)
     kids: list[int] = []
     try:
-        deadline = time.monotonic() + 120
-        while time.monotonic() < deadline and proc.poll() is None:
-            if record_count(out / "episodes.jsonl") >= 1 and len(workers_of(proc.pid)) == 2:
-                break
-            time.sleep(0.02)
+        # the event: a record written while both workers run (5 episodes to go: the signal lands mid-run)
+        wait_for(lambda: record_count(out / "episodes.jsonl") >= 1 and len(workers_of(proc.pid)) == 2,
+                 "a record written with both pool workers running", until=lambda: proc.poll() is not None)
         kids = descendants(proc.pid)  # the two workers and the resource tracker
         assert proc.poll() is None and len(workers_of(proc.pid)) == 2, "the signal should land mid-run"
         proc.send_signal(sig)
-        _, err = proc.communicate(timeout=60)
+        _, err = proc.communicate(timeout=HANG_GUARD_S)
         assert proc.returncode == 128 + sig
         assert err.strip().splitlines()[-1] == f"semnav: terminated by {sig.name}; re-run the same command to resume"
         assert "Traceback" not in err
-        assert wait_gone(kids, 10) == [], "a child outlived the parent"
+        wait_gone(kids, "a child outlived the parent")
     finally:
         if proc.poll() is None:
             proc.kill()
@@ -63,7 +63,7 @@ def test_a_termination_signal_stops_the_pool_and_a_resume_finishes(tmp_path: Pat
     assert 1 <= done < n
     if sig != signal.SIGTERM:
         return  # the resume is the same after either signal: run it once
-    r = subprocess.run(eval_cmd(out, n, workers=2), capture_output=True, text=True, timeout=240)
+    r = subprocess.run(eval_cmd(out, n, workers=2), capture_output=True, text=True, timeout=HANG_GUARD_S)
     assert r.returncode == 0, r.stderr
     ids = [d["episode_id"] for d in lines(out)]
     assert sorted(ids) == [f"s0-{i:05d}" for i in range(n)]  # every episode exactly once

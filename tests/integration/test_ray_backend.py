@@ -13,7 +13,6 @@ import signal
 import subprocess
 import sys
 import threading
-import time
 from collections.abc import Iterator
 from dataclasses import replace
 from pathlib import Path
@@ -21,7 +20,16 @@ from typing import Any
 
 import pytest
 from tests.integration.eval_helpers import lines, plan, six_episodes, without_timing
-from tests.integration.proc_helpers import alive, cmdline, descendants, require_proc, wait_gone
+from tests.integration.proc_helpers import (
+    alive,
+    cmdline,
+    descendants,
+    record_count,
+    require_proc,
+    wait_gone,
+    wait_records,
+)
+from tests.waiting import HANG_GUARD_S
 
 from semnav.cli import main
 from semnav.eval.evaluate import run_eval
@@ -67,6 +75,8 @@ def test_backend_ray_without_ray_says_which_extra(tmp_path: Path, capsys, monkey
     assert not out.exists()  # refused before the folder was made
 
 
+@pytest.mark.subprocess
+@pytest.mark.network
 def test_an_address_nothing_listens_on_is_one_line_and_writes_nothing(tmp_path: Path) -> None:
     pytest.importorskip("ray")
     import socket
@@ -77,7 +87,7 @@ def test_an_address_nothing_listens_on_is_one_line_and_writes_nothing(tmp_path: 
     out = tmp_path / "x"
     r = subprocess.run([sys.executable, "-m", "semnav.cli", "eval", "--backend", "ray", "--ray-address",
                         f"127.0.0.1:{port}", "--out", str(out), "--agent", "oracle", "--episodes", "1", *SMALL_SETS],
-                       capture_output=True, text=True, timeout=120)  # in its own process: not connected to Ray yet
+                       capture_output=True, text=True, timeout=HANG_GUARD_S)  # in its own process: not connected to Ray yet
     assert r.returncode == 2, r.stderr
     last = r.stderr.strip().splitlines()[-1]
     assert last.startswith(f"semnav: error: cannot connect to the Ray cluster at 127.0.0.1:{port}: "), r.stderr
@@ -135,7 +145,7 @@ def test_ray_gives_the_same_records_as_one_worker(tmp_path: Path, episodes, ray_
     assert strip_timing(s) == strip_timing(s_ref)
     assert s["agents"]["oracle"]["success_rate"]["mean"] == 1.0
     assert json.loads((out / "config.json").read_text())["backend"] == "ray"
-    assert wait_gone(_actors(), 20) == []  # the run's actors are gone at its end (ray.kill is asynchronous)
+    wait_gone(_actors(), "the run's actors at its end")  # ray.kill is asynchronous
 
     # a resume has nothing to do: no record is added
     run_eval(_ray_plan(out, episodes))
@@ -149,16 +159,13 @@ def test_a_killed_actor_is_replaced_and_every_episode_runs_once(tmp_path: Path, 
     killed: list[int] = []
     stop = threading.Event()
 
-    def killer() -> None:  # SIGKILL one actor once two records are in
-        rec = out / "episodes.jsonl"
-        while not stop.is_set():
-            if rec.exists() and rec.read_bytes().count(b"\n") >= 2:
-                pids = _actors()
-                if pids:
-                    os.kill(pids[0], signal.SIGKILL)
-                    killed.append(pids[0])
-                    return
-            time.sleep(0.01)
+    def killer() -> None:  # the event: two records in (14 to go); then SIGKILL one actor
+        while not stop.wait(0.01):
+            pids = _actors() if record_count(out / "episodes.jsonl") >= 2 else []
+            if pids:
+                os.kill(pids[0], signal.SIGKILL)
+                killed.append(pids[0])
+                return
 
     t = threading.Thread(target=killer, daemon=True)
     t.start()
@@ -167,7 +174,7 @@ def test_a_killed_actor_is_replaced_and_every_episode_runs_once(tmp_path: Path, 
             run_eval(_ray_plan(out, episodes))
     finally:
         stop.set()
-        t.join(5)
+        t.join()
     assert killed, "the kill should land mid-run"
     assert any("died while running episode" in r.getMessage() for r in caplog.records), caplog.text
     rows = lines(out)
@@ -199,12 +206,12 @@ def _start_and_wait(out: Path, n: int, address: str, records: int) -> subprocess
     """Start ``semnav eval --backend ray`` in its own session; return once ``records`` records are in."""
     proc = subprocess.Popen(_eval_cmd(out, n, address), start_new_session=True, stdout=subprocess.DEVNULL,
                             stderr=subprocess.PIPE, text=True)
-    rec = out / "episodes.jsonl"
-    deadline = time.monotonic() + 90
-    while time.monotonic() < deadline and proc.poll() is None:
-        if rec.exists() and rec.read_bytes().count(b"\n") >= records:
-            break
-        time.sleep(0.02)
+    try:
+        wait_records(out / "episodes.jsonl", records, proc)
+    except BaseException:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.communicate()
+        raise
     return proc
 
 
@@ -218,7 +225,7 @@ def test_sigterm_then_sigkill_of_the_driver_then_rerun_gives_every_episode_once(
     proc = _start_and_wait(out, n, ray_cluster, 3)
     try:
         proc.send_signal(signal.SIGTERM)
-        _, err = proc.communicate(timeout=60)
+        _, err = proc.communicate(timeout=HANG_GUARD_S)
     finally:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
@@ -227,7 +234,7 @@ def test_sigterm_then_sigkill_of_the_driver_then_rerun_gives_every_episode_once(
     assert "semnav: terminated by SIGTERM; re-run the same command to resume" in err
     after_term = rec.read_bytes().count(b"\n")
     assert 3 <= after_term < n, "the signal should land mid-run"
-    assert wait_gone(_actors(), 30) == []
+    wait_gone(_actors(), "the actors of a run stopped by SIGTERM")
 
     # SIGKILL of the driver, with nothing of ours to clean up: Ray kills the actors of a dead driver
     proc = _start_and_wait(out, n, ray_cluster, after_term + 3)
@@ -235,9 +242,9 @@ def test_sigterm_then_sigkill_of_the_driver_then_rerun_gives_every_episode_once(
     proc.communicate()
     done = rec.read_bytes().count(b"\n")
     assert after_term + 3 <= done < n, "the kill should land mid-run"
-    assert wait_gone(_actors(), 30) == []
+    wait_gone(_actors(), "the actors of a killed driver")
 
-    r = subprocess.run(_eval_cmd(out, n, ray_cluster), capture_output=True, text=True, timeout=180)
+    r = subprocess.run(_eval_cmd(out, n, ray_cluster), capture_output=True, text=True, timeout=HANG_GUARD_S)
     assert r.returncode == 0, r.stderr
     rows = lines(out)
     assert sorted(d["episode_id"] for d in rows) == [f"s0-{i:05d}" for i in range(n)]  # every episode exactly once

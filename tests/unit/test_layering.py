@@ -33,6 +33,7 @@ from functools import lru_cache
 from pathlib import Path
 
 import pytest
+from tests.waiting import HANG_GUARD_S
 
 SRC = Path(__file__).resolve().parents[2] / "src"
 PKG = SRC / "semnav"
@@ -367,6 +368,6 @@ def test_importing_viz_loads_no_eval_module() -> None:
         "print('\\n'.join(m for m in sys.modules if m == 'semnav.eval' or m.startswith('semnav.eval.')))\n"
     )
     env = {**os.environ, "MPLBACKEND": "Agg"}
-    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, env=env)
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=HANG_GUARD_S, env=env)
     assert res.returncode == 0, res.stderr
     assert res.stdout.split() == []

@@ -349,6 +349,7 @@ def test_the_scan_sees_a_runtime_union() -> None:
 
 # --- vermin ------------------------------------------------------------------------------------
 
+@pytest.mark.subprocess
 @pytest.mark.parametrize("folder", ["src", "tests"])
 def test_vermin_finds_nothing_that_needs_more_than_python_3_9(folder: str) -> None:
     if importlib.util.find_spec("vermin") is None:

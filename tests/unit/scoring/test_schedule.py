@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import threading
-import time
 
 import numpy as np
 import pytest
+from tests.waiting import HANG_GUARD_S, wait_for
 
 from semnav.config import from_mapping
 from semnav.errors import ConfigError, VLMEndpointError
@@ -30,7 +30,7 @@ class Counting:
             self.calls += 1
             n = self.calls
         if self.gate is not None:
-            assert self.gate.wait(10.0)
+            assert self.gate.wait(HANG_GUARD_S), "the gate never opened"
         if self.fail is not None:
             raise self.fail
         return n / 10.0
@@ -96,17 +96,15 @@ def test_background_calls_do_not_block_and_arrive_when_done() -> None:
     scorer = Counting(gate)
     p: PendingScores[str] = PendingScores(scorer, background=True, max_workers=2)
     try:
-        t0 = time.perf_counter()
         p.submit(0, RGB, "bed", None, "a")
         p.submit(0, RGB, "bed", None, "b")
+        # both calls are held at the gate, so submit returned without waiting for either
+        wait_for(lambda: scorer.calls == 2, "both calls started on the pool")
+        assert not gate.is_set()
         assert p.due(0) == [] and p.due(1) == []  # in flight: the agent goes on
-        assert time.perf_counter() - t0 < 5.0
         gate.set()
-        deadline = time.monotonic() + 10.0
         got: list = []
-        while len(got) < 2 and time.monotonic() < deadline:
-            got += p.due(2)
-            time.sleep(0.01)
+        wait_for(lambda: got.extend(p.due(2)) or len(got) >= 2, "both answers handed out")
         assert sorted(a.payload for a in got) == ["a", "b"] and all(a.step == 0 for a in got)
     finally:
         gate.set()
@@ -119,10 +117,17 @@ def test_exact_delivery_waits_for_a_late_answer_at_its_step_only() -> None:
     try:
         p.submit(0, RGB, "bed", None, "a")
         assert p.due(1) == []  # not due yet: no wait
-        threading.Timer(0.2, gate.set).start()
-        t0 = time.perf_counter()
+        (req,) = p._queue  # when ``due`` asks this call for its answer, the answer is late; then it comes
+        result, asked_while_late = req.future.result, []
+
+        def late_result(timeout: float | None = None) -> float:
+            asked_while_late.append(not req.future.done())
+            gate.set()
+            return result(timeout)
+
+        req.future.result = late_result  # type: ignore[method-assign]
         got = p.due(2)  # due: waits for it
-        assert [a.payload for a in got] == ["a"] and time.perf_counter() - t0 >= 0.15
+        assert [a.payload for a in got] == ["a"] and asked_while_late == [True]
     finally:
         gate.set()
         p.close()
@@ -147,8 +152,10 @@ def test_clear_drops_what_is_pending() -> None:
             p.submit(0, RGB, "bed", None, str(k))
         assert p.clear() == 3 and len(p) == 0
         gate.set()
-        time.sleep(0.05)
-        assert p.due(10) == []
+        p.submit(1, RGB, "bed", None, "after")  # one thread: its answer comes after every cleared call ended
+        got: list = []
+        wait_for(lambda: got.extend(p.due(10)) or got, "the answer asked after the clear")
+        assert [a.payload for a in got] == ["after"]  # nothing that was cleared
     finally:
         gate.set()
         p.close()
@@ -160,7 +167,7 @@ def test_background_copies_the_frame() -> None:
 
     class Peek:
         def score(self, rgb, target, labels=None) -> float:
-            gate.wait(5.0)
+            assert gate.wait(HANG_GUARD_S)
             seen.append(int(rgb[0, 0, 0]))
             return 0.5
 

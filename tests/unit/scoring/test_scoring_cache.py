@@ -10,6 +10,9 @@ import sys
 import threading
 from pathlib import Path
 
+import pytest
+from tests.waiting import HANG_GUARD_S
+
 from semnav.vlm.cache import CACHE_FILENAME, AnswerCache, CachedAnswer, cache_key
 
 
@@ -57,6 +60,7 @@ def test_key_is_equal_for_equal_requests_and_differs_in_every_field() -> None:
     assert cache_key("e", "m", "p", b"i") == h.hexdigest()
 
 
+@pytest.mark.subprocess
 def test_key_is_stable_across_processes() -> None:
     """Another interpreter (another hash seed) computes the same keys: caches are shareable."""
     code = (
@@ -67,7 +71,7 @@ def test_key_is_stable_across_processes() -> None:
     keys = set()
     for seed in ("1", "2"):
         env = {**os.environ, "PYTHONHASHSEED": seed}
-        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, env=env,
+        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=HANG_GUARD_S, env=env,
                              check=True).stdout.split()
         keys.add(tuple(out))
     assert keys == {(cache_key(*FIELDS), cache_key("e", "m", "p", b"i"))}

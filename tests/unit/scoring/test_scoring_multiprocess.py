@@ -8,12 +8,14 @@ from pathlib import Path
 import pytest
 from tests.unit.scoring.chat_server import TEST_KEY, ChatServer, hashed_reply, hashed_value
 from tests.unit.scoring.mp_worker import image, score_images
+from tests.waiting import HANG_GUARD_S
 
 from semnav.scoring.openai_vlm import OpenAIVLMScorer
 from semnav.vlm.cache import AnswerCache
 from semnav.vlm.image import encode_jpeg, jpeg_data_url
 
 
+@pytest.mark.subprocess
 def test_two_processes_share_one_cache(chat_server_factory, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
     srv: ChatServer = chat_server_factory()
     srv.default = hashed_reply
@@ -23,7 +25,7 @@ def test_two_processes_share_one_cache(chat_server_factory, tmp_path: Path) -> N
     with ctx.Pool(2) as pool:
         ra = pool.apply_async(score_images, (srv.url, cache_dir, seeds_a, TEST_KEY))
         rb = pool.apply_async(score_images, (srv.url, cache_dir, seeds_b, TEST_KEY))
-        (scores_a, usage_a), (scores_b, usage_b) = ra.get(timeout=60), rb.get(timeout=60)
+        (scores_a, usage_a), (scores_b, usage_b) = ra.get(timeout=HANG_GUARD_S), rb.get(timeout=HANG_GUARD_S)
 
     expected = {s: round(hashed_value(jpeg_data_url(encode_jpeg(image(s), 512, 90))), 2) for s in range(12)}
     assert scores_a == pytest.approx([expected[s] for s in seeds_a])

@@ -8,6 +8,7 @@ import sys
 import numpy as np
 import pytest
 from tests.unit.scoring.chat_server import TEST_KEY, ChatServer, Reply
+from tests.waiting import HANG_GUARD_S
 
 from semnav.errors import ConfigError, DependencyNotInstalled
 from semnav.interfaces import FrontierScorer
@@ -94,6 +95,7 @@ def test_usage_snapshots_add_subtract_and_reject_typos() -> None:
         u.add(cals=1)
 
 
+@pytest.mark.subprocess
 def test_importing_scoring_pulls_in_no_optional_dependency() -> None:
     code = (
         "import sys, semnav, semnav.scoring, semnav.scoring.openai_vlm, semnav.scoring.blip2_itm, "
@@ -101,4 +103,4 @@ def test_importing_scoring_pulls_in_no_optional_dependency() -> None:
         "bad = [m for m in ('openai', 'transformers', 'torch', 'httpx2') if m in sys.modules]\n"
         "assert not bad, bad\n"
     )
-    subprocess.run([sys.executable, "-c", code], check=True, timeout=60)
+    subprocess.run([sys.executable, "-c", code], check=True, timeout=HANG_GUARD_S)

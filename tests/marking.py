@@ -21,7 +21,8 @@ How they are kept truthful:
   ``subprocess`` marker is an error of the collection, naming the test and the object.
 * At run time, the test's own thread is watched while the test is set up and run: an EGL context made
   (``moderngl.create_standalone_context``), a process started (``subprocess.Popen``, a multiprocessing
-  ``spawn`` or ``fork``) or an AF_INET socket bound or connected. A test that passes but used one
+  ``spawn`` or ``fork``; not the system probes of :data:`PROBE_CALLERS`) or an AF_INET socket bound or
+  connected. A test that passes but used one
   of these without its marker fails, naming the marker to add. Only the test's thread counts: a thread left
   by an earlier test cannot fail a later one. (Children are not watched: a test whose child renders must be
   marked ``egl`` by hand.)
@@ -35,6 +36,7 @@ from __future__ import annotations
 import functools
 import os
 import socket
+import sys
 import threading
 import types
 from collections.abc import Callable, Iterator
@@ -54,6 +56,10 @@ FIXTURE_MARKS: dict[str, tuple[str, ...]] = {
     "ray_cluster": ("subprocess", "network"),
 }
 """Markers implied by a fixture: a test that uses the fixture (directly or through another fixture) gets them."""
+
+PROBE_CALLERS = frozenset({"ctypes.util", "platform"})
+"""Modules whose own short-lived system probes (``ldconfig -p`` to find libEGL, ``uname -p``) are not a test
+starting a process: glcontext and the openai client run them inside the calls a test makes."""
 
 STARTS_A_PROCESS: tuple[str, ...] = ("subprocess", "multiprocessing", "concurrent.futures.process")
 """Modules whose naming (the module, or an object defined in it) in a test's code means it starts a process."""
@@ -157,6 +163,20 @@ class Usage:
 
         return wrapper
 
+    def watch_process(self, func: Callable[..., Any]) -> Callable[..., Any]:
+        """``func`` (a process start) noted as ``subprocess`` unless a :data:`PROBE_CALLERS` module calls it."""
+
+        @functools.wraps(func)
+        def wrapper(*args: Any, **kwargs: Any) -> Any:
+            frame = sys._getframe(1)
+            while frame is not None and frame.f_globals.get("__name__") not in PROBE_CALLERS:
+                frame = frame.f_back  # type: ignore[assignment]
+            if frame is None:
+                self.note("subprocess")
+            return func(*args, **kwargs)
+
+        return wrapper
+
     def watch_socket(self, func: Callable[..., Any]) -> Callable[..., Any]:
         @functools.wraps(func)
         def wrapper(sock: socket.socket, *args: Any, **kwargs: Any) -> Any:
@@ -176,11 +196,11 @@ def _install(usage: Usage) -> None:
     import multiprocessing.util
     import subprocess
 
-    subprocess.Popen._execute_child = usage.watch("subprocess", subprocess.Popen._execute_child)  # type: ignore[attr-defined]
-    _posixsubprocess.fork_exec = usage.watch("subprocess", _posixsubprocess.fork_exec)  # type: ignore[attr-defined]
-    multiprocessing.util.spawnv_passfds = usage.watch("subprocess", multiprocessing.util.spawnv_passfds)
+    subprocess.Popen._execute_child = usage.watch_process(subprocess.Popen._execute_child)  # type: ignore[attr-defined]
+    _posixsubprocess.fork_exec = usage.watch_process(_posixsubprocess.fork_exec)  # type: ignore[attr-defined]
+    multiprocessing.util.spawnv_passfds = usage.watch_process(multiprocessing.util.spawnv_passfds)
     if hasattr(os, "fork"):
-        os.fork = usage.watch("subprocess", os.fork)
+        os.fork = usage.watch_process(os.fork)
     for name in ("bind", "connect", "connect_ex"):
         setattr(socket.socket, name, usage.watch_socket(getattr(socket.socket, name)))
     try:

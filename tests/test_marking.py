@@ -72,6 +72,20 @@ def test_usage_counts_only_the_watched_thread_and_only_inet_sockets() -> None:
         assert usage.used == {"network"}
 
 
+def test_a_library_probe_is_not_a_process_the_test_starts() -> None:
+    import threading
+
+    usage = Usage()
+    usage.thread = threading.get_ident()
+    start = usage.watch_process(lambda: None)
+    probe: dict = {"__name__": "ctypes.util", "start": start}  # as ctypes.util.find_library runs ldconfig -p
+    exec("def find_library():\n    start()\n", probe)
+    probe["find_library"]()
+    assert usage.used == set()
+    start()
+    assert usage.used == {"subprocess"}
+
+
 def test_every_marker_is_registered(pytestconfig: pytest.Config) -> None:
     registered = {line.split(":")[0] for line in pytestconfig.getini("markers")}
     assert {*RESOURCE_MARKS, "slow"} <= registered

@@ -4,6 +4,8 @@ late answers, and a rerun answered from the cache without a request."""
 from __future__ import annotations
 
 import math
+import threading
+from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
 
@@ -11,6 +13,7 @@ import numpy as np
 import pytest
 from tests.houses import two_room_house
 from tests.unit.scoring.chat_server import TEST_KEY, ChatServer, Reply, hashed_reply
+from tests.waiting import HANG_GUARD_S
 
 from semnav.agents import make_agent
 from semnav.eval.runner import run_episode
@@ -19,6 +22,7 @@ from semnav.sim.episodes import EpisodeSpec
 from semnav.sim.houses import HouseList
 
 pytest.importorskip("openai")
+pytestmark = pytest.mark.egl  # every test steps the module's rendered env
 
 SIM = replace(SimConfig(), width=160, height=120, max_steps=120)
 
@@ -42,7 +46,7 @@ def _agent(server: ChatServer, monkeypatch: pytest.MonkeyPatch, **scoring: objec
     monkeypatch.setenv("OPENAI_API_KEY", TEST_KEY)
     return make_agent("semnav", SIM.embodiment, {
         "map": {"depth_stride": 2},
-        "scorer": {"name": "openai", "model": "test-vlm", "base_url": server.url, "timeout": 5.0,
+        "scorer": {"name": "openai", "model": "test-vlm", "base_url": server.url, "timeout": HANG_GUARD_S,
                    **({"cache_dir": str(scoring.pop("cache_dir"))} if "cache_dir" in scoring else {})},
         "scoring": scoring,
     })
@@ -68,29 +72,56 @@ def test_a_rerun_sends_no_request_when_the_cache_has_every_answer(env, chat_serv
     assert again.extra["trajectory"] == first.extra["trajectory"]
 
 
+def _held(gate: threading.Event, reply: Callable[[dict], Reply]) -> Callable[[dict], Reply]:
+    """``reply``, given only once ``gate`` is open: a server as slow as the test wants, no clock involved."""
+
+    def answer(body: dict) -> Reply:
+        assert gate.wait(HANG_GUARD_S), "the gate never opened"
+        return reply(body)
+
+    return answer
+
+
 def test_background_calls_let_the_agent_walk_on_while_the_server_is_slow(env, chat_server: ChatServer,
                                                                           monkeypatch: pytest.MonkeyPatch) -> None:
     e, spec = env
-    chat_server.default = lambda body: replace(hashed_reply(body), delay_s=0.3)
+    gate = threading.Event()  # every answer is held until the agent's step 10
+    chat_server.default = _held(gate, hashed_reply)
     agent = _agent(chat_server, monkeypatch)  # openai is remote: background calls by default
     assert agent.background_scoring
-    rec = run_episode(e, agent, spec, "bg")
-    agent.close()
+    steps, held_steps = [0], [0]
+
+    def on_step(o, info, action, r) -> None:  # type: ignore[no-untyped-def]
+        steps[0] += 1
+        if not gate.is_set() and chat_server.in_flight >= 1:
+            held_steps[0] += 1  # a step taken while a call waited at the server
+        if steps[0] >= 10:
+            gate.set()
+
+    try:
+        rec = run_episode(e, agent, spec, "bg", on_step=on_step)
+    finally:
+        gate.set()
+        agent.close()
     calls = rec.extra["vlm_usage"]["calls"]
     assert calls > 0
-    # a foreground agent waits 0.3 s per call; this one did not wait for most of them
-    assert rec.extra["wall_s"] < 0.3 * calls
+    # a foreground agent waits for each answer; this one walked on while its calls were held
+    assert held_steps[0] >= 2
     assert chat_server.max_in_flight >= 1
 
 
 def test_answers_that_never_come_leave_the_prior_and_the_episode_goes_on(env, chat_server: ChatServer,
                                                                           monkeypatch: pytest.MonkeyPatch) -> None:
     e, spec = env
-    chat_server.default = Reply(content="0.9", delay_s=30.0)  # far beyond the episode
+    gate = threading.Event()  # closed for the whole episode: no answer comes before its end
+    chat_server.default = _held(gate, lambda body: Reply(content="0.9"))
     agent = _agent(chat_server, monkeypatch, rule="new_view", max_in_flight=2)
     steps: list = []
-    run_episode(e, agent, spec, "never", on_step=lambda o, i, a, r: steps.append(r) if r is not None else None)
-    agent.close()
+    try:
+        run_episode(e, agent, spec, "never", on_step=lambda o, i, a, r: steps.append(r) if r is not None else None)
+    finally:
+        gate.set()
+        agent.close()
     assert steps and all(r.score is None for r in steps)  # nothing fused
     assert all(float(np.abs(r.map.confidence).max(initial=0.0)) == 0.0 for r in steps)
     assert agent.planning_stats["score_calls"] == 2  # max_in_flight held every later ask back

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import json
 from dataclasses import replace
 from pathlib import Path
@@ -40,8 +41,12 @@ def without_timing(rows: list[dict]) -> list[dict]:
     return out
 
 
+@functools.cache  # a skip raises, so only a found EGL and its episodes are kept
 def six_episodes() -> tuple[EpisodeSpec, ...]:
-    """Six seeded episodes (ids ``s0-00000`` ... ``s0-00005``); skips the test without headless GL."""
+    """Six seeded episodes (ids ``s0-00000`` ... ``s0-00005``); skips the test without headless GL.
+
+    Sampled once per process (about 1 s; many tests ask): the episodes are frozen values.
+    """
     pytest.importorskip("moderngl")
     from semnav.sim.render import create_egl_context
 

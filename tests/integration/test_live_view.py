@@ -56,6 +56,7 @@ def test_recording_loads_and_holds_the_entities(demo: tuple[Path, Path]) -> None
     assert all(f"{row['agent']}/{row['episode_id']}" in timelines[f"{root}/{e}"] for e in ENTITIES if e != "camera/target")
 
 
+@pytest.mark.subprocess
 def test_rerun_cli_verifies_the_recording(demo: tuple[Path, Path]) -> None:
     cli = shutil.which("rerun", path=os.path.dirname(sys.executable)) or shutil.which("rerun")
     if cli is None:

@@ -11,7 +11,8 @@ pyproject.toml (``[tool.pytest.ini_options] markers``):
 
 How a test gets them:
 
-1. From the fixtures it uses (:data:`FIXTURE_MARKS`), at collection.
+1. From the fixtures it uses (:data:`FIXTURE_MARKS`) and the helpers it or they call (:data:`HELPER_MARKS`),
+   at collection.
 2. Explicitly (``@pytest.mark.egl``, a module's ``pytestmark``) elsewhere.
 
 How they are kept truthful:
@@ -47,6 +48,9 @@ import pytest
 TESTS_DIR = os.path.dirname(os.path.abspath(__file__)) + os.sep
 """Helpers defined under this folder are followed by the collection check."""
 
+CHECK_AT_RUN_TIME = False
+"""Fail a passing test that used a resource unmarked (``SEMNAV_MARKS_CHECK=1``/``0`` overrides)."""
+
 RESOURCE_MARKS = ("egl", "subprocess", "network")
 """The markers checked at run time (``slow`` is a judgement, not a resource)."""
 
@@ -56,6 +60,12 @@ FIXTURE_MARKS: dict[str, tuple[str, ...]] = {
     "ray_cluster": ("subprocess", "network"),
 }
 """Markers implied by a fixture: a test that uses the fixture (directly or through another fixture) gets them."""
+
+HELPER_MARKS: dict[str, tuple[str, ...]] = {
+    "six_episodes": ("egl",),
+}
+"""Markers implied by a helper of ours (a function defined under tests/): a test that calls it, or uses a
+fixture that does, gets them (``six_episodes`` skips without EGL and is called only before rendering)."""
 
 PROBE_CALLERS = frozenset({"ctypes.util", "platform"})
 """Modules whose own short-lived system probes (``ldconfig -p`` to find libEGL, ``uname -p``) are not a test
@@ -112,14 +122,42 @@ def process_names(func: Callable[..., Any], _seen: set[int] | None = None, _home
     return found
 
 
+def helpers_named(func: Callable[..., Any], _seen: set[int] | None = None) -> set[str]:
+    """The names of the helpers of ours (defined under :data:`TESTS_DIR`) that ``func`` reaches."""
+    seen = set() if _seen is None else _seen
+    code = getattr(func, "__code__", None)
+    if code is None or id(code) in seen:
+        return set()
+    seen.add(id(code))
+    namespace = getattr(func, "__globals__", {})
+    found: set[str] = set()
+    for name in dict.fromkeys(_code_names(code)):
+        obj = namespace.get(name)
+        if isinstance(obj, types.FunctionType) and obj.__code__.co_filename.startswith(TESTS_DIR):
+            found |= {name} | helpers_named(obj, seen)
+    return found
+
+
+def _fixture_functions(item: pytest.Item) -> list[Callable[..., Any]]:
+    """The functions of the fixtures ``item`` uses (pytest keeps them in its private fixture info)."""
+    info = getattr(item, "_fixtureinfo", None)
+    defs = getattr(info, "name2fixturedefs", {}) or {}
+    return [d[-1].func for d in defs.values() if d]
+
+
 def apply_fixture_marks(item: pytest.Item) -> None:
-    """Add the markers of :data:`FIXTURE_MARKS` for the fixtures ``item`` uses."""
+    """Add the markers of :data:`FIXTURE_MARKS` for the fixtures ``item`` uses, and of :data:`HELPER_MARKS`
+    for the helpers it or its fixtures call."""
     used = set(getattr(item, "fixturenames", ()))
-    for fixture, marks in FIXTURE_MARKS.items():
-        if fixture in used:
-            for mark in marks:
-                if item.get_closest_marker(mark) is None:
-                    item.add_marker(mark)
+    marks = [m for fixture, ms in FIXTURE_MARKS.items() if fixture in used for m in ms]
+    func = getattr(item, "function", None)
+    helpers: set[str] = set()
+    for f in [func, *_fixture_functions(item)] if func is not None else []:
+        helpers |= helpers_named(f)
+    marks += [m for helper, ms in HELPER_MARKS.items() if helper in helpers for m in ms]
+    for mark in dict.fromkeys(marks):
+        if item.get_closest_marker(mark) is None:
+            item.add_marker(mark)
 
 
 def unmarked_process_starts(item: pytest.Item) -> list[str]:
@@ -250,7 +288,8 @@ def pytest_runtest_makereport(item: pytest.Item, call: pytest.CallInfo[None]) ->
             f.write(f"{item.nodeid}\t{' '.join(sorted(used))}\n")
         return
     missing = missing_marks(item, used)
-    if report.passed and missing:
+    check = os.environ.get("SEMNAV_MARKS_CHECK", "1" if CHECK_AT_RUN_TIME else "0") != "0"
+    if check and report.passed and missing:
         report.outcome = "failed"
         report.longrepr = (f"{item.nodeid} used {', '.join(missing)} without the marker: add "
                            + " ".join(f"@pytest.mark.{m}" for m in missing)

@@ -13,7 +13,15 @@ import sys
 from pathlib import Path
 
 import pytest
-from tests.marking import FIXTURE_MARKS, RESOURCE_MARKS, TESTS_DIR, Usage, process_names
+from tests.marking import (
+    FIXTURE_MARKS,
+    HELPER_MARKS,
+    RESOURCE_MARKS,
+    TESTS_DIR,
+    Usage,
+    helpers_named,
+    process_names,
+)
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -51,6 +59,8 @@ def test_process_names_follow_the_helpers_a_test_calls() -> None:
     assert process_names(outside["calls_the_helper"]) == ["helper -> subprocess"]  # a helper of its own file
     exec(compile("def elsewhere():\n    helper()\n", "/elsewhere/other.py", "exec"), outside)
     assert process_names(outside["elsewhere"]) == []  # not a helper of ours: not followed
+    assert helpers_named(inside["calls_the_helper"]) == {"helper"}  # what HELPER_MARKS is looked up in
+    assert helpers_named(outside["calls_the_helper"]) == set()
 
 
 @pytest.mark.network
@@ -89,7 +99,7 @@ def test_a_library_probe_is_not_a_process_the_test_starts() -> None:
 def test_every_marker_is_registered(pytestconfig: pytest.Config) -> None:
     registered = {line.split(":")[0] for line in pytestconfig.getini("markers")}
     assert {*RESOURCE_MARKS, "slow"} <= registered
-    assert {m for marks in FIXTURE_MARKS.values() for m in marks} <= registered
+    assert {m for marks in [*FIXTURE_MARKS.values(), *HELPER_MARKS.values()] for m in marks} <= registered
 
 
 SUITE = '''
@@ -134,6 +144,7 @@ def _run_suite(tmp_path: Path, marker: str) -> subprocess.CompletedProcess[str]:
     (tmp_path / "pytest.ini").write_text("[pytest]\nmarkers =\n    egl: x\n    subprocess: x\n    network: x\n")
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(REPO), os.environ.get("PYTHONPATH", "")])}
     env.pop("SEMNAV_MARKS_REPORT", None)
+    env["SEMNAV_MARKS_CHECK"] = "1"
     return subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "tests.marking",
                            "-p", "no:cacheprovider", str(tmp_path)], cwd=tmp_path, env=env, capture_output=True,
                           text=True, timeout=300)

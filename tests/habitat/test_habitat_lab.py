@@ -334,3 +334,39 @@ def test_no_egl_device_is_a_one_line_error(procedural_set: Path, monkeypatch: py
     with pytest.raises(SemNavError, match="no EGL/GPU device") as e:
         henv.HabitatObjectNavEnv(henv.habitat_config(procedural_set))
     assert "\n" not in str(e.value) and "gpu_device_id" in str(e.value)
+
+
+def test_habitat_env_reports_the_same_measures_as_ours_step_by_step(procedural_set: Path) -> None:
+    """The same actions through HabitatObjectNavEnv (Semnav-v0) and ObjectNavEnv: the task's measures (collisions,
+    path length, distance to goal, success) agree at every step, free moves and blocked ones alike."""
+    from semnav.datasets.habitat.objectnav import SceneFile, scene_filename
+    from semnav.datasets.sources import house_source
+    from semnav.datatypes import Action
+    from semnav.envs.habitat.embodiment import sim_config_from_habitat
+    from semnav.envs.habitat.env import HabitatObjectNavEnv, habitat_config, load_episodes
+    from semnav.sim.env import ObjectNavEnv
+
+    cfg = habitat_config(procedural_set)
+    _, specs = load_episodes(cfg)
+    scene = SceneFile.read(procedural_set.parent / "scenes" / scene_filename(specs[0].house_id))
+    houses, _ = house_source(scene.houses, scene.asset_sizes)
+    actions = [Action.MOVE_FORWARD] * 30 + [Action.TURN_LEFT] * 3 + [Action.MOVE_FORWARD] * 30 + [Action.STOP]
+    keys = ("steps", "collisions", "collided", "path_length", "distance_to_goal", "success", "stopped")
+    hab = HabitatObjectNavEnv(cfg)
+    try:
+        with ObjectNavEnv(houses, sim_config_from_habitat(cfg)) as ours:
+            _, hi = hab.reset(options={"episode": specs[0]})
+            _, oi = ours.reset(options={"episode": specs[0]})
+            blocked = 0
+            for a in actions:
+                assert {k: hi[k] for k in keys} == pytest.approx({k: oi[k] for k in keys}), (a, hi["steps"])
+                _, _, term, trunc, hi = hab.step(a)
+                _, _, _, _, oi = ours.step(a)
+                blocked += int(oi["collided"])
+                if term or trunc:
+                    break
+            assert {k: hi[k] for k in keys} == pytest.approx({k: oi[k] for k in keys})
+            assert blocked > 0 and oi["collisions"] == blocked  # 30 steps ahead meet a wall at least once
+            assert hi["collisions"] < sum(a == Action.MOVE_FORWARD for a in actions)  # free moves are not collisions
+    finally:
+        hab.close()

@@ -227,7 +227,10 @@ class SemnavSim(Simulator):
         pose = self._pose()
         return AgentState(position=habitat_position(pose.xy), rotation=_quat(pose.yaw))
 
+    @property
     def previous_step_collided(self) -> bool:
+        """Whether the last MOVE_FORWARD was blocked (a property, as habitat-sim's: habitat's ``Collisions``
+        measure and :class:`~semnav.envs.habitat.env.HabitatObjectNavEnv` read it without calling it)."""
         return bool(self._info.get("collided", False))
 
     def geodesic_distance(self, position_a: Any, position_b: Any, episode: Any = None) -> float:

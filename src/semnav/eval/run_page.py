@@ -108,17 +108,27 @@ def _palette_png(png: Path, scale: float = 1.0) -> int:
     return png.stat().st_size
 
 
-def _shrink(pngs: Sequence[Path]) -> None:
-    """Palette-encode the pictures; scale them all down when together they exceed :data:`PICTURE_BUDGET`."""
+def _shrink(pngs: Sequence[Path], budget: int = PICTURE_BUDGET) -> int:
+    """Palette-encode the pictures; scale them all down alike while together they exceed ``budget`` bytes.
+
+    Returns:
+        Their bytes in the end (above ``budget`` only if a few tries at smaller sizes did not get below it).
+    """
     keep = {p: p.read_bytes() for p in pngs}
     total = sum(_palette_png(p) for p in pngs)
-    if total <= PICTURE_BUDGET:
-        return
-    scale = 0.95 * math.sqrt(PICTURE_BUDGET / total)  # bytes grow about with the area
-    log.info("run page: %d pictures take %.1f MB; drawn at %.0f%% size", len(pngs), total / 1e6, 100 * scale)
-    for p, raw in keep.items():
-        p.write_bytes(raw)
-        _palette_png(p, scale)
+    scale = 1.0
+    for _ in range(4):
+        if total <= budget:
+            return total
+        scale *= 0.95 * math.sqrt(budget / total)  # bytes grow about with the area
+        for p, raw in keep.items():
+            p.write_bytes(raw)
+        total = sum(_palette_png(p, scale) for p in pngs)
+        log.info("run page: %d pictures drawn at %.0f%% size: %.1f MB", len(pngs), 100 * scale, total / 1e6)
+    if total > budget:
+        log.warning("run page: the %d pictures take %.1f MB, above the %.1f MB meant for them", len(pngs),
+                    total / 1e6, budget / 1e6)
+    return total
 
 
 def _pictures(run_dir: Path, out: Path, failed: Sequence[Mapping[str, Any]]) -> tuple[dict[tuple[str, str], str], str]:

@@ -83,8 +83,8 @@ class MapConfig:
                              f"got {self.resolution_m}")
         if self.depth_stride < 1:
             raise ValueError(f"depth_stride must be >= 1, got {self.depth_stride}")
-        for name in ("initial_half_size_m", "growth_chunk_m", "height_cap_m"):
-            v = getattr(self, name)
+        for name, v in (("initial_half_size_m", self.initial_half_size_m), ("growth_chunk_m", self.growth_chunk_m),
+                        ("height_cap_m", self.height_cap_m)):
             if not (math.isfinite(v) and v > 0.0):
                 raise ValueError(f"{name} must be a positive number of metres, got {v}")
         if not (math.isfinite(self.max_extent_m) and self.max_extent_m > 0.0):

@@ -86,7 +86,7 @@ def _facts(info: Mapping[str, Any], action: Action | None = None, record: StepRe
                      record=record)
 
 
-def _drive(env: PrivilegedInfo, agent: Agent, measures: MeasureSet, agent_name: str,
+def _drive(env: PrivilegedInfo, agent: Agent, measures: MeasureSet, agent_name: str, episode_id: str,
            first: tuple[dict[str, Any], dict[str, Any]]) -> tuple[dict[str, Any], dict[str, Any], float]:
     """Act until the episode ends; return the last observation and info, and the agent's seconds."""
     obs, info = first
@@ -104,7 +104,7 @@ def _drive(env: PrivilegedInfo, agent: Agent, measures: MeasureSet, agent_name: 
                 return obs, info, agent_time
     except Exception as e:
         if sys.version_info >= (3, 11):  # add_note is new in 3.11
-            e.add_note(f"(episode {info['episode'].episode_id}, agent {agent_name}, at step {info['steps']})")
+            e.add_note(f"(episode {episode_id}, agent {agent_name}, at step {info['steps']})")
         raise
 
 
@@ -147,7 +147,7 @@ def run_episode(env: Env, agent: Agent, spec: EpisodeSpec, agent_name: str,
     measures = MeasureSet([*step_measures(env.camera.max_depth), RecordedUsage()])
     measures.reset(EpisodeStart(spec))
     measures.update(_facts(info))
-    obs, info, agent_time = _drive(penv, agent, measures, agent_name, (obs, info))
+    obs, info, agent_time = _drive(penv, agent, measures, agent_name, spec.episode_id, (obs, info))
     steps = int(info["steps"])
     extra = measures.result()  # the records' usage (RecordedUsage, last) unless the agent counts its own:
     u1 = _usage(agent.usage())

@@ -146,14 +146,14 @@ def unit_image(layer: NDArray[np.float32], colour: bool) -> NDArray[np.uint8]:
     """A [0, 1] map layer as an image, north up: (rows, cols, 3) viridis RGB if ``colour``, else (rows, cols) grey."""
     import cv2
 
-    grey = np.flipud(np.round(255.0 * np.clip(layer, 0.0, 1.0)).astype(np.uint8))
+    grey = np.flipud(cv2.convertScaleAbs(np.clip(layer, 0.0, 1.0), alpha=255.0))  # rounds to uint8
     if not colour:
         return np.ascontiguousarray(grey)
     return np.ascontiguousarray(cv2.applyColorMap(np.ascontiguousarray(grey), cv2.COLORMAP_VIRIDIS)[..., ::-1])
 
 
 def _digest(a: NDArray[Any]) -> tuple[tuple[int, ...], int]:
-    return a.shape, zlib.crc32(np.ascontiguousarray(a).tobytes())
+    return a.shape, zlib.crc32(np.ascontiguousarray(a).data)
 
 
 QUEUE_STEPS = 32

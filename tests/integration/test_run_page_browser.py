@@ -9,6 +9,7 @@ image, video and link it refers to served (none missing), the plots drawn, a scr
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import subprocess
 import threading
@@ -22,6 +23,8 @@ from typing import Any
 
 import pytest
 from tests.integration.run_page_helpers import make_run_with_page
+
+from semnav.eval.run_page import EpisodeRow, episode_row
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 pytestmark = [pytest.mark.slow, pytest.mark.network, pytest.mark.subprocess,
@@ -82,10 +85,19 @@ class DevTools:
             self.call("Input.dispatchMouseEvent", type=kind, x=box[0], y=box[1], button="left", clickCount=1)
 
 
+RUN_ENV = "SEMNAV_RUN_PAGE_DIR"
+"""A run folder whose page (``report --html``) these tests check instead of a small run of their own."""
+
+
 @pytest.fixture(scope="module")
 def served(tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[str, Path]]:
-    out = tmp_path_factory.mktemp("browser") / "run"
-    page = make_run_with_page(out)
+    given = os.environ.get(RUN_ENV)
+    if given:
+        out, page = Path(given), Path(given) / "report" / "index.html"
+        assert page.is_file(), f"{RUN_ENV}={given}: run `semnav report {given} --html` first"
+    else:
+        out = tmp_path_factory.mktemp("browser") / "run"
+        page = make_run_with_page(out)
     server = ThreadingHTTPServer(("127.0.0.1", 0), partial(Served, directory=str(page.parent)))
     thread = threading.Thread(target=server.serve_forever, daemon=True)
     thread.start()
@@ -163,14 +175,20 @@ def test_click_on_a_header_sorts_the_rows(browser: DevTools) -> None:
 
 def test_typing_in_the_filter_box_filters_the_rows(browser: DevTools, served: tuple[str, Path]) -> None:
     rows = records(served[1])
+    def text(r: EpisodeRow) -> str:
+        return " ".join(str(x) for x in (r.agent, r.episode_id, r.house_id, r.target, r.outcome, r.cause)).lower()
+
+    lines = [episode_row(d) for d in rows]
+    agent = next(a for a in sorted({d["agent"] for d in rows if d.get("success")}, reverse=True)  # the oracle here
+                 if not any(a.lower() in text(r) for r in lines if r.agent != a))
     browser.js("document.getElementById('filter').focus()")
-    browser.call("Input.insertText", text="oracle")
+    browser.call("Input.insertText", text=agent)
     browser.wait("document.getElementById('shown').textContent === "
-                 f"'{sum(d['agent'] == 'oracle' for d in rows)}'")
-    assert set(column(browser, 0, visible_only=True)) == {"oracle"}
+                 f"'{sum(d['agent'] == agent for d in rows)}'")
+    assert set(column(browser, 0, visible_only=True)) == {agent}
     browser.js("{const s = document.getElementById('outcome'); s.value = 'success';"
                "s.dispatchEvent(new Event('change'));}")
-    want = sum(d["agent"] == "oracle" and d["success"] for d in rows)
+    want = sum(d["agent"] == agent and d.get("success") for d in rows)
     assert want >= 1
     assert browser.js("document.getElementById('shown').textContent") == str(want)
     assert set(column(browser, 4, visible_only=True)) == {"success"}

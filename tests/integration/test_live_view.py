@@ -17,7 +17,7 @@ from semnav.errors import DependencyNotInstalled
 from semnav.eval.runner import TIMING_KEYS
 
 rr = pytest.importorskip("rerun", reason="rerun-sdk is not installed (semnav[view])")
-pytestmark = pytest.mark.slow
+pytestmark = [pytest.mark.slow, pytest.mark.egl, pytest.mark.subprocess]  # renders; ffmpeg, rerun's CLI
 
 SMALL = ["--set", "sim.width=64", "--set", "sim.height=48", "--set", "sim.max_steps=40"]
 ENTITIES = ("camera/rgb", "camera/depth", "camera/target", "map/layers", "map/value", "map/confidence",

@@ -13,7 +13,7 @@ from semnav.eval.run_page import REPORT_DIR as PAGE_DIR
 from semnav.eval.run_page import EpisodeRow, episode_row, render_page
 from semnav.outcomes.failures import classify_row
 
-pytestmark = pytest.mark.slow
+pytestmark = [pytest.mark.slow, pytest.mark.egl, pytest.mark.subprocess]  # the small run renders; ffmpeg
 
 
 @pytest.fixture(scope="module")

@@ -27,7 +27,7 @@ from tests.integration.run_page_helpers import make_run_with_page
 from semnav.eval.run_page import EpisodeRow, episode_row
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
-pytestmark = [pytest.mark.slow, pytest.mark.network, pytest.mark.subprocess,
+pytestmark = [pytest.mark.slow, pytest.mark.egl, pytest.mark.network, pytest.mark.subprocess,
               pytest.mark.skipif(CHROMIUM is None, reason="no chromium on PATH (Debian: apt-get install chromium)")]
 websocket = pytest.importorskip("websocket", reason="websocket-client is not installed (semnav[dev])")
 

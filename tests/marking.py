@@ -11,8 +11,8 @@ pyproject.toml (``[tool.pytest.ini_options] markers``):
 
 How a test gets them:
 
-1. From the fixtures it uses (:data:`FIXTURE_MARKS`) and the helpers it or they call (:data:`HELPER_MARKS`),
-   at collection.
+1. At collection, from the fixtures it uses (:data:`FIXTURE_MARKS`), the helpers it or they call
+   (:data:`HELPER_MARKS`) and the modules it or they skip without (:data:`SKIP_MARKS`).
 2. Explicitly (``@pytest.mark.egl``, a module's ``pytestmark``) elsewhere.
 
 How they are kept truthful:
@@ -35,6 +35,7 @@ failing (to survey a suite).
 from __future__ import annotations
 
 import functools
+import inspect
 import os
 import socket
 import sys
@@ -58,6 +59,7 @@ FIXTURE_MARKS: dict[str, tuple[str, ...]] = {
     "chat_server": ("network",),
     "chat_server_factory": ("network",),
     "ray_cluster": ("subprocess", "network"),
+    "gl": ("egl",),
 }
 """Markers implied by a fixture: a test that uses the fixture (directly or through another fixture) gets them."""
 
@@ -66,6 +68,12 @@ HELPER_MARKS: dict[str, tuple[str, ...]] = {
 }
 """Markers implied by a helper of ours (a function defined under tests/): a test that calls it, or uses a
 fixture that does, gets them (``six_episodes`` skips without EGL and is called only before rendering)."""
+
+SKIP_MARKS: dict[str, tuple[str, ...]] = {
+    "moderngl": ("egl",),
+}
+"""Markers implied by ``pytest.importorskip(<module>)`` in a test, a fixture it uses or a helper they call: the
+suite's idiom for "this renders" is skipping without moderngl."""
 
 PROBE_CALLERS = frozenset({"ctypes.util", "platform"})
 """Modules whose own short-lived system probes (``ldconfig -p`` to find libEGL, ``uname -p``) are not a test
@@ -82,6 +90,16 @@ def _code_names(code: types.CodeType) -> Iterator[str]:
     for const in code.co_consts:
         if isinstance(const, types.CodeType):
             yield from _code_names(const)
+
+
+def _unwrapped(obj: object) -> object:
+    """A helper under its decorators (``functools.cache`` and the like keep it as ``__wrapped__``)."""
+    if not callable(obj) or isinstance(obj, type):
+        return obj
+    try:
+        return inspect.unwrap(obj)
+    except ValueError:  # a __wrapped__ cycle
+        return obj
 
 
 def _module_of(obj: object) -> str:
@@ -112,7 +130,7 @@ def process_names(func: Callable[..., Any], _seen: set[int] | None = None, _home
     for name in dict.fromkeys(_code_names(code)):
         if name not in namespace:
             continue
-        obj = namespace[name]
+        obj = _unwrapped(namespace[name])
         module = _module_of(obj)
         if any(module == m or module.startswith(m + ".") for m in STARTS_A_PROCESS):
             found.append(name)
@@ -122,17 +140,29 @@ def process_names(func: Callable[..., Any], _seen: set[int] | None = None, _home
     return found
 
 
+def _code_consts(code: types.CodeType) -> Iterator[object]:
+    for const in code.co_consts:
+        if isinstance(const, types.CodeType):
+            yield from _code_consts(const)
+        else:
+            yield const
+
+
 def helpers_named(func: Callable[..., Any], _seen: set[int] | None = None) -> set[str]:
-    """The names of the helpers of ours (defined under :data:`TESTS_DIR`) that ``func`` reaches."""
+    """The names of the helpers of ours (defined under :data:`TESTS_DIR`) that ``func`` reaches, and
+    ``"importorskip:<module>"`` for each module ``func`` or those helpers skip without."""
     seen = set() if _seen is None else _seen
     code = getattr(func, "__code__", None)
     if code is None or id(code) in seen:
         return set()
     seen.add(id(code))
     namespace = getattr(func, "__globals__", {})
+    names = list(dict.fromkeys(_code_names(code)))
     found: set[str] = set()
-    for name in dict.fromkeys(_code_names(code)):
-        obj = namespace.get(name)
+    if "importorskip" in names:
+        found |= {f"importorskip:{c}" for c in _code_consts(code) if isinstance(c, str) and c in SKIP_MARKS}
+    for name in names:
+        obj = _unwrapped(namespace.get(name))
         if isinstance(obj, types.FunctionType) and obj.__code__.co_filename.startswith(TESTS_DIR):
             found |= {name} | helpers_named(obj, seen)
     return found
@@ -146,8 +176,8 @@ def _fixture_functions(item: pytest.Item) -> list[Callable[..., Any]]:
 
 
 def apply_fixture_marks(item: pytest.Item) -> None:
-    """Add the markers of :data:`FIXTURE_MARKS` for the fixtures ``item`` uses, and of :data:`HELPER_MARKS`
-    for the helpers it or its fixtures call."""
+    """Add the markers of :data:`FIXTURE_MARKS` for the fixtures ``item`` uses, of :data:`HELPER_MARKS` for
+    the helpers it or its fixtures call and of :data:`SKIP_MARKS` for the modules they skip without."""
     used = set(getattr(item, "fixturenames", ()))
     marks = [m for fixture, ms in FIXTURE_MARKS.items() if fixture in used for m in ms]
     func = getattr(item, "function", None)
@@ -155,6 +185,7 @@ def apply_fixture_marks(item: pytest.Item) -> None:
     for f in [func, *_fixture_functions(item)] if func is not None else []:
         helpers |= helpers_named(f)
     marks += [m for helper, ms in HELPER_MARKS.items() if helper in helpers for m in ms]
+    marks += [m for module, ms in SKIP_MARKS.items() if f"importorskip:{module}" in helpers for m in ms]
     for mark in dict.fromkeys(marks):
         if item.get_closest_marker(mark) is None:
             item.add_marker(mark)

@@ -182,6 +182,7 @@ def test_spaces_follow_habitat(env) -> None:
 
 
 @pytest.mark.parametrize("heading", [-math.pi, math.pi, math.nextafter(math.pi, 0.0), -math.nextafter(math.pi, 0.0)])
+@pytest.mark.egl
 def test_compass_bounds_hold_after_the_float32_cast(env, heading) -> None:
     assert env.observation_space["compass"].contains(np.array([heading], dtype=np.float32))
 
@@ -225,6 +226,7 @@ def test_different_seeds_give_different_episodes(env) -> None:
     assert o1["rgb"].tobytes() != o2["rgb"].tobytes()
 
 
+@pytest.mark.egl
 def test_seeded_reset_runs_the_episode_sample_episodes_draws(env) -> None:
     for s in (0, 7):
         _, info = env.reset(seed=s)
@@ -239,6 +241,7 @@ def test_seeded_reset_runs_the_episode_sample_episodes_draws(env) -> None:
         assert sim_info["episode"] == first
 
 
+@pytest.mark.egl
 def test_gymnasium_and_our_runner_see_identical_observations(env) -> None:
     from semnav.eval.runner import run_episode
 
@@ -283,6 +286,7 @@ def test_options_episode_runs_the_given_episode(env) -> None:
         env.reset(options={"episode": 3})
 
 
+@pytest.mark.egl
 def test_a_fixed_episode_list_is_cycled_and_seed_picks_the_start(tmp_path) -> None:
     eps = [spec(2.0, 2.0, 0.0, "bed", "a"), spec(2.0, 1.0, 0.5, "chair", "b"), spec(6.0, 1.0, 1.0, "bed", "c")]
     e = ObjectNavGymEnv(houses=houses(), sim=SIM, episodes=eps)
@@ -312,6 +316,7 @@ def test_sparse_reward_is_one_only_on_a_successful_stop(env) -> None:
     assert reward == 0.0 and terminated and info["success"] is False and info["spl"] == 0.0
 
 
+@pytest.mark.egl
 def test_progress_reward_is_habitats_shaped_reward() -> None:
     e = ObjectNavGymEnv(houses=houses(), sim=SIM, reward="progress")
     try:
@@ -368,6 +373,7 @@ def test_bad_settings_are_config_errors() -> None:
     assert e.sampler == SamplerConfig(min_geodesic=2.0)
 
 
+@pytest.mark.egl
 def test_close_twice_and_reset_after_close(env) -> None:
     e = ObjectNavGymEnv(houses=houses(), sim=SIM, render_mode="rgb_array")
     assert e.render() is None  # before the first reset

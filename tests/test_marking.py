@@ -17,6 +17,7 @@ from tests.marking import (
     FIXTURE_MARKS,
     HELPER_MARKS,
     RESOURCE_MARKS,
+    SKIP_MARKS,
     TESTS_DIR,
     Usage,
     helpers_named,
@@ -45,6 +46,16 @@ def uses_popen():
 
 def names_nothing():
     assert os.sep
+
+
+def renders():
+    import pytest
+
+    pytest.importorskip("moderngl")
+
+
+def calls_what_renders():
+    renders()
 """
 
 
@@ -61,6 +72,7 @@ def test_process_names_follow_the_helpers_a_test_calls() -> None:
     assert process_names(outside["elsewhere"]) == []  # not a helper of ours: not followed
     assert helpers_named(inside["calls_the_helper"]) == {"helper"}  # what HELPER_MARKS is looked up in
     assert helpers_named(outside["calls_the_helper"]) == set()
+    assert helpers_named(inside["calls_what_renders"]) == {"renders", "importorskip:moderngl"}  # SKIP_MARKS
 
 
 @pytest.mark.network
@@ -99,7 +111,7 @@ def test_a_library_probe_is_not_a_process_the_test_starts() -> None:
 def test_every_marker_is_registered(pytestconfig: pytest.Config) -> None:
     registered = {line.split(":")[0] for line in pytestconfig.getini("markers")}
     assert {*RESOURCE_MARKS, "slow"} <= registered
-    assert {m for marks in [*FIXTURE_MARKS.values(), *HELPER_MARKS.values()] for m in marks} <= registered
+    assert {m for marks in [*FIXTURE_MARKS.values(), *HELPER_MARKS.values(), *SKIP_MARKS.values()] for m in marks} <= registered
 
 
 SUITE = '''

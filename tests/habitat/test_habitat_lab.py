@@ -150,6 +150,7 @@ def _assert_equal_runs(cfg_path: Path) -> dict[str, float]:
     return worst
 
 
+@pytest.mark.egl
 def test_habitat_env_on_semnav_worlds_equals_our_runner(procedural_set: Path, procthor_set: Path) -> None:
     worst = {}
     for cfg in (procedural_set, procthor_set):
@@ -158,6 +159,7 @@ def test_habitat_env_on_semnav_worlds_equals_our_runner(procedural_set: Path, pr
     print("largest differences habitat vs ours over 20 episodes:", worst)
 
 
+@pytest.mark.egl
 def test_habitat_reset_distance_is_our_geodesic_distance(procedural_set: Path) -> None:
     import habitat
     from semnav.datasets.habitat.objectnav import spec_of_episode
@@ -176,6 +178,7 @@ def test_habitat_reset_distance_is_our_geodesic_distance(procedural_set: Path) -
         env.close()
 
 
+@pytest.mark.egl
 def test_eval_env_habitat_writes_records_with_habitat_measures_and_resumes(procedural_set: Path, tmp_path: Path) -> None:
     from semnav.cli import main
     from semnav.eval.records import RECORDS_FILENAME
@@ -217,6 +220,7 @@ def test_eval_env_habitat_refuses_sim_settings_and_missing_config(tmp_path: Path
     assert "--habitat-set" in capsys.readouterr().err
 
 
+@pytest.mark.egl
 def test_missing_scenes_and_wrong_embodiment_are_one_line_errors(procedural_set: Path, tmp_path: Path) -> None:
     from semnav.envs.habitat.env import HabitatObjectNavEnv, habitat_config, load_episodes
     from semnav.errors import SemNavError
@@ -282,6 +286,7 @@ def test_habitat_agent_maps_mp3d_goals_and_refuses_truth_it_cannot_get() -> None
     assert agent.agent.target == "fireplace"
 
 
+@pytest.mark.egl
 def test_habitat_benchmark_evaluates_a_habitat_agent(procedural_set: Path) -> None:
     """habitat's own evaluation loop (``Benchmark.evaluate``) drives HabitatAgent on Semnav-v0."""
     import habitat
@@ -298,6 +303,8 @@ def test_habitat_benchmark_evaluates_a_habitat_agent(procedural_set: Path) -> No
     assert metrics["success"] > 0.0  # the oracle-perception agent finds most of these targets
 
 
+@pytest.mark.egl
+@pytest.mark.subprocess
 def test_eval_env_habitat_with_workers_matches_one_process(procedural_set: Path, tmp_path: Path,
                                                            monkeypatch: pytest.MonkeyPatch) -> None:
     """Worker processes build their own habitat.Env (HabitatEnvFactory is picklable); results do not depend on it."""

@@ -36,6 +36,7 @@ def same_cells(snap_layer: np.ndarray, row0: int, col0: int, frame, full: np.nda
             == set(strict_zip((fr + frame.row0).tolist(), (fc + frame.col0).tolist())))
 
 
+@pytest.mark.egl
 def test_runner_keeps_the_agents_maps_and_they_survive_the_record_file(tmp_path: Path, eval_episodes) -> None:
     env = ObjectNavEnv(ProceduralHouses(), SMALL.sim)
     seen: list[tuple[int, StepRecord]] = []
@@ -66,6 +67,7 @@ def test_runner_keeps_the_agents_maps_and_they_survive_the_record_file(tmp_path:
     assert loaded.extra["final_reason"] == seen[-1][1].reason
 
 
+@pytest.mark.egl
 def test_report_draws_the_agent_map_beside_the_ground_truth(tmp_path: Path, eval_episodes) -> None:
     import imageio.v2 as imageio
 

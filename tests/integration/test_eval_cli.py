@@ -66,6 +66,8 @@ def test_sigkill_mid_run_then_rerun_gives_every_episode_once(tmp_path: Path, eva
     assert {p.name for p in (out / "plots").iterdir()} == {"metrics.png", "categories.png", "failure_modes.png"}
 
 
+@pytest.mark.egl
+@pytest.mark.subprocess
 def test_demo_writes_video_topdown_and_summary(tmp_path: Path, eval_episodes, capsys) -> None:
     import imageio.v2 as imageio
 

@@ -88,6 +88,7 @@ def test_a_full_disk_while_preparing_the_folder_is_one_line(tmp_path: Path, caps
     assert not (tmp_path / "run" / "episodes.jsonl").exists()
 
 
+@pytest.mark.egl
 def test_a_full_disk_mid_run_is_one_line_and_the_run_resumes(tmp_path: Path, capsys, monkeypatch) -> None:
     six_episodes()  # skips without headless GL
     from semnav.eval.records import RecordFile
@@ -185,6 +186,7 @@ def patch_factory(monkeypatch, cls: type) -> None:
     monkeypatch.setattr(semnav.eval.agents, "build_agent", factory)
 
 
+@pytest.mark.egl
 def test_every_episode_errored_exits_non_zero_with_one_line(tmp_path: Path, capsys, monkeypatch) -> None:
     six_episodes()
     patch_factory(monkeypatch, FailingAgent)
@@ -196,6 +198,7 @@ def test_every_episode_errored_exits_non_zero_with_one_line(tmp_path: Path, caps
                      "(errors in summary.md, tracebacks in episodes.jsonl)"]
 
 
+@pytest.mark.egl
 def test_most_episodes_errored_prints_a_warning_line_and_exits_0(tmp_path: Path, capsys, monkeypatch) -> None:
     six_episodes()
     patch_factory(monkeypatch, MostlyFailingAgent)
@@ -215,6 +218,8 @@ def test_error_status_per_agent() -> None:
 
 
 # ----------------------------------------------------------------------------- item 2's exit status, end to end
+@pytest.mark.egl
+@pytest.mark.subprocess
 def test_a_scorer_that_gives_up_stops_the_run_with_its_class_across_workers(tmp_path: Path) -> None:
     eps = six_episodes()[:3]
     for workers in (1, 2):
@@ -224,6 +229,7 @@ def test_a_scorer_that_gives_up_stops_the_run_with_its_class_across_workers(tmp_
         assert not (out / "episodes.jsonl").exists()  # not an error record per episode
 
 
+@pytest.mark.egl
 def test_a_scorer_that_gives_up_exits_3_with_one_line(tmp_path: Path, capsys, monkeypatch) -> None:
     six_episodes()
     from tests.integration.eval_agents import VLMFatalOracle

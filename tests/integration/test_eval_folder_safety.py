@@ -73,6 +73,8 @@ def copy_of(run: Path, tmp_path: Path) -> Path:
     return dst
 
 
+@pytest.mark.egl
+@pytest.mark.subprocess
 def test_demo_refuses_a_finished_eval_folder_and_deletes_nothing(finished_eval: Path, tmp_path: Path, capsys) -> None:
     out = copy_of(finished_eval, tmp_path)
     before = snapshot(out)
@@ -103,6 +105,8 @@ def test_demo_into_a_folder_being_written_touches_nothing(finished_eval: Path, t
     assert snapshot(out) == before  # its records, config.json and summaries are all still there
 
 
+@pytest.mark.egl
+@pytest.mark.subprocess
 def test_a_demo_folder_is_replaced_by_a_demo_but_refused_by_an_eval(tmp_path: Path, capsys) -> None:
     six_episodes()
     out = tmp_path / "demo"

@@ -38,6 +38,7 @@ def test_agents_file(tmp_path: Path) -> None:
 
 
 @pytest.mark.slow
+@pytest.mark.egl
 def test_two_configurations_of_one_agent_in_one_run(tmp_path: Path, capsys) -> None:
     out = tmp_path / "run"
     (tmp_path / "agents.yaml").write_text("blind:\n  variant: frontier\n  set: {detector.miss_rate: 1.0}\n")

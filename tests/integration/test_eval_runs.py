@@ -22,6 +22,7 @@ def eval_episodes() -> tuple[EpisodeSpec, ...]:
     return six_episodes()
 
 
+@pytest.mark.egl
 def test_resume_skips_finished_and_errors_are_records(tmp_path: Path, eval_episodes) -> None:
     out = tmp_path / "run"
     eps = eval_episodes[:5]  # the raising agent fails in s0-00001 and s0-00004
@@ -51,6 +52,7 @@ def test_resume_skips_finished_and_errors_are_records(tmp_path: Path, eval_episo
     assert [record_key(d) for d in rows[-2:]] == [("raising", "s0-00001"), ("raising", "s0-00004")]
 
 
+@pytest.mark.egl
 def test_a_different_config_is_refused_unless_forced(tmp_path: Path, eval_episodes) -> None:
     out = tmp_path / "run"
     run_eval(plan(out, eval_episodes[:1]))
@@ -64,6 +66,7 @@ def test_a_different_config_is_refused_unless_forced(tmp_path: Path, eval_episod
     assert len(lines(out)) == 2
 
 
+@pytest.mark.egl
 def test_torn_last_line_is_dropped_and_its_episode_runs_again(tmp_path: Path, eval_episodes, caplog) -> None:
     out = tmp_path / "run"
     run_eval(plan(out, eval_episodes[:3]))
@@ -79,6 +82,8 @@ def test_torn_last_line_is_dropped_and_its_episode_runs_again(tmp_path: Path, ev
     assert RecordFile(p).load().torn_line is None
 
 
+@pytest.mark.egl
+@pytest.mark.subprocess
 def test_outcomes_usage_and_videos_end_to_end(tmp_path: Path, eval_episodes) -> None:
     out = tmp_path / "run"
     cfg = RunConfig(sim=replace(SMALL.sim, max_steps=60))

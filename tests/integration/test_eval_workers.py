@@ -19,6 +19,7 @@ def eval_episodes() -> tuple[EpisodeSpec, ...]:
     return six_episodes()
 
 
+@pytest.mark.subprocess
 def test_two_workers_give_the_same_results_as_one(tmp_path: Path, eval_episodes) -> None:
     s1 = run_eval(plan(tmp_path / "w1", eval_episodes, agents=("oracle", "mapping"), workers=1))
     s2 = run_eval(plan(tmp_path / "w2", eval_episodes, agents=("oracle", "mapping"), workers=2))
@@ -44,6 +45,7 @@ def test_a_fatal_error_stops_the_run_with_its_message(tmp_path: Path, eval_episo
         assert not (out / "episodes.jsonl").exists()  # nothing recorded: not an error record per episode
 
 
+@pytest.mark.subprocess
 def test_an_episode_that_kills_its_worker_becomes_an_error_record(tmp_path: Path, eval_episodes) -> None:
     out = tmp_path / "run"
     s = run_eval(plan(out, eval_episodes[:4], agents=("dying",), workers=2))

@@ -152,6 +152,7 @@ def test_episode_frame_draws_trajectory_path_and_goal_point_where_they_are(canva
     assert len(xy) > 50 and on_leg.all()
 
 
+@pytest.mark.subprocess
 def test_video_writer_mp4_and_gif_fallback(tmp_path: Path, monkeypatch) -> None:
     import imageio.v2 as imageio
 
@@ -184,6 +185,7 @@ def test_video_writer_mp4_and_gif_fallback(tmp_path: Path, monkeypatch) -> None:
     assert len(g) == 5 and g[0].shape[:2] == (32, 40)
 
 
+@pytest.mark.subprocess
 def test_recorder_composes_panels(canvas: TopDownCanvas, tmp_path: Path) -> None:
     from tests.houses import two_room_house
 

@@ -278,6 +278,7 @@ def _closed_port() -> int:
         return int(s.getsockname()[1])
 
 
+@pytest.mark.network
 def test_refused_connection_fails_fast_without_retries() -> None:
     url = f"http://127.0.0.1:{_closed_port()}/v1"
     # default retries (3) and backoff: retrying would wait 0.5 + 1 + 2 s less jitter

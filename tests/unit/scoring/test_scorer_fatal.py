@@ -133,6 +133,7 @@ def test_wrong_base_url_path_aborts(chat_server: ChatServer) -> None:
     assert_one_clean_line(exc.value, url)
 
 
+@pytest.mark.network
 def test_closed_port_aborts_at_once_with_one_line() -> None:
     url = f"http://127.0.0.1:{_closed_port()}/v1"
     scorer = make(with_credentials(url), max_retries=3, timeout=20.0)

@@ -135,6 +135,7 @@ def test_synthetic_sofa_and_bed_have_their_back_to_the_wall(rotation_y: float) -
     assert all(abs(p.hi[1] - p.lo[1]) < 0.25 for p in arms)
 
 
+@pytest.mark.egl
 def test_synthetic_tv_renders_as_a_panel() -> None:
     """What the camera sees: 2 m in front of the tv its pixels span its 1.2 m width, mostly the bluish
     screen; side-on it is a thin sliver; from behind no screen shows."""

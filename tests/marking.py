@@ -65,9 +65,12 @@ FIXTURE_MARKS: dict[str, tuple[str, ...]] = {
 
 HELPER_MARKS: dict[str, tuple[str, ...]] = {
     "six_episodes": ("egl",),
+    "make_run_with_page": ("egl", "subprocess"),
+    "ChatServer": ("network",),
 }
-"""Markers implied by a helper of ours (a function defined under tests/): a test that calls it, or uses a
-fixture that does, gets them (``six_episodes`` skips without EGL and is called only before rendering)."""
+"""Markers implied by a helper of ours (a function or class defined under tests/): a test that names it, or
+uses a fixture that does, gets them (``six_episodes`` skips without EGL and is called only before rendering;
+``make_run_with_page`` evaluates a run with videos (ffmpeg); a ``ChatServer`` listens on 127.0.0.1)."""
 
 SKIP_MARKS: dict[str, tuple[str, ...]] = {
     "moderngl": ("egl",),
@@ -149,7 +152,8 @@ def _code_consts(code: types.CodeType) -> Iterator[object]:
 
 
 def helpers_named(func: Callable[..., Any], _seen: set[int] | None = None) -> set[str]:
-    """The names of the helpers of ours (defined under :data:`TESTS_DIR`) that ``func`` reaches, and
+    """The names of the helpers of ours (functions and classes defined under :data:`TESTS_DIR`) that ``func``
+    reaches (through the functions), and
     ``"importorskip:<module>"`` for each module ``func`` or those helpers skip without."""
     seen = set() if _seen is None else _seen
     code = getattr(func, "__code__", None)
@@ -165,7 +169,14 @@ def helpers_named(func: Callable[..., Any], _seen: set[int] | None = None) -> se
         obj = _unwrapped(namespace.get(name))
         if isinstance(obj, types.FunctionType) and obj.__code__.co_filename.startswith(TESTS_DIR):
             found |= {name} | helpers_named(obj, seen)
+        elif isinstance(obj, type) and _defined_in_tests(obj):
+            found.add(name)
     return found
+
+
+def _defined_in_tests(cls: type) -> bool:
+    module = sys.modules.get(cls.__module__)
+    return str(getattr(module, "__file__", "") or "").startswith(TESTS_DIR)
 
 
 def _fixture_functions(item: pytest.Item) -> list[Callable[..., Any]]:

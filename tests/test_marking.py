@@ -73,6 +73,11 @@ def test_process_names_follow_the_helpers_a_test_calls() -> None:
     assert helpers_named(inside["calls_the_helper"]) == {"helper"}  # what HELPER_MARKS is looked up in
     assert helpers_named(outside["calls_the_helper"]) == set()
     assert helpers_named(inside["calls_what_renders"]) == {"renders", "importorskip:moderngl"}  # SKIP_MARKS
+    from tests.unit.scoring.chat_server import ChatServer
+
+    starts: dict = {"ChatServer": ChatServer}
+    exec(compile("def server():\n    return ChatServer()\n", os.path.join(TESTS_DIR, "x.py"), "exec"), starts)
+    assert helpers_named(starts["server"]) == {"ChatServer"}  # a class of ours counts too
 
 
 @pytest.mark.network

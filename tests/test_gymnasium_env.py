@@ -117,6 +117,7 @@ def test_register_envs_is_idempotent_and_sets_no_time_limit() -> None:
     assert spec_.max_episode_steps is None
 
 
+@pytest.mark.egl
 def test_make_with_module_prefix_and_kwargs(env) -> None:
     e = gymnasium.make(MAKE_ID, houses=houses(), sim={**SIM, "max_steps": 3}, reward="progress", render_mode="rgb_array")
     try:
@@ -142,6 +143,7 @@ def test_make_with_module_prefix_and_kwargs(env) -> None:
         e.close()
 
 
+@pytest.mark.egl
 def test_make_with_defaults_uses_procedural_houses() -> None:
     e = gymnasium.make(MAKE_ID, sim=SIM)
     try:
@@ -154,6 +156,7 @@ def test_make_with_defaults_uses_procedural_houses() -> None:
 
 # ------------------------------------------------------------------ gymnasium's own checker
 @pytest.mark.parametrize("render_mode", [None, "rgb_array"])
+@pytest.mark.egl
 def test_check_env_passes_without_warnings(env, render_mode) -> None:
     e = gymnasium.make(MAKE_ID, houses=houses(), sim=SIM, render_mode=render_mode)
     try:

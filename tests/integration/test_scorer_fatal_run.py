@@ -87,6 +87,7 @@ def test_wrong_key_stops_the_episode_at_the_first_score(env, episode, server: Ch
         assert 1 <= server.count <= agent.config.scoring.max_in_flight
 
 
+@pytest.mark.network
 def test_closed_port_stops_the_episode_at_once(env, episode) -> None:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))

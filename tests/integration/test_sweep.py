@@ -189,6 +189,7 @@ def test_two_keys_labels_and_a_categorical_plot(tmp_path: Path) -> None:
     assert "| semnav-greedy | false | semnav-greedy.use_values-false | 0 | 0 | n/a | n/a |" in md
 
 
+@pytest.mark.egl
 def test_report_rebuilds_the_sweep_table_and_plot(tmp_path: Path) -> None:
     from semnav.cli import main
 

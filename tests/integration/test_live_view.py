@@ -42,8 +42,6 @@ def demo(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
     return base / "demo", rrd
 
 
-@pytest.mark.egl
-@pytest.mark.subprocess
 def test_recording_loads_and_holds_the_entities(demo: tuple[Path, Path]) -> None:
     from rerun.chunk import RrdReader
 
@@ -58,8 +56,6 @@ def test_recording_loads_and_holds_the_entities(demo: tuple[Path, Path]) -> None
     assert all(f"{row['agent']}/{row['episode_id']}" in timelines[f"{root}/{e}"] for e in ENTITIES if e != "camera/target")
 
 
-@pytest.mark.subprocess
-@pytest.mark.egl  # its fixture renders (in the first test that asks for it)
 def test_rerun_cli_verifies_the_recording(demo: tuple[Path, Path]) -> None:
     cli = shutil.which("rerun", path=os.path.dirname(sys.executable)) or shutil.which("rerun")
     if cli is None:
@@ -70,7 +66,6 @@ def test_rerun_cli_verifies_the_recording(demo: tuple[Path, Path]) -> None:
     assert "verified without error" in r.stdout + r.stderr
 
 
-@pytest.mark.egl
 def test_viewing_changes_no_record(tmp_path: Path) -> None:
     run = ["eval", "--episodes", "1", "--agent", "semnav", "--quiet", *SMALL]
     assert main([*run, "--out", str(tmp_path / "plain")]) == 0

@@ -20,7 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy import ndimage
 
-from semnav.planning.geodesic import GeodesicConfig, geodesic_distances
+from semnav.planning.geodesic import COARSE_CELL_M, geodesic_distances
 from semnav.planning.lsp import lsp_plan
 
 DP_SIZES = (4, 8, 10, 12, 14, 16)
@@ -102,7 +102,7 @@ def bench_planner(
     sizes: Sequence[int] = DP_SIZES,
     instances: int = 10,
     distance_repeats: int = 10,
-    geodesic: GeodesicConfig | None = None,
+    coarse_cell_m: float = COARSE_CELL_M,
     seed: int = 0,
 ) -> dict[str, Any]:
     """Time the DP (cap disabled) on random instances and the distance matrix on an explored map.
@@ -115,7 +115,7 @@ def bench_planner(
         sizes: frontier counts for the DP.
         instances: random instances per size (median and worst over them; one untimed warm-up).
         distance_repeats: timed repeats of the distance computation (after one warm-up).
-        geodesic: distance configuration (default :class:`GeodesicConfig`).
+        coarse_cell_m: coarse cell side of the distance computation, metres.
         seed: random seed of the DP instances.
 
     Returns:
@@ -140,19 +140,18 @@ def bench_planner(
         if robot_cell is None or waypoint_cells is None:
             raise ValueError("a given traversable map needs robot_cell and waypoint_cells")
         source = "given map"
-    cfg = geodesic or GeodesicConfig()
-    dm = geodesic_distances(traversable, cell_size_m, robot_cell, waypoint_cells, cfg)
+    dm = geodesic_distances(traversable, cell_size_m, robot_cell, waypoint_cells, coarse_cell_m)
     times = []
     for _ in range(distance_repeats):
         t0 = time.perf_counter()
-        dm = geodesic_distances(traversable, cell_size_m, robot_cell, waypoint_cells, cfg)
+        dm = geodesic_distances(traversable, cell_size_m, robot_cell, waypoint_cells, coarse_cell_m)
         times.append(time.perf_counter() - t0)
     worst_ms = _stats(times)["worst_ms"]
     distances: dict[str, Any] = {
         "map": source,
         "grid_cells": list(np.shape(traversable)),
         "cell_size_m": cell_size_m,
-        "coarse_cell_m": cfg.coarse_cell_m,
+        "coarse_cell_m": coarse_cell_m,
         "frontiers": int(np.asarray(waypoint_cells).reshape(-1, 2).shape[0]),
         "reachable": int(dm.kept.shape[0]),
         "mean_robot_distance_m": round(float(dm.robot_to_frontier.mean()), 3) if dm.kept.shape[0] else None,

@@ -27,9 +27,6 @@ from semnav.registry import lookup, names, table
 SRC = Path(semnav.__file__).parent
 
 OUTSIDE_THE_TREE: dict[str, str] = {
-    "BootstrapConfig": "report statistics: eval.report.DEFAULT_BOOTSTRAP, a module constant",
-    "FailureConfig": "failure-mode thresholds of the report: eval.report.DEFAULT_FAILURES, a module constant",
-    "GeodesicConfig": "the planner's geodesic helper: its callers use the defaults",
     "OccupancyConfig": "derived from sim: SimConfig.occupancy (grid_resolution, agent_radius, camera_height)",
     "VisibilityConfig": "the view-point test: camera_height from sim, the rest the definition of a view point",
 }

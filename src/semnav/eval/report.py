@@ -34,8 +34,16 @@ from semnav._compat import strict_zip
 from semnav.errors import SemNavError
 from semnav.eval.cost import ANY_MODEL, PRICES_JSON, PriceTable, run_prices
 from semnav.eval.records import RECORDS_FILENAME, RecordFile, is_error
-from semnav.eval.stats import BootstrapConfig, bootstrap_ci, paired_difference_ci
-from semnav.outcomes.failures import FAILURE_MODES, FailureConfig, classify_row, stop_cause
+from semnav.eval.stats import CONFIDENCE, RESAMPLES, SEED, bootstrap_ci, paired_difference_ci
+from semnav.outcomes.failures import (
+    FAILURE_MODES,
+    MAX_WINDOW_COLLISIONS,
+    MIN_SPAN_M,
+    NEAR_M,
+    WINDOW_STEPS,
+    classify_row,
+    stop_cause,
+)
 from semnav.outcomes.metrics import EpisodeRecord, soft_spl, spl
 
 log = logging.getLogger(__name__)
@@ -47,8 +55,6 @@ PLOTS_DIR = "plots"
 FORMAT_VERSION = 1
 MAX_FAILURE_ROWS = 100
 """``summary.md`` lists at most this many failed episodes per agent (``summary.json`` keeps them all)."""
-DEFAULT_BOOTSTRAP = BootstrapConfig()
-DEFAULT_FAILURES = FailureConfig()
 
 _METRICS: tuple[tuple[str, str], ...] = (
     ("success_rate", "SR"), ("spl", "SPL"), ("soft_spl", "SoftSPL"), ("distance_to_goal", "distance to goal (m)"),
@@ -64,9 +70,9 @@ def _metric_values(recs: Sequence[EpisodeRecord]) -> dict[str, np.ndarray]:
     }
 
 
-def _intervals(recs: Sequence[EpisodeRecord], boot: BootstrapConfig) -> dict[str, Any]:
+def _intervals(recs: Sequence[EpisodeRecord]) -> dict[str, Any]:
     vals = _metric_values(recs)
-    return {k: bootstrap_ci(vals[k], boot).as_dict() for k, _ in _METRICS}
+    return {k: bootstrap_ci(vals[k]).as_dict() for k, _ in _METRICS}
 
 
 def _mean(xs: Sequence[float]) -> float | None:
@@ -134,7 +140,7 @@ def _scorer_failures(recs: Sequence[EpisodeRecord], usage: Mapping[str, Any] | N
             "episodes": episodes, "episodes_with_usage": usage["episodes_with_usage"]}
 
 
-def _agent_summary(rows: Sequence[Mapping[str, Any]], boot: BootstrapConfig, fail: FailureConfig,
+def _agent_summary(rows: Sequence[Mapping[str, Any]],
                    prices: PriceTable | None = None) -> dict[str, Any]:
     rows = sorted(rows, key=lambda d: str(d["episode_id"]))
     recs = [EpisodeRecord.from_json(d) for d in rows if not is_error(d)]
@@ -142,16 +148,16 @@ def _agent_summary(rows: Sequence[Mapping[str, Any]], boot: BootstrapConfig, fai
     out: dict[str, Any] = {"episodes": len(recs), "errors": len(errors)}
     if errors:
         out["error_episodes"] = errors
-    out.update(_intervals(recs, boot))
+    out.update(_intervals(recs))
     out["path_length"] = _mean([r.path_length for r in recs])
     out["steps"] = _mean([float(r.steps) for r in recs])
     out["collisions"] = _mean([float(r.collisions) for r in recs])
     cats: dict[str, Any] = {}
     for c in sorted({r.object_category for r in recs}):
         sub = [r for r in recs if r.object_category == c]
-        cats[c] = {"episodes": len(sub), **_intervals(sub, boot)}
+        cats[c] = {"episodes": len(sub), **_intervals(sub)}
     out["per_category"] = cats
-    modes = [classify_row(d, fail) for d in rows]
+    modes = [classify_row(d) for d in rows]
     total = len(modes)
     out["failure_modes"] = {m: {"count": modes.count(m), "fraction": round(modes.count(m) / total, 4) if total else None}
                             for m in FAILURE_MODES}
@@ -179,8 +185,7 @@ def _agent_summary(rows: Sequence[Mapping[str, Any]], boot: BootstrapConfig, fai
     return out
 
 
-def _comparison(a: str, b: str, ra: Sequence[Mapping[str, Any]], rb: Sequence[Mapping[str, Any]],
-                boot: BootstrapConfig) -> dict[str, Any]:
+def _comparison(a: str, b: str, ra: Sequence[Mapping[str, Any]], rb: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
     da = {str(d["episode_id"]): EpisodeRecord.from_json(d) for d in ra if not is_error(d)}
     db = {str(d["episode_id"]): EpisodeRecord.from_json(d) for d in rb if not is_error(d)}
     common = sorted(set(da) & set(db))
@@ -190,15 +195,14 @@ def _comparison(a: str, b: str, ra: Sequence[Mapping[str, Any]], rb: Sequence[Ma
     pb = np.array([spl(db[k]) for k in common])
     return {
         "reference": a, "other": b, "episodes": len(common),
-        "success_rate_diff": paired_difference_ci(sa, sb, boot).as_dict(),
-        "spl_diff": paired_difference_ci(pa, pb, boot).as_dict(),
+        "success_rate_diff": paired_difference_ci(sa, sb).as_dict(),
+        "spl_diff": paired_difference_ci(pa, pb).as_dict(),
         "other_only_success": int(np.sum((sb > 0) & (sa == 0))),
         "reference_only_success": int(np.sum((sa > 0) & (sb == 0))),
     }
 
 
 def build_summary(rows: Sequence[Mapping[str, Any]], agents: Sequence[str] | None = None,
-                  bootstrap: BootstrapConfig = DEFAULT_BOOTSTRAP, failures: FailureConfig = DEFAULT_FAILURES,
                   prices: PriceTable | None = None) -> dict[str, Any]:
     """The summary of a run's record dicts (episode and error records, any order).
 
@@ -206,8 +210,6 @@ def build_summary(rows: Sequence[Mapping[str, Any]], agents: Sequence[str] | Non
         rows: record dicts as read from ``episodes.jsonl``.
         agents: agent order for tables and comparisons (agents without records are skipped; agents
             not listed follow in name order). Default: name order.
-        bootstrap: interval settings.
-        failures: failure-mode thresholds.
         prices: a price table (:mod:`semnav.eval.cost`): each agent's ``vlm_usage`` gets a ``cost``.
     """
     by_agent: dict[str, list[Mapping[str, Any]]] = {}
@@ -217,12 +219,11 @@ def build_summary(rows: Sequence[Mapping[str, Any]], agents: Sequence[str] | Non
     order += sorted(a for a in by_agent if a not in order)
     summary: dict[str, Any] = {
         "format": FORMAT_VERSION,
-        "bootstrap": {"resamples": bootstrap.resamples, "confidence": bootstrap.confidence, "seed": bootstrap.seed},
-        "failure_thresholds": {"near_m": failures.near_m, "window_steps": failures.window_steps,
-                               "min_span_m": failures.min_span_m,
-                               "max_window_collisions": failures.max_window_collisions},
-        "agents": {a: _agent_summary(by_agent[a], bootstrap, failures, prices) for a in order},
-        "comparisons": [_comparison(a, b, by_agent[a], by_agent[b], bootstrap) for a, b in combinations(order, 2)],
+        "bootstrap": {"resamples": RESAMPLES, "confidence": CONFIDENCE, "seed": SEED},
+        "failure_thresholds": {"near_m": NEAR_M, "window_steps": WINDOW_STEPS, "min_span_m": MIN_SPAN_M,
+                               "max_window_collisions": MAX_WINDOW_COLLISIONS},
+        "agents": {a: _agent_summary(by_agent[a], prices) for a in order},
+        "comparisons": [_comparison(a, b, by_agent[a], by_agent[b]) for a, b in combinations(order, 2)],
     }
     summary["scorer_failures"] = [a for a in order if "scorer_failures" in summary["agents"][a]]
     timing: dict[str, Any] = {}
@@ -350,8 +351,7 @@ def run_agents(run_dir: Path) -> list[str] | None:
         return None
 
 
-def write_report(run_dir: Path, agents: Sequence[str] | None = None, plots: bool = True,
-                 bootstrap: BootstrapConfig = DEFAULT_BOOTSTRAP) -> dict[str, Any]:
+def write_report(run_dir: Path, agents: Sequence[str] | None = None, plots: bool = True) -> dict[str, Any]:
     """Rebuild ``summary.json``, ``summary.md`` and (optionally) ``plots/*.png`` from ``episodes.jsonl``.
 
     Reads the record file without repairing it (safe while an evaluation appends to it). The
@@ -361,7 +361,6 @@ def write_report(run_dir: Path, agents: Sequence[str] | None = None, plots: bool
         run_dir: the run folder.
         agents: agent order; default: the order in ``config.json``, else names.
         plots: also draw the bar charts.
-        bootstrap: interval settings.
 
     Returns:
         The summary dict.
@@ -374,7 +373,7 @@ def write_report(run_dir: Path, agents: Sequence[str] | None = None, plots: bool
     if not path.is_file():
         raise SemNavError(f"{run_dir}: no {RECORDS_FILENAME} (not a run folder?)")
     loaded = RecordFile(path).load(repair=False)
-    summary = build_summary(loaded.rows, agents if agents is not None else run_agents(run_dir), bootstrap,
+    summary = build_summary(loaded.rows, agents if agents is not None else run_agents(run_dir),
                             prices=run_prices(run_dir))
     write_json(run_dir / SUMMARY_JSON, summary)
     write_text(run_dir / SUMMARY_MD, summary_markdown(summary))

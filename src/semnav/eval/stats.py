@@ -1,6 +1,6 @@
 """Bootstrap confidence intervals (percentile method) with :func:`scipy.stats.bootstrap`, seeded.
 
-Every call draws its resamples from ``numpy.random.default_rng(config.seed)``, so the same values
+Every call draws its resamples from ``numpy.random.default_rng(seed)`` (:data:`SEED` unless given), so the same values
 always give the same interval. A paired comparison uses ``paired=True``: scipy then resamples one
 array of episode *indices* and applies it to both agents, so each resample keeps whole episodes
 (resampling the two agents independently, ``paired=False``, is the unpaired interval). For the mean
@@ -27,30 +27,24 @@ from scipy.stats import bootstrap
 _RNG_KEYWORD = "rng" if "rng" in inspect.signature(bootstrap).parameters else "random_state"
 
 
-@dataclass(frozen=True)
-class BootstrapConfig:
-    """Bootstrap settings.
+RESAMPLES = 2000
+"""Bootstrap resamples of every interval the reports give."""
 
-    Attributes:
-        resamples: number of bootstrap resamples.
-        confidence: two-sided confidence level of the interval, in (0, 1).
-        seed: seed of the resampling generator.
-        chunk_elements: resample indices drawn at most this many at a time (bounds memory; the
-            resamples do not depend on it).
-    """
+CONFIDENCE = 0.95
+"""Two-sided confidence level of the reports' intervals, in (0, 1)."""
 
-    resamples: int = 2000
-    confidence: float = 0.95
-    seed: int = 0
-    chunk_elements: int = 4_000_000
+SEED = 0
+"""Seed of the resampling generator (the same values always give the same interval)."""
 
-    def __post_init__(self) -> None:
-        if self.resamples < 1:
-            raise ValueError(f"resamples must be >= 1, got {self.resamples}")
-        if not 0.0 < self.confidence < 1.0:
-            raise ValueError(f"confidence must be in (0, 1), got {self.confidence}")
-        if self.chunk_elements < 1:
-            raise ValueError(f"chunk_elements must be >= 1, got {self.chunk_elements}")
+CHUNK_ELEMENTS = 4_000_000
+"""Resample indices drawn at most this many at a time (bounds memory; the resamples do not depend on it)."""
+
+
+def _check(resamples: int, confidence: float) -> None:
+    if resamples < 1:
+        raise ValueError(f"resamples must be >= 1, got {resamples}")
+    if not 0.0 < confidence < 1.0:
+        raise ValueError(f"confidence must be in (0, 1), got {confidence}")
 
 
 @dataclass(frozen=True)
@@ -87,17 +81,17 @@ def _mean_difference(a: NDArray[np.float64], b: NDArray[np.float64], axis: int =
 
 
 def _scipy_bootstrap(samples: tuple[NDArray[np.float64], ...], statistic: Callable[..., Any], paired: bool,
-                     config: BootstrapConfig) -> Any:
-    """:func:`scipy.stats.bootstrap` (percentile method) of ``samples`` (each 1-D, n >= 2) under ``config``."""
+                     resamples: int, confidence: float, seed: int) -> Any:
+    """:func:`scipy.stats.bootstrap` (percentile method) of ``samples`` (each 1-D, n >= 2)."""
     n = samples[0].size
-    kwargs: dict[str, Any] = {_RNG_KEYWORD: np.random.default_rng(config.seed)}
-    return bootstrap(samples, statistic, n_resamples=config.resamples, batch=max(1, config.chunk_elements // n),
-                     vectorized=True, paired=paired, axis=-1, confidence_level=config.confidence,
+    kwargs: dict[str, Any] = {_RNG_KEYWORD: np.random.default_rng(seed)}
+    return bootstrap(samples, statistic, n_resamples=resamples, batch=max(1, CHUNK_ELEMENTS // n),
+                     vectorized=True, paired=paired, axis=-1, confidence_level=confidence,
                      alternative="two-sided", method="percentile", **kwargs)
 
 
-def bootstrap_means(values: ArrayLike, config: BootstrapConfig = BootstrapConfig()) -> NDArray[np.float64]:
-    """Means of ``config.resamples`` resamples (with replacement) of the 1-D ``values``.
+def bootstrap_means(values: ArrayLike, resamples: int = RESAMPLES, seed: int = SEED) -> NDArray[np.float64]:
+    """Means of ``resamples`` resamples (with replacement) of the 1-D ``values``, drawn from ``seed``.
 
     The bootstrap distribution :func:`bootstrap_ci` takes its percentiles of (same seed, same draws).
 
@@ -105,14 +99,15 @@ def bootstrap_means(values: ArrayLike, config: BootstrapConfig = BootstrapConfig
         (resamples,) float64.
 
     Raises:
-        ValueError: no values.
+        ValueError: no values, or ``resamples`` < 1.
     """
+    _check(resamples, CONFIDENCE)
     v = np.asarray(values, dtype=np.float64).ravel()
     if v.size == 0:
         raise ValueError("no values to resample")
     if v.size == 1:  # every resample is the value itself (scipy refuses a single value)
-        return np.full(config.resamples, v[0], dtype=np.float64)
-    res = _scipy_bootstrap((v,), _mean, False, config)
+        return np.full(resamples, v[0], dtype=np.float64)
+    res = _scipy_bootstrap((v,), _mean, False, resamples, CONFIDENCE, seed)
     return np.asarray(res.bootstrap_distribution, dtype=np.float64)
 
 
@@ -136,34 +131,44 @@ def _degenerate(v: NDArray[np.float64]) -> Interval | None:
     return None
 
 
-def bootstrap_ci(values: ArrayLike, config: BootstrapConfig = BootstrapConfig()) -> Interval:
+def bootstrap_ci(values: ArrayLike, resamples: int = RESAMPLES, confidence: float = CONFIDENCE,
+                 seed: int = SEED) -> Interval:
     """Mean of ``values`` with its percentile bootstrap interval; non-finite values are dropped.
+
+    ``resamples`` resamples drawn from ``seed``, two-sided at ``confidence``; the reports use the
+    defaults (:data:`RESAMPLES`, :data:`CONFIDENCE`, :data:`SEED`).
 
     >>> iv = bootstrap_ci([0.0, 1.0, 1.0, 1.0])
     >>> iv.mean, iv.lo <= 0.75 <= iv.hi, iv.n
     (0.75, True, 4)
     """
+    _check(resamples, confidence)
     v = np.asarray(values, dtype=np.float64).ravel()
     v = v[np.isfinite(v)]
     special = _degenerate(v)
     if special is not None:
         return special
-    ci = _scipy_bootstrap((v,), _mean, False, config).confidence_interval
+    ci = _scipy_bootstrap((v,), _mean, False, resamples, confidence, seed).confidence_interval
     return _interval(float(v.mean()), float(ci.low), float(ci.high), int(v.size))
 
 
-def paired_difference_ci(a: ArrayLike, b: ArrayLike, config: BootstrapConfig = BootstrapConfig()) -> Interval:
+def paired_difference_ci(a: ArrayLike, b: ArrayLike, resamples: int = RESAMPLES, confidence: float = CONFIDENCE,
+                         seed: int = SEED) -> Interval:
     """Mean of the per-episode difference ``b - a`` with a paired percentile bootstrap interval.
 
     Args:
         a: (n,) per-episode values of the reference agent.
         b: (n,) values of the other agent on the same episodes, same order.
+        resamples: bootstrap resamples (>= 1).
+        confidence: two-sided confidence level, in (0, 1).
+        seed: seed of the resampling generator.
 
     Pairs where either value is non-finite are dropped.
 
     Raises:
-        ValueError: ``a`` and ``b`` differ in length.
+        ValueError: ``a`` and ``b`` differ in length, or a setting out of its range.
     """
+    _check(resamples, confidence)
     x = np.asarray(a, dtype=np.float64).ravel()
     y = np.asarray(b, dtype=np.float64).ravel()
     if x.shape != y.shape:
@@ -174,8 +179,8 @@ def paired_difference_ci(a: ArrayLike, b: ArrayLike, config: BootstrapConfig = B
     special = _degenerate(d)
     if special is not None:
         return special
-    ci = _scipy_bootstrap((x, y), _mean_difference, True, config).confidence_interval
+    ci = _scipy_bootstrap((x, y), _mean_difference, True, resamples, confidence, seed).confidence_interval
     return _interval(float(d.mean()), float(ci.low), float(ci.high), int(d.size))
 
 
-__all__ = ["BootstrapConfig", "Interval", "bootstrap_ci", "bootstrap_means", "paired_difference_ci"]
+__all__ = ["CHUNK_ELEMENTS", "CONFIDENCE", "RESAMPLES", "SEED", "Interval", "bootstrap_ci", "bootstrap_means", "paired_difference_ci"]

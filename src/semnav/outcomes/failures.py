@@ -14,7 +14,8 @@ The runner stores what this needs in ``EpisodeRecord.extra``:
 * ``final_goal_point``: the agent's goal point on its last step (episode frame, metres) or None;
   the key is **absent** in records written before it existed and for agents without step records.
 
-Rules, first match wins (``near_m`` etc. are :class:`FailureConfig` fields):
+Rules, first match wins (``near_m`` etc. are the module constants :data:`NEAR_M`,
+:data:`WINDOW_STEPS`, :data:`MIN_SPAN_M`, :data:`MAX_WINDOW_COLLISIONS`; no run varies them):
 
 ========================  ====================================================================
 ``success``               STOP inside the success region.
@@ -43,7 +44,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -67,21 +67,17 @@ NO_FRONTIER_REASONS: tuple[str, ...] = ("no frontier left", "no reachable fronti
 """Stop reasons (case-insensitive prefixes) meaning the agent ended its exploration."""
 
 
-@dataclass(frozen=True)
-class FailureConfig:
-    """Thresholds of the failure-mode rules.
+NEAR_M = 2.0
+"""A STOP within this geodesic distance (metres) of the success region is "too far"."""
 
-    Attributes:
-        near_m: a STOP within this geodesic distance (metres) of the success region is "too far".
-        window_steps: the final window (steps) looked at for "stuck".
-        min_span_m: "stuck" if the final window's positions span less than this (metres).
-        max_window_collisions: "stuck" if at least this many moves in the final window were blocked.
-    """
+WINDOW_STEPS = 50
+"""The final window (steps) looked at for "stuck"."""
 
-    near_m: float = 2.0
-    window_steps: int = 50
-    min_span_m: float = 1.0
-    max_window_collisions: int = 15
+MIN_SPAN_M = 1.0
+""""stuck" if the final window's positions span less than this (metres, bounding-box diagonal)."""
+
+MAX_WINDOW_COLLISIONS = 15
+""""stuck" if at least this many moves in the final window were blocked."""
 
 
 def saw_target(extra: Mapping[str, Any]) -> bool | None:
@@ -116,23 +112,29 @@ def stop_cause(extra: Mapping[str, Any]) -> str:
     return str(extra.get("failure_hint") or extra.get("final_reason") or "")
 
 
-def is_stuck(rec: EpisodeRecord, config: FailureConfig = FailureConfig()) -> bool:
-    """Whether the end of the episode shows little displacement or many blocked moves."""
+def is_stuck(rec: EpisodeRecord, max_window_collisions: int = MAX_WINDOW_COLLISIONS) -> bool:
+    """Whether the end of the episode shows little displacement or many blocked moves.
+
+    Over the last :data:`WINDOW_STEPS` steps: at least ``max_window_collisions`` blocked moves, or
+    positions spanning less than :data:`MIN_SPAN_M`.
+    """
     extra = rec.extra or {}
-    w = config.window_steps
+    w = WINDOW_STEPS
     hits = extra.get("collision_steps") or []
-    if sum(1 for s in hits if s > rec.steps - w) >= config.max_window_collisions:
+    if sum(1 for s in hits if s > rec.steps - w) >= max_window_collisions:
         return True
     traj = extra.get("trajectory") or []
     if len(traj) >= w + 1:
         xy = np.asarray(traj, dtype=np.float64)[-(w + 1):, :2]
         span = float(np.hypot(*np.ptp(xy, axis=0)))
-        return span < config.min_span_m
+        return span < MIN_SPAN_M
     return False
 
 
-def classify(rec: EpisodeRecord, config: FailureConfig = FailureConfig()) -> str:
+def classify(rec: EpisodeRecord, near_m: float = NEAR_M) -> str:
     """The outcome of one episode, one of :data:`FAILURE_MODES` (see the module docstring).
+
+    ``near_m``: metres, the "too far" radius (the reports use :data:`NEAR_M`).
 
     >>> r = EpisodeRecord("e", "h", "bed", "a", 4.0, 3.0, 1.5, False, True, 20, 0)
     >>> classify(r)
@@ -146,23 +148,24 @@ def classify(rec: EpisodeRecord, config: FailureConfig = FailureConfig()) -> str
         if gave_up_exploring(extra):
             return "no_frontier_left"
         d = rec.distance_to_goal
-        if math.isfinite(d) and d <= config.near_m:
+        if math.isfinite(d) and d <= near_m:
             return "stopped_too_far"
         if stopped_at_goal(extra):
             return "wrong_goal"
         return "stopped_elsewhere"
-    if is_stuck(rec, config):
+    if is_stuck(rec):
         return "stuck"
     seen = saw if saw is not None else extra.get("target_in_view_step") is not None
     return "timeout_after_seeing" if seen else "never_saw_target"
 
 
-def classify_row(row: Mapping[str, Any], config: FailureConfig = FailureConfig()) -> str:
+def classify_row(row: Mapping[str, Any]) -> str:
     """:func:`classify` for a record dict as read from ``episodes.jsonl`` (error records too)."""
     if "error" in row:
         return "error"
-    return classify(EpisodeRecord.from_json(row), config)
+    return classify(EpisodeRecord.from_json(row))
 
 
-__all__ = ["FAILURE_MODES", "NO_FRONTIER_REASONS", "FailureConfig", "classify", "classify_row", "gave_up_exploring",
+__all__ = ["FAILURE_MODES", "MAX_WINDOW_COLLISIONS", "MIN_SPAN_M", "NEAR_M", "NO_FRONTIER_REASONS", "WINDOW_STEPS",
+           "classify", "classify_row", "gave_up_exploring",
            "is_stuck", "saw_target", "stop_cause", "stopped_at_goal"]

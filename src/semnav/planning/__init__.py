@@ -5,7 +5,7 @@ The planners are registered in :data:`semnav.registry.PLANNERS`."""
 from __future__ import annotations
 
 from semnav.planning.base import FrontierCandidates, PlanDecision, Planner
-from semnav.planning.geodesic import DistanceMatrix, GeodesicConfig, geodesic_distances, geodesic_path
+from semnav.planning.geodesic import COARSE_CELL_M, DistanceMatrix, geodesic_distances, geodesic_path
 from semnav.planning.lsp import LSPConfig, LSPPlan, LSPPlanner, expected_cost, lsp_plan
 from semnav.planning.ranked import (
     GreedyConfig,
@@ -16,9 +16,9 @@ from semnav.planning.ranked import (
 )
 
 __all__ = [
+    "COARSE_CELL_M",
     "DistanceMatrix",
     "FrontierCandidates",
-    "GeodesicConfig",
     "GreedyConfig",
     "GreedyPlanner",
     "LSPConfig",

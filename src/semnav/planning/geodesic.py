@@ -39,22 +39,10 @@ logger = logging.getLogger(__name__)
 _SQRT2 = float(np.sqrt(2.0))
 
 
-@dataclass(frozen=True)
-class GeodesicConfig:
-    """Configuration of the distance computation.
-
-    Attributes:
-        coarse_cell_m: target coarse cell size in metres; the downsampling factor is
-            ``max(1, round(coarse_cell_m / cell_size_m))`` (1: work on the given grid).
-        symmetrize: average D and D.T (FMM fields are not exactly symmetric).
-    """
-
-    coarse_cell_m: float = 0.2
-    symmetrize: bool = True
-
-    def __post_init__(self) -> None:
-        if not self.coarse_cell_m > 0:
-            raise ValueError(f"coarse_cell_m must be > 0, got {self.coarse_cell_m}")
+COARSE_CELL_M = 0.2
+"""Target coarse cell side in metres of the distance computation: the downsampling factor is
+``max(1, round(coarse_cell_m / cell_size_m))`` (1: work on the given grid). The waypoint -> waypoint
+matrix is always symmetrised (averaged with its transpose: FMM fields are not exactly symmetric)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -130,12 +118,12 @@ def _check_cells(cells: ArrayLike, shape: tuple[int, int], what: str) -> NDArray
     return arr
 
 
-def _coarsen(free: NDArray[np.bool_], cell_size_m: float, config: GeodesicConfig) -> _Coarse:
+def _coarsen(free: NDArray[np.bool_], cell_size_m: float, coarse_cell_m: float) -> _Coarse:
     """Crop ``free`` to its bounding box and block-downsample it with :meth:`GridFrame.coarsen` (ANY rule)."""
     rows = np.flatnonzero(free.any(axis=1))
     cols = np.flatnonzero(free.any(axis=0))
     win = Window(int(rows[0]), int(rows[-1]) + 1, int(cols[0]), int(cols[-1]) + 1)
-    f = max(1, int(round(config.coarse_cell_m / cell_size_m)))
+    f = max(1, int(round(coarse_cell_m / cell_size_m)))
     sub = GridFrame(res=cell_size_m, rows=free.shape[0], cols=free.shape[1]).window(win)
     cframe, coarse = sub.coarsen(free[win.slices], f)
     return _Coarse(coarse, f, (cframe.row0 * f, cframe.col0 * f), cframe.res)
@@ -146,7 +134,7 @@ def _prepare(
     cell_size_m: float,
     robot_cell: ArrayLike,
     waypoint_cells: ArrayLike,
-    config: GeodesicConfig,
+    coarse_cell_m: float,
 ) -> tuple[_Coarse, NDArray[np.int64], NDArray[np.int64], NDArray[np.bool_]]:
     """Validate, coarsen and keep the robot's 4-connected component.
 
@@ -158,6 +146,8 @@ def _prepare(
         raise ValueError(f"traversable must be a (H, W) bool grid, got {grid.dtype} {grid.shape}")
     if not (np.isfinite(cell_size_m) and cell_size_m > 0):
         raise ValueError(f"cell_size_m must be > 0 metres, got {cell_size_m}")
+    if not (np.isfinite(coarse_cell_m) and coarse_cell_m > 0):
+        raise ValueError(f"coarse_cell_m must be > 0 metres, got {coarse_cell_m}")
     shape = (int(grid.shape[0]), int(grid.shape[1]))
     robot = _check_cells(robot_cell, shape, "robot_cell")
     if robot.shape[0] != 1:
@@ -166,7 +156,7 @@ def _prepare(
     free = grid.copy()
     free[robot[0, 0], robot[0, 1]] = True
     free[wps[:, 0], wps[:, 1]] = True
-    coarse = _coarsen(free, cell_size_m, config)
+    coarse = _coarsen(free, cell_size_m, coarse_cell_m)
     c_robot = coarse.to_coarse(robot)[0]
     c_wps = coarse.to_coarse(wps)
     labels, _ = ndimage.label(coarse.free, structure=FOUR)
@@ -180,7 +170,7 @@ def geodesic_distances(
     cell_size_m: float,
     robot_cell: ArrayLike,
     waypoint_cells: ArrayLike,
-    config: GeodesicConfig | None = None,
+    coarse_cell_m: float = COARSE_CELL_M,
 ) -> DistanceMatrix:
     """Robot -> waypoint and waypoint -> waypoint geodesic distances; unreachable waypoints dropped.
 
@@ -189,7 +179,7 @@ def geodesic_distances(
         cell_size_m: side of a cell in metres.
         robot_cell: (2,) int (row, col) of the robot.
         waypoint_cells: (n, 2) int (row, col) frontier waypoints.
-        config: downsampling; default :class:`GeodesicConfig`.
+        coarse_cell_m: coarse cell side in metres (:data:`COARSE_CELL_M`).
 
     Returns:
         Distances over the reachable waypoints (same order), with the dropped indices.
@@ -198,12 +188,11 @@ def geodesic_distances(
         ValueError: bad shapes or dtypes, cells outside the grid.
 
     >>> free = np.ones((1, 41), dtype=bool)
-    >>> dm = geodesic_distances(free, 0.05, (0, 0), [(0, 40)], GeodesicConfig(coarse_cell_m=0.05))
+    >>> dm = geodesic_distances(free, 0.05, (0, 0), [(0, 40)], coarse_cell_m=0.05)
     >>> round(float(dm.robot_to_frontier[0]), 6)
     2.0
     """
-    cfg = config or GeodesicConfig()
-    coarse, c_robot, c_wps, reachable = _prepare(traversable, cell_size_m, robot_cell, waypoint_cells, cfg)
+    coarse, c_robot, c_wps, reachable = _prepare(traversable, cell_size_m, robot_cell, waypoint_cells, coarse_cell_m)
     kept = np.flatnonzero(reachable).astype(np.int64)
     dropped = tuple(int(i) for i in np.flatnonzero(~reachable))
     if dropped:
@@ -216,8 +205,7 @@ def geodesic_distances(
         dist = distance_from_cell(coarse.free, c_wps[i], coarse.cell_m)
         robot_d[a] = dist[c_robot[0], c_robot[1]]
         between[a] = dist[targets[:, 0], targets[:, 1]]
-    if cfg.symmetrize:
-        between = 0.5 * (between + between.T)
+    between = 0.5 * (between + between.T)
     np.fill_diagonal(between, 0.0)
     return DistanceMatrix(robot_d, between, reachable, kept, dropped)
 
@@ -227,7 +215,7 @@ def geodesic_path(
     cell_size_m: float,
     start_cell: ArrayLike,
     goal_cell: ArrayLike,
-    config: GeodesicConfig | None = None,
+    coarse_cell_m: float = COARSE_CELL_M,
 ) -> NDArray[np.int64]:
     """A shortest path from ``start_cell`` to ``goal_cell`` by steepest descent on the goal's field.
 
@@ -239,7 +227,7 @@ def geodesic_path(
         cell_size_m: metres per cell.
         start_cell: (2,) int (row, col).
         goal_cell: (2,) int (row, col).
-        config: downsampling.
+        coarse_cell_m: coarse cell side in metres (:data:`COARSE_CELL_M`).
 
     Returns:
         (K, 2) int64 fine (row, col) cells from start to goal inclusive; intermediate cells are coarse
@@ -248,8 +236,7 @@ def geodesic_path(
     Raises:
         NoPathFound: the goal is not reachable from the start.
     """
-    cfg = config or GeodesicConfig()
-    coarse, c_start, c_goal, reachable = _prepare(traversable, cell_size_m, start_cell, goal_cell, cfg)
+    coarse, c_start, c_goal, reachable = _prepare(traversable, cell_size_m, start_cell, goal_cell, coarse_cell_m)
     start = np.asarray(start_cell, dtype=np.int64).reshape(2)
     goal = np.asarray(goal_cell, dtype=np.int64).reshape(2)
     if not reachable[0]:

@@ -8,7 +8,6 @@ import pytest
 
 from semnav.outcomes.failures import (
     FAILURE_MODES,
-    FailureConfig,
     classify,
     classify_row,
     is_stuck,
@@ -37,7 +36,7 @@ def test_success_and_stops() -> None:
     assert classify(rec(d=math.inf, saw_target_step=3)) == "wrong_goal"
     # near wins over "saw": a stop 1 m short after seeing is "too far", not a false positive
     assert classify(rec(d=1.0, saw_target_step=3)) == "stopped_too_far"
-    assert classify(rec(d=2.5, saw_target_step=3), FailureConfig(near_m=3.0)) == "stopped_too_far"
+    assert classify(rec(d=2.5, saw_target_step=3), near_m=3.0) == "stopped_too_far"
 
 
 def test_no_frontier_left_is_told_apart_from_a_wrong_goal() -> None:
@@ -101,7 +100,7 @@ def test_stuck_by_span_and_by_collisions() -> None:
     assert classify(rec(stopped=False, steps=500, trajectory=moving(500), collision_steps=late)) == "stuck"
     early = list(range(10, 42, 2))
     assert classify(rec(stopped=False, steps=500, trajectory=moving(500), collision_steps=early)) == "never_saw_target"
-    assert not is_stuck(rec(stopped=False, steps=500, collision_steps=late), FailureConfig(max_window_collisions=17))
+    assert not is_stuck(rec(stopped=False, steps=500, collision_steps=late), max_window_collisions=17)
     # a stop is never "stuck", whatever the end looked like
     assert classify(rec(stopped=True, d=9.0, trajectory=traj)) == "stopped_elsewhere"
 

@@ -17,7 +17,7 @@ from scipy import ndimage
 
 from semnav.mapping.grid import GridFrame
 from semnav.planning.fields import NavGrid, frontier_fields, goal_disk
-from semnav.planning.geodesic import GeodesicConfig, geodesic_distances
+from semnav.planning.geodesic import COARSE_CELL_M, geodesic_distances
 from semnav.sim.geodesic import distance_field
 
 EXPECTED = "cb8e3dbd28ea4718088856eb60f92cce65b95619980d59d035791d93df8b7756"
@@ -34,8 +34,8 @@ def _digest() -> str:
         src = np.zeros_like(free)
         src[tuple(wps.T)] = True
         h.update(distance_field(grid, src).tobytes())  # type: ignore[arg-type]
-        for cfg in (GeodesicConfig(coarse_cell_m=0.05), GeodesicConfig()):
-            dm = geodesic_distances(free, 0.05, robot, wps, cfg)
+        for coarse in (0.05, COARSE_CELL_M):
+            dm = geodesic_distances(free, 0.05, robot, wps, coarse)
             h.update(dm.robot_to_frontier.tobytes() + dm.frontier_to_frontier.tobytes())
         fine = GridFrame(res=0.05, rows=40, cols=50)
         rxy = fine.cell_to_world(robot[None])[0]

@@ -8,16 +8,16 @@ import numpy as np
 import pytest
 
 from semnav.errors import NoPathFound
-from semnav.planning import FrontierCandidates, GeodesicConfig, geodesic_distances, geodesic_path
+from semnav.planning import COARSE_CELL_M, FrontierCandidates, geodesic_distances, geodesic_path
 
-FINE = GeodesicConfig(coarse_cell_m=0.05)  # factor 1 at 5 cm cells
+FINE = 0.05  # coarse_cell_m: factor 1 at 5 cm cells
 
 
-@pytest.mark.parametrize("config", [FINE, GeodesicConfig()], ids=["fine", "default"])
-def test_straight_corridor(config):
+@pytest.mark.parametrize("coarse", [FINE, COARSE_CELL_M], ids=["fine", "default"])
+def test_straight_corridor(coarse):
     free = np.zeros((20, 220), dtype=bool)
     free[8:13, 10:211] = True  # a 0.25 m wide, 10 m long corridor at 5 cm
-    dm = geodesic_distances(free, 0.05, (10, 10), [(10, 210), (10, 110)], config)
+    dm = geodesic_distances(free, 0.05, (10, 10), [(10, 210), (10, 110)], coarse)
     # 200 cells and 100 cells of 5 cm
     np.testing.assert_allclose(dm.robot_to_frontier, [10.0, 5.0], rtol=0.05)
     assert dm.frontier_to_frontier[0, 1] == pytest.approx(5.0, rel=0.05)
@@ -38,7 +38,7 @@ def _wall_with_gap(cell, thickness):
 
 def test_wall_with_gap_gives_the_detour_thin_wall_fine_grid():
     free, gap, c0 = _wall_with_gap(0.1, thickness=1)  # 40 x 40, wall cells rows 4..39 of column 20
-    dm = geodesic_distances(free, 0.1, (30, 10), [(30, 30)], GeodesicConfig(coarse_cell_m=0.1))
+    dm = geodesic_distances(free, 0.1, (30, 10), [(30, 30)], coarse_cell_m=0.1)
     # Around the wall end at row 3.5 (edge between the last gap row and the wall):
     # 2 * hypot(30 - 3.5, 10) cells = 2 * 28.32 = 56.65 cells = 5.665 m; straight line 2.0 m.
     want = 2 * math.hypot(30 - 3.5, 10) * 0.1
@@ -68,7 +68,7 @@ def test_unknown_cells_block_and_unreachable_are_dropped():
     waypoints = [(5, 19), (5, 21), (5, 45), (5, 30)]
     # (5, 19) is in the robot's corridor; (5, 21) is an unknown cell touching its end, traversable as
     # a waypoint; (5, 45) lies beyond the unknown strip; (5, 30) is isolated in unknown space.
-    dm = geodesic_distances(free, 0.1, (5, 0), waypoints, GeodesicConfig(coarse_cell_m=0.1))
+    dm = geodesic_distances(free, 0.1, (5, 0), waypoints, coarse_cell_m=0.1)
     # (5, 21) touches nothing free (column 20 is unknown), so it is cut off too.
     assert dm.dropped == (1, 2, 3)
     assert dm.kept.tolist() == [0]
@@ -81,7 +81,7 @@ def test_unknown_cells_block_and_unreachable_are_dropped():
 def test_waypoint_on_the_unknown_boundary_is_traversable():
     free = np.zeros((10, 60), dtype=bool)
     free[4:7, 0:20] = True
-    dm = geodesic_distances(free, 0.1, (5, 0), [(5, 20)], GeodesicConfig(coarse_cell_m=0.1))
+    dm = geodesic_distances(free, 0.1, (5, 0), [(5, 20)], coarse_cell_m=0.1)
     assert dm.dropped == ()
     assert dm.robot_to_frontier[0] == pytest.approx(2.0, rel=0.05)
 
@@ -89,7 +89,7 @@ def test_waypoint_on_the_unknown_boundary_is_traversable():
 def test_robot_in_unknown_cell_is_traversable():
     free = np.zeros((5, 30), dtype=bool)
     free[2, 1:30] = True
-    dm = geodesic_distances(free, 0.1, (2, 0), [(2, 29)], GeodesicConfig(coarse_cell_m=0.1))
+    dm = geodesic_distances(free, 0.1, (2, 0), [(2, 29)], coarse_cell_m=0.1)
     assert dm.robot_to_frontier[0] == pytest.approx(2.9, rel=0.05)
 
 
@@ -123,7 +123,7 @@ def test_no_waypoints_gives_empty_matrix():
 
 def test_path_goes_around_the_wall():
     free, gap, c0 = _wall_with_gap(0.1, thickness=1)
-    path = geodesic_path(free, 0.1, (30, 10), (30, 30), GeodesicConfig(coarse_cell_m=0.1))
+    path = geodesic_path(free, 0.1, (30, 10), (30, 30), coarse_cell_m=0.1)
     assert path[0].tolist() == [30, 10] and path[-1].tolist() == [30, 30]
     assert np.all(free[path[:, 0], path[:, 1]])
     steps = np.abs(np.diff(path, axis=0))
@@ -140,4 +140,4 @@ def test_path_raises_when_unreachable():
     free = np.ones((10, 10), dtype=bool)
     free[:, 5] = False
     with pytest.raises(NoPathFound):
-        geodesic_path(free, 0.1, (5, 0), (5, 9), GeodesicConfig(coarse_cell_m=0.1))
+        geodesic_path(free, 0.1, (5, 0), (5, 9), coarse_cell_m=0.1)

@@ -58,7 +58,7 @@ RESOURCE_MARKS = ("egl", "subprocess", "network")
 FIXTURE_MARKS: dict[str, tuple[str, ...]] = {
     "chat_server": ("network",),
     "chat_server_factory": ("network",),
-    "ray_cluster": ("subprocess", "network"),
+    "ray_cluster": ("subprocess", "network", "slow"),  # a local Ray instance takes its time to start
     "gl": ("egl",),
 }
 """Markers implied by a fixture: a test that uses the fixture (directly or through another fixture) gets them."""

@@ -68,6 +68,7 @@ def test_runner_keeps_the_agents_maps_and_they_survive_the_record_file(tmp_path:
 
 
 @pytest.mark.egl
+@pytest.mark.slow
 def test_report_draws_the_agent_map_beside_the_ground_truth(tmp_path: Path, eval_episodes) -> None:
     import imageio.v2 as imageio
 

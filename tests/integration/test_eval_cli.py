@@ -32,6 +32,7 @@ def eval_cmd(out: Path, n: int, workers: int) -> list[str]:
 
 @pytest.mark.egl
 @pytest.mark.subprocess
+@pytest.mark.slow
 def test_sigkill_mid_run_then_rerun_gives_every_episode_once(tmp_path: Path, eval_episodes) -> None:
     out = tmp_path / "run"
     n = 16
@@ -68,6 +69,7 @@ def test_sigkill_mid_run_then_rerun_gives_every_episode_once(tmp_path: Path, eva
 
 @pytest.mark.egl
 @pytest.mark.subprocess
+@pytest.mark.slow
 def test_demo_writes_video_topdown_and_summary(tmp_path: Path, eval_episodes, capsys) -> None:
     import imageio.v2 as imageio
 

@@ -107,6 +107,7 @@ def test_demo_into_a_folder_being_written_touches_nothing(finished_eval: Path, t
 
 @pytest.mark.egl
 @pytest.mark.subprocess
+@pytest.mark.slow
 def test_a_demo_folder_is_replaced_by_a_demo_but_refused_by_an_eval(tmp_path: Path, capsys) -> None:
     six_episodes()
     out = tmp_path / "demo"

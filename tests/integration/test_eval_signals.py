@@ -35,6 +35,7 @@ def eval_cmd(out: Path, n: int, workers: int) -> list[str]:
 @pytest.mark.egl
 @pytest.mark.subprocess
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGHUP], ids=["SIGTERM", "SIGHUP"])
+@pytest.mark.slow
 def test_a_termination_signal_stops_the_pool_and_a_resume_finishes(tmp_path: Path, sig: signal.Signals) -> None:
     six_episodes()  # skips without headless GL
     require_proc()

@@ -20,6 +20,7 @@ def eval_episodes() -> tuple[EpisodeSpec, ...]:
 
 
 @pytest.mark.subprocess
+@pytest.mark.slow
 def test_two_workers_give_the_same_results_as_one(tmp_path: Path, eval_episodes) -> None:
     s1 = run_eval(plan(tmp_path / "w1", eval_episodes, agents=("oracle", "mapping"), workers=1))
     s2 = run_eval(plan(tmp_path / "w2", eval_episodes, agents=("oracle", "mapping"), workers=2))

@@ -27,12 +27,14 @@ def runs() -> dict[str, list]:
 
 
 @pytest.mark.egl
+@pytest.mark.slow
 def test_every_preset_finds_the_targets_with_perfect_perception(runs: dict[str, list]) -> None:
     for name, recs in runs.items():
         assert sum(r.success for r in recs) >= 2, (name, [r.extra.get("final_reason") for r in recs])
 
 
 @pytest.mark.egl  # its fixture renders (in the first test that asks for it)
+@pytest.mark.slow
 def test_presets_stop_and_plan_as_documented(runs: dict[str, list]) -> None:
     for name in ("semnav-paper", "semnav-authors", "vlfm"):  # the plain 0.9 m stop
         assert all(r.extra["final_reason"] == "goal within stop radius" for r in runs[name] if r.success), name

@@ -17,6 +17,7 @@ ROOT = Path(__file__).resolve().parents[2]
 
 @pytest.mark.egl
 @pytest.mark.subprocess
+@pytest.mark.slow
 def test_rescoring_a_fresh_run_changes_no_record(tmp_path: Path) -> None:
     pytest.importorskip("moderngl")
     out = tmp_path / "run"

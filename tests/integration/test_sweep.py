@@ -66,6 +66,7 @@ def _md_rows(text: str, first_cell: str) -> list[list[str]]:
             if line.startswith(f"| {first_cell}")]
 
 
+@pytest.mark.slow
 def test_labels_records_and_settings(swept: Swept) -> None:
     sweep = json.loads((swept.out / SWEEP_JSON).read_text())
     assert list(sweep["labels"]) == LABELS

@@ -323,15 +323,11 @@ class MoveCheck(typing.Protocol):
 
 
 class GoalTruth(typing.Protocol):
-    """The simulator's goal of an episode, :attr:`Privileged.goal` (:class:`~semnav.sim.geodesic.GoalField` is one).
+    """Where an episode succeeds, as the measures and the task read it (:class:`~semnav.sim.geodesic.GoalField`
+    and habitat's own measures, :class:`~semnav.envs.habitat.env.HabitatGoal`, are ones).
 
     Positions are (2,) world-frame (x, y) metres.
     """
-
-    @property
-    def grid(self) -> MoveCheck:
-        """The grid the goal's field lives on (its move check)."""
-        ...
 
     def distance_at(self, xy: NDArray[np.floating[Any]]) -> float:
         """Geodesic metres from ``xy`` to the success region (inf where unreachable)."""
@@ -339,6 +335,16 @@ class GoalTruth(typing.Protocol):
 
     def is_success(self, xy: NDArray[np.floating[Any]]) -> bool:
         """Whether ``xy`` lies in the success region."""
+        ...
+
+
+class GoalOnGrid(GoalTruth, typing.Protocol):
+    """A :class:`GoalTruth` whose field lives on a known grid: :attr:`Privileged.goal`
+    (:class:`~semnav.sim.geodesic.GoalField` is one; the oracle searches its grid)."""
+
+    @property
+    def grid(self) -> MoveCheck:
+        """The grid the goal's field lives on (its move check)."""
         ...
 
 
@@ -358,7 +364,7 @@ class Privileged:
     """
 
     labels: LabelFrames | None = None
-    goal: GoalTruth | None = None
+    goal: GoalOnGrid | None = None
     pose: Pose2D | None = None
     collided: bool | None = None
     episode_id: str | None = None

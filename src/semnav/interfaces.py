@@ -13,6 +13,7 @@ from semnav.datatypes import (
     CameraSpec,
     Detection,
     Embodiment,
+    GoalOnGrid,
     LabelFrames,
     Observation,
     Pose2D,
@@ -30,8 +31,8 @@ class HouseTruth(Protocol):
         """The :class:`~semnav.sim.house.House`."""
         ...
 
-    def goal(self, category: str) -> Any:
-        """The :class:`~semnav.sim.geodesic.GoalField` of a target category."""
+    def goal(self, category: str) -> GoalOnGrid:
+        """The goal of a target category (a :class:`~semnav.sim.geodesic.GoalField`)."""
         ...
 
 

@@ -18,7 +18,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from semnav.datatypes import Action, Embodiment, GoalTruth, Mode, Observation, Pose2D, Privileged, StepRecord
+from semnav.datatypes import Action, Embodiment, GoalOnGrid, Mode, Observation, Pose2D, Privileged, StepRecord
 from semnav.interfaces import AgentBase
 
 log = logging.getLogger(__name__)
@@ -74,7 +74,7 @@ class OracleAgent(AgentBase):
         """Next action along the planned lattice path (plans on first call or after a deviation)."""
         if privileged is None or privileged.goal is None or privileged.pose is None:
             raise ValueError("OracleAgent needs the simulator's privileged goal and pose")
-        goal: GoalTruth = privileged.goal
+        goal: GoalOnGrid = privileged.goal
         pose: Pose2D = privileged.pose
         if goal.is_success(pose.xy):
             return Action.STOP, StepRecord(Mode.STOP, "in the success region")
@@ -85,7 +85,7 @@ class OracleAgent(AgentBase):
         return self._plan.pop(0), StepRecord(Mode.ORACLE, "lattice path", extra={"plan_len": len(self._plan)})
 
     # ------------------------------------------------------------------
-    def _search(self, goal: GoalTruth, pose: Pose2D) -> list[Action]:
+    def _search(self, goal: GoalOnGrid, pose: Pose2D) -> list[Action]:
         cfg = self.config
         emb = self.embodiment
         nh = emb.turns_per_circle

@@ -11,23 +11,8 @@ from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any, Protocol, runtime_checkable
 
-import numpy as np
-from numpy.typing import NDArray
-
-from semnav.datatypes import Action, LabelFrames, Pose2D, StepRecord
+from semnav.datatypes import Action, GoalTruth, LabelFrames, Pose2D, StepRecord
 from semnav.outcomes.metrics import EpisodeLike
-
-
-class GoalLike(Protocol):
-    """Where an episode succeeds: :class:`~semnav.sim.geodesic.GoalField` is one (world frame, metres)."""
-
-    def distance_at(self, xy: NDArray[np.floating]) -> float:
-        """Geodesic metres from world point ``xy`` to the nearest view point (inf if unreachable)."""
-        ...
-
-    def is_success(self, xy: NDArray[np.floating]) -> bool:
-        """Whether stopping at world point ``xy`` succeeds."""
-        ...
 
 
 @dataclass(frozen=True)
@@ -41,7 +26,7 @@ class EpisodeStart:
     """
 
     spec: EpisodeLike
-    goal: GoalLike | None = None
+    goal: GoalTruth | None = None
 
 
 @dataclass(frozen=True)
@@ -115,4 +100,4 @@ class MeasureSet:
         return out
 
 
-__all__ = ["EpisodeStart", "GoalLike", "Measure", "MeasureSet", "StepFacts"]
+__all__ = ["EpisodeStart", "Measure", "MeasureSet", "StepFacts"]

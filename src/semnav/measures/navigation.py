@@ -11,7 +11,8 @@ import math
 from collections.abc import Mapping
 from typing import Any
 
-from semnav.measures.base import EpisodeStart, GoalLike, StepFacts
+from semnav.datatypes import GoalTruth
+from semnav.measures.base import EpisodeStart, StepFacts
 from semnav.outcomes.metrics import EpisodeLike, EpisodeRecord, soft_spl, spl
 
 
@@ -53,7 +54,7 @@ class DistanceToGoal:
 
     def __init__(self) -> None:
         self.value = math.inf
-        self._goal: GoalLike | None = None
+        self._goal: GoalTruth | None = None
 
     def reset(self, episode: EpisodeStart) -> None:
         self._goal = episode.goal
@@ -71,7 +72,7 @@ class Success:
 
     def __init__(self) -> None:
         self.value = False
-        self._goal: GoalLike | None = None
+        self._goal: GoalTruth | None = None
 
     def reset(self, episode: EpisodeStart) -> None:
         self._goal = episode.goal

@@ -17,8 +17,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from semnav.categories import goal_id
-from semnav.datatypes import Action
-from semnav.measures.base import EpisodeStart, GoalLike, Measure, MeasureSet, StepFacts
+from semnav.datatypes import Action, GoalTruth
+from semnav.measures.base import EpisodeStart, Measure, MeasureSet, StepFacts
 from semnav.measures.navigation import SPL, Collisions, DistanceToGoal, PathLength, SoftSPL, Success
 from semnav.sim.episodes import EpisodeSpec
 
@@ -45,7 +45,7 @@ class ObjectNavTask:
         own: list[Measure] = [self.collisions, self.path_length, self.distance, self.success, self.spl, self.soft_spl]
         self.measures = MeasureSet([*own, *measures])
         self._episode: EpisodeSpec | None = None
-        self._goal: GoalLike | None = None
+        self._goal: GoalTruth | None = None
 
     @property
     def episode(self) -> EpisodeSpec:
@@ -55,11 +55,11 @@ class ObjectNavTask:
         return self._episode
 
     @property
-    def goal(self) -> GoalLike | None:
+    def goal(self) -> GoalTruth | None:
         """The current episode's success region (None where the env knows none)."""
         return self._goal
 
-    def reset(self, episode: EpisodeSpec, goal: GoalLike | None, facts: StepFacts) -> None:
+    def reset(self, episode: EpisodeSpec, goal: GoalTruth | None, facts: StepFacts) -> None:
         """Start ``episode`` (success region ``goal``) with the facts of its first observation."""
         self._episode, self._goal = episode, goal
         self.measures.reset(EpisodeStart(episode, goal))

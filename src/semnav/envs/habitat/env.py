@@ -34,11 +34,11 @@ habitat = require_habitat()
 
 from semnav.datasets.habitat.frames import world_xy, world_yaw  # noqa: E402
 from semnav.datasets.habitat.objectnav import spec_of_episode  # noqa: E402
-from semnav.datatypes import Action, Pose2D  # noqa: E402
+from semnav.datatypes import Action, GoalTruth, Pose2D  # noqa: E402
 from semnav.envs.habitat.embodiment import action_names, habitat_node, sim_config_from_habitat  # noqa: E402
 from semnav.envs.habitat.simulator import SemnavSim  # noqa: E402  (registers Semnav-v0)
 from semnav.errors import SemNavError  # noqa: E402
-from semnav.measures.base import GoalLike, StepFacts  # noqa: E402
+from semnav.measures.base import StepFacts  # noqa: E402
 from semnav.sim.env import SimConfig  # noqa: E402
 from semnav.sim.episodes import EpisodeSpec  # noqa: E402
 from semnav.sim.task import ObjectNavTask  # noqa: E402
@@ -206,7 +206,7 @@ class HabitatObjectNavEnv:
         pose = self._pose()
         self._trajectory = [(pose.x, pose.y, pose.yaw)]
         self._metrics = self._read_metrics()
-        goal: GoalLike = self.env.sim.semnav_info["goal"] if self.on_semnav else HabitatGoal(lambda: self._metrics)
+        goal: GoalTruth = self.env.sim.semnav_info["goal"] if self.on_semnav else HabitatGoal(lambda: self._metrics)
         facts = StepFacts(0, pose, labels=self._truth().get("labels"))
         self.task.reset(spec, goal, facts)
         return self._obs(obs), self._info(facts)

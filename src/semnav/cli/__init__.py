@@ -30,10 +30,10 @@ from semnav.agents import DEFAULT_AGENT
 from semnav.cli.common import (
     EXIT_USAGE,
     Parser,
-    Terminated,
     log,
     one_line,
     termination_as_interrupt,
+    termination_signal,
 )
 from semnav.cli.report import cmd_bench, cmd_report, cmd_show_house
 from semnav.cli.run import (
@@ -147,13 +147,14 @@ def main(argv: list[str] | None = None) -> int:
         log.debug("the error's traceback:", exc_info=True)
         print(f"semnav: error: {one_line(e)}", file=sys.stderr)
         return e.exit_code if isinstance(e, SemNavError) else EXIT_USAGE  # VLMFatalError: 3, the scorer stopped the run
-    except Terminated as e:
-        name = signal.Signals(e.signum).name
+    except KeyboardInterrupt as e:  # SIGINT, or SIGTERM / SIGHUP as Terminated (or re-raised plain by a library)
+        signum = termination_signal(e)
+        if signum is None:
+            print("semnav: interrupted", file=sys.stderr)
+            return 130
+        name = signal.Signals(signum).name
         print(f"semnav: terminated by {name}; re-run the same command to resume", file=sys.stderr)
-        return 128 + e.signum
-    except KeyboardInterrupt:
-        print("semnav: interrupted", file=sys.stderr)
-        return 130
+        return 128 + signum
 
 
 if __name__ == "__main__":

@@ -53,6 +53,21 @@ class Terminated(KeyboardInterrupt):
         self.signum = signum
 
 
+_received: list[int] = []
+"""Termination signals received inside :func:`termination_as_interrupt` (the first one decides the exit status)."""
+
+
+def termination_signal(interrupt: KeyboardInterrupt) -> int | None:
+    """The termination signal behind ``interrupt``, or None for a plain SIGINT.
+
+    A library may replace our :class:`Terminated` by a plain ``KeyboardInterrupt`` on its way out (``ray.get``
+    and ``ray.wait`` do when the signal lands inside them), so the handler also records the signal here.
+    """
+    if isinstance(interrupt, Terminated):
+        return interrupt.signum
+    return _received[0] if _received else None
+
+
 @contextlib.contextmanager
 def termination_as_interrupt() -> Iterator[None]:
     """While inside, SIGTERM and SIGHUP raise :class:`Terminated` in the main thread (like SIGINT's KeyboardInterrupt).
@@ -66,8 +81,10 @@ def termination_as_interrupt() -> Iterator[None]:
 
     def handler(signum: int, frame: FrameType | None) -> None:
         signal.signal(signum, signal.SIG_DFL)
+        _received.append(signum)
         raise Terminated(signum)
 
+    _received.clear()
     old: dict[int, Any] = {}
     for name in TERMINATION_SIGNALS:
         sig = getattr(signal, name, None)

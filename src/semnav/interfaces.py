@@ -20,6 +20,7 @@ from semnav.datatypes import (
     Privileged,
     StepRecord,
 )
+from semnav.plans import FrontierCandidates, PlanDecision
 from semnav.spaces import BoxSpace, DiscreteSpace
 
 
@@ -301,3 +302,16 @@ class GoalPointBase(PartBase):
                      camera: CameraSpec) -> tuple[float, float] | None:
         """Unknown: None."""
         return None
+
+
+@runtime_checkable
+class Planner(Protocol):
+    """Chooses the frontier to explore next (:mod:`semnav.planning`: LSP, greedy, nearest)."""
+
+    def choose(self, candidates: FrontierCandidates, current_target_id: int | None = None) -> PlanDecision:
+        """Pick one of ``candidates``; ``current_target_id`` is the frontier currently pursued, if any.
+
+        Raises:
+            NoFrontiers: there are no candidates.
+        """
+        ...

@@ -32,8 +32,7 @@ from semnav.errors import ConfigError
 
 if TYPE_CHECKING:
     from semnav.config import Choice
-    from semnav.interfaces import Agent, Detector, FrontierScorer
-    from semnav.planning.base import Planner
+    from semnav.interfaces import Agent, Detector, FrontierScorer, Planner
 
 Kind = Literal["scorer", "planner", "detector", "goal_point", "verifier", "controller", "agent"]
 """The kinds of registered things."""

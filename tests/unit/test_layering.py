@@ -39,7 +39,7 @@ SRC = Path(__file__).resolve().parents[2] / "src"
 PKG = SRC / "semnav"
 
 LAYERS: dict[str, tuple[str, ...]] = {
-    "core": ("semnav", "_compat", "errors", "datatypes", "categories", "spaces", "interfaces"),
+    "core": ("semnav", "_compat", "errors", "datatypes", "categories", "spaces", "plans", "interfaces"),
     "geometry": ("geometry",),
     "vlm": ("vlm",),
     "outcomes": ("outcomes",),
@@ -84,9 +84,6 @@ SAME_LAYER_OK = frozenset({"core", "config"})
 KNOWN_VIOLATIONS: dict[tuple[str, str], str] = {
     # (importing unit, imported unit): who removes it, and how. The rule stands: these edges are the
     # only ones let through, and the test fails once one of them is gone, so that the list shrinks.
-    ("registry", "planning"): "agent helper (issue 25, part protocols in interfaces.py): registry.py types "
-                              "lookup('planner') with planning.base.Planner (TYPE_CHECKING); the Planner "
-                              "protocol belongs in interfaces.py like the other parts' protocols",
 }
 """Edges that break the matrix today and have an owner who removes them (empty when the layering holds)."""
 

@@ -4,8 +4,7 @@ The planners are registered in :data:`semnav.registry.PLANNERS`."""
 
 from __future__ import annotations
 
-from semnav.planning.base import FrontierCandidates, PlanDecision, Planner
-from semnav.planning.geodesic import COARSE_CELL_M, DistanceMatrix, geodesic_distances, geodesic_path
+from semnav.planning.geodesic import COARSE_CELL_M, geodesic_distances, geodesic_path
 from semnav.planning.lsp import LSPConfig, LSPPlan, LSPPlanner, expected_cost, lsp_plan
 from semnav.planning.ranked import (
     GreedyConfig,
@@ -17,8 +16,6 @@ from semnav.planning.ranked import (
 
 __all__ = [
     "COARSE_CELL_M",
-    "DistanceMatrix",
-    "FrontierCandidates",
     "GreedyConfig",
     "GreedyPlanner",
     "LSPConfig",
@@ -26,8 +23,6 @@ __all__ = [
     "LSPPlanner",
     "NearestConfig",
     "NearestFrontierPlanner",
-    "PlanDecision",
-    "Planner",
     "RankedPlanner",
     "expected_cost",
     "geodesic_distances",

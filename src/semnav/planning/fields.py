@@ -37,7 +37,7 @@ from scipy import ndimage
 
 from semnav.geometry.fmm import FOUR, distance_from
 from semnav.mapping.grid import GridFrame, Window
-from semnav.planning.geodesic import DistanceMatrix
+from semnav.plans import DistanceMatrix
 
 _NEIGHBOURS = np.array([(-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1)])
 _STEP_LEN = np.hypot(_NEIGHBOURS[:, 0], _NEIGHBOURS[:, 1])

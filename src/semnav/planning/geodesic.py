@@ -24,7 +24,7 @@ Endpoints are snapped to their coarse cell centres: each distance is within abou
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -33,6 +33,7 @@ from scipy import ndimage
 from semnav.errors import NoPathFound
 from semnav.geometry.fmm import FOUR, distance_from_cell
 from semnav.mapping.grid import GridFrame, Window
+from semnav.plans import DistanceMatrix
 
 logger = logging.getLogger(__name__)
 
@@ -43,46 +44,6 @@ COARSE_CELL_M = 0.2
 """Target coarse cell side in metres of the distance computation: the downsampling factor is
 ``max(1, round(coarse_cell_m / cell_size_m))`` (1: work on the given grid). The waypoint -> waypoint
 matrix is always symmetrised (averaged with its transpose: FMM fields are not exactly symmetric)."""
-
-
-@dataclass(frozen=True, eq=False)
-class DistanceMatrix:
-    """Geodesic distances (metres) over the m reachable of n given waypoints.
-
-    Attributes:
-        robot_to_frontier: (m,) float64 metres.
-        frontier_to_frontier: (m, m) float64 metres, zero diagonal; [i, j] is from waypoint i to j.
-        reachable: (n,) bool, per given waypoint.
-        kept: (m,) int64 indices of the reachable waypoints among the n given, ascending.
-        dropped: indices of the unreachable waypoints.
-    """
-
-    robot_to_frontier: NDArray[np.float64]
-    frontier_to_frontier: NDArray[np.float64]
-    reachable: NDArray[np.bool_] = field(repr=False)
-    kept: NDArray[np.int64] = field(repr=False)
-    dropped: tuple[int, ...] = ()
-
-    def __post_init__(self) -> None:
-        m = self.robot_to_frontier.shape[0]
-        if self.robot_to_frontier.shape != (m,) or self.frontier_to_frontier.shape != (m, m):
-            raise ValueError(
-                f"need (m,) and (m, m) distances, got {self.robot_to_frontier.shape}, {self.frontier_to_frontier.shape}"
-            )
-        if self.kept.shape != (m,) or int(self.reachable.sum()) != m:
-            raise ValueError("kept / reachable disagree with the number of distances")
-
-    @staticmethod
-    def from_arrays(robot_to_frontier: ArrayLike, frontier_to_frontier: ArrayLike) -> DistanceMatrix:
-        """All-reachable distances from given (m,) and (m, m) arrays in metres (e.g. Euclidean, tests).
-
-        >>> DistanceMatrix.from_arrays([1.0, 2.0], [[0.0, 3.0], [3.0, 0.0]]).kept.tolist()
-        [0, 1]
-        """
-        r = np.asarray(robot_to_frontier, dtype=np.float64).reshape(-1)
-        d = np.asarray(frontier_to_frontier, dtype=np.float64)
-        m = r.shape[0]
-        return DistanceMatrix(r, d, np.ones(m, dtype=bool), np.arange(m, dtype=np.int64), ())
 
 
 @dataclass(frozen=True, eq=False)

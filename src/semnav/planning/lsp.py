@@ -38,7 +38,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from semnav.errors import NoFrontiers
-from semnav.planning.base import FrontierCandidates, PlanDecision, current_index, hysteresis_choice
+from semnav.planning.base import current_index, hysteresis_choice
+from semnav.plans import FrontierCandidates, PlanDecision
 
 logger = logging.getLogger(__name__)
 

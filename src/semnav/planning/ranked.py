@@ -18,7 +18,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from semnav.errors import NoFrontiers
-from semnav.planning.base import FrontierCandidates, PlanDecision, current_index, hysteresis_choice
+from semnav.planning.base import current_index, hysteresis_choice
+from semnav.plans import FrontierCandidates, PlanDecision
 
 
 @dataclass(frozen=True)

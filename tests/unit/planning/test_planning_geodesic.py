@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from semnav.errors import NoPathFound
-from semnav.planning import COARSE_CELL_M, FrontierCandidates, geodesic_distances, geodesic_path
+from semnav.planning import COARSE_CELL_M, geodesic_distances, geodesic_path
+from semnav.plans import FrontierCandidates
 
 FINE = 0.05  # coarse_cell_m: factor 1 at 5 cm cells
 

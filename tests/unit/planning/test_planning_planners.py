@@ -6,18 +6,17 @@ import numpy as np
 import pytest
 
 from semnav.errors import ConfigError, NoFrontiers
+from semnav.interfaces import Planner
 from semnav.planning import (
-    DistanceMatrix,
-    FrontierCandidates,
     GreedyConfig,
     GreedyPlanner,
     LSPConfig,
     LSPPlanner,
     NearestConfig,
     NearestFrontierPlanner,
-    Planner,
     RankedPlanner,
 )
+from semnav.plans import DistanceMatrix, FrontierCandidates
 from semnav.registry import PLANNERS, make
 
 

@@ -36,12 +36,11 @@ from semnav.datatypes import (
     Privileged,
     StepRecord,
 )
-from semnav.interfaces import AgentBase, Detector, FrontierScorer, GoalPointExtractor, Verifier
+from semnav.interfaces import AgentBase, Detector, FrontierScorer, GoalPointExtractor, Planner, Verifier
 from semnav.mapping.episode_map import EpisodeMap
 from semnav.mapping.explored import ViewWedge
 from semnav.navigation.controller import Controller
 from semnav.perception.goal_point import GoalTracker
-from semnav.planning.base import Planner
 from semnav.planning.selection import FrontierSelector
 from semnav.registry import build
 from semnav.scoring.pending import PendingScores

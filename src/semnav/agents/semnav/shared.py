@@ -14,12 +14,11 @@ from numpy.typing import NDArray
 
 from semnav.agents.semnav.config import SemNavConfig
 from semnav.datatypes import Action, Embodiment, Mode, Pose2D
-from semnav.interfaces import Verifier
+from semnav.interfaces import Planner, Verifier
 from semnav.mapping.episode_map import EpisodeMap
 from semnav.mapping.sight import sees_from
 from semnav.navigation.controller import Controller
 from semnav.perception.goal_point import GoalTracker
-from semnav.planning.base import Planner
 from semnav.planning.fields import NavGrid
 from semnav.planning.selection import FrontierSelector
 

@@ -24,9 +24,9 @@ from semnav.agents.semnav.shared import Decision, Shared
 from semnav.datatypes import Action, Mode, Pose2D
 from semnav.errors import NoFrontiers
 from semnav.navigation.controller import NavStatus
-from semnav.planning.base import FrontierCandidates
 from semnav.planning.fields import frontier_fields, goal_disk
 from semnav.planning.selection import ranking
+from semnav.plans import FrontierCandidates
 
 if TYPE_CHECKING:
     from semnav.agents.semnav.state import EpisodeState

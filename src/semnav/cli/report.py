@@ -54,7 +54,8 @@ def cmd_report(args: argparse.Namespace) -> int:
                 written.append(write_run_page(run_dir, summary))
     except FolderLocked:
         if args.topdown or args.html:
-            raise SemNavError(f"{run_dir}: another semnav run is writing to this folder; draw --topdown or --html "
+            asked = " and ".join(flag for flag, on in (("--topdown", args.topdown), ("--html", args.html)) if on)
+            raise SemNavError(f"{run_dir}: another semnav run is writing to this folder; draw {asked} "
                               "when it has finished") from None
         return _report_running(run_dir)
     print((run_dir / SUMMARY_MD).read_text(encoding="utf-8"))

@@ -173,7 +173,7 @@ def world_shots(houses: HouseSource, categories: Sequence[str], sim: SimConfig, 
                 per_category[c] = per_category.get(c, 0) + 1
                 if spec.house_id not in tasks:
                     tasks[spec.house_id] = HouseTask(houses.get(spec.house_id), sim.occupancy, sim.camera_height,
-                                                     sim.success_distance)
+                                                     sim.success_distance, sim.visibility)
                 task = tasks[spec.house_id]
                 if renderer is None:
                     renderer = Renderer(task.house, sim.camera)

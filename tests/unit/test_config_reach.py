@@ -28,7 +28,6 @@ SRC = Path(semnav.__file__).parent
 
 OUTSIDE_THE_TREE: dict[str, str] = {
     "OccupancyConfig": "derived from sim: SimConfig.occupancy (grid_resolution, agent_radius, camera_height)",
-    "VisibilityConfig": "the view-point test: camera_height from sim, the rest the definition of a view point",
 }
 """Config classes no run sets, by class name, with the reason."""
 
@@ -115,3 +114,25 @@ def test_keys_are_many_and_reach_every_section() -> None:
     assert {k.split(".", 1)[0] for k in KEYS} == {"sim", "sampler", "procedural", "procthor", "semmap", "agent"}
     assert len(KEYS) > 180
     assert typing.get_origin(type_hints(RunConfig)["agent"]) is dict
+
+
+def test_the_view_point_test_is_set_from_sim_for_scoring_and_sampling() -> None:
+    from tests.houses import two_room_house
+
+    from semnav.sim.env import ObjectNavEnv
+    from semnav.sim.episodes import sample_episodes
+    from semnav.sim.houses import HouseList
+
+    cfg = from_mapping(RunConfig, parse_overrides(["sim.visibility.max_samples=3", "sim.visibility.tilts_deg=[0.0]",
+                                                   "sim.camera_height=0.6", "sim.width=16", "sim.height=12"]))
+    assert cfg.sim.visibility.max_samples == 3 and cfg.sim.visibility.tilts_deg == (0.0,)
+    house = two_room_house()
+    with ObjectNavEnv(HouseList([house]), cfg.sim) as env:
+        scene = env.house_task(house.id).scene
+    assert scene.config is cfg.sim.visibility and scene.camera_height == 0.6
+    # the sampler measures starts to the view points of the same test: a stricter test moves them
+    narrow = from_mapping(RunConfig, parse_overrides(["sim.visibility.hfov_deg=2", "sim.visibility.vfov_deg=2",
+                                                      "sim.visibility.tilts_deg=[0.0]"])).sim.visibility
+    loose = sample_episodes(HouseList([house]), 3, 0)
+    strict = sample_episodes(HouseList([house]), 3, 0, visibility=narrow)
+    assert [e.geodesic_distance for e in loose] != [e.geodesic_distance for e in strict]

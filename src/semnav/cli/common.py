@@ -213,7 +213,7 @@ def sampled(args: argparse.Namespace, cfg: RunConfig, count: int) -> tuple[House
     houses, ident = house_source(args.houses or "procedural", args.asset_sizes, cfg.procedural, cfg.procthor)
     sim = cfg.sim
     episodes = sample_episodes(houses, count, args.seed, cfg.sampler, sim.occupancy, sim.camera_height,
-                               sim.success_distance)
+                               sim.success_distance, sim.visibility)
     return houses, ident, episodes
 
 

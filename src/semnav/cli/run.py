@@ -106,7 +106,7 @@ def _semmap_plan(args: argparse.Namespace, cfg: RunConfig) -> tuple[Any, dict[st
 
     sim = cfg.sim
     houses, ident, content = semmap_source(args.semmap, cfg.semmap)
-    result = import_episodes(houses, content, sim.occupancy, sim.camera_height, sim.success_distance)
+    result = import_episodes(houses, content, sim.occupancy, sim.camera_height, sim.success_distance, sim.visibility)
     if not result.episodes:
         first = f" (first: {result.skipped[0].reason})" if result.skipped else ""
         raise SemNavError(f"--semmap {args.semmap}: none of its {result.total} episodes could be imported{first}")
@@ -185,7 +185,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
     agent = labels[0]
     houses = ProceduralHouses(cfg.procedural)
     spec = sample_episodes(houses, 1, args.seed, cfg.sampler, cfg.sim.occupancy, cfg.sim.camera_height,
-                           cfg.sim.success_distance)[0]
+                           cfg.sim.success_distance, cfg.sim.visibility)[0]
     plan = EvalPlan(agents=(agent,), episodes=(spec,), out_dir=out, run_config=cfg, houses=houses,
                     source={"houses": "procedural", "asset_sizes": None}, seed=args.seed, workers=1, save_videos=1,
                     progress=False, agent_factory=build_agent, command="demo", view=_view_target(args))

@@ -316,7 +316,7 @@ class ObjectNavGymEnv(gymnasium.Env[dict[str, Any], np.int64]):
             return self._episodes[self._cursor]
         episode_seed = seed if seed is not None else int(self.np_random.integers(2**31))
         return sample_episodes(self.houses, 1, episode_seed, self.sampler, self.config.occupancy,
-                               self.config.camera_height, self.config.success_distance)[0]
+                               self.config.camera_height, self.config.success_distance, self.config.visibility)[0]
 
     def _reward(self, info: Mapping[str, Any]) -> float:
         success = bool(info["success"])

@@ -91,7 +91,7 @@ def draw_episodes(run_dir: Path, rows: Sequence[tuple[Mapping[str, Any], Path]])
         rec = EpisodeRecord.from_json(d)
         if rec.house_id not in tasks:
             tasks[rec.house_id] = HouseTask(houses.get(rec.house_id), sim.occupancy, sim.camera_height,
-                                            sim.success_distance)
+                                            sim.success_distance, sim.visibility)
         task = tasks[rec.house_id]
         try:
             goal = task.goal(rec.object_category)

@@ -50,6 +50,7 @@ from semnav.sim.houses import HouseSource
 from semnav.sim.occupancy import OccupancyConfig
 from semnav.sim.render import RenderConfig
 from semnav.sim.task import ObjectNavTask
+from semnav.sim.visibility import VisibilityConfig
 from semnav.sim.world import HouseRenderer, World
 from semnav.spaces import ACTION_SPACE, BoxSpace, DiscreteSpace, objectnav_observation_space
 
@@ -86,6 +87,8 @@ class SimConfig:
             are sampled for (:func:`~semnav.sim.episodes.sample_episodes`) and scored against.
         grid_resolution: metres per cell of the ground-truth occupancy grid, in [0.01, 1].
         render: the renderer's lighting, background and clip planes (``sim.render.ambient=...``).
+        visibility: the view-point test of success regions (``sim.visibility.max_samples=...``), the
+            one episodes are sampled and scored with; its camera is at ``camera_height``.
 
     Raises:
         ValueError: a setting out of its range (the message starts with the setting's name;
@@ -105,6 +108,7 @@ class SimConfig:
     success_distance: float = SUCCESS_DISTANCE_M
     grid_resolution: float = 0.05
     render: RenderConfig = field(default_factory=RenderConfig)
+    visibility: VisibilityConfig = field(default_factory=VisibilityConfig)
 
     def __post_init__(self) -> None:
         for name, v in (("width", self.width), ("height", self.height), ("max_steps", self.max_steps)):
@@ -208,7 +212,7 @@ class ObjectNavEnv:
         if spec is None:
             spec = sample_episodes(self.houses, 1, seed if seed is not None else 0,
                                    SamplerConfig(episodes_per_house=1), self.config.occupancy, self.config.camera_height,
-                                   self.config.success_distance)[0]
+                                   self.config.success_distance, self.config.visibility)[0]
         if not isinstance(spec, EpisodeSpec):
             raise TypeError(f"options['episode'] must be an EpisodeSpec, got {type(spec).__name__}")
         truth = self.house_task(spec.house_id)

@@ -132,14 +132,16 @@ class HouseTask:
         occupancy: occupancy-grid settings.
         camera_height: metres; view points are tested for visibility from this height.
         success_distance: view points lie within this many metres of an instance's box.
+        visibility: how view points test visibility (``sim.visibility``).
     """
 
     def __init__(self, house: House, occupancy: OccupancyConfig = OccupancyConfig(), camera_height: float = 0.88,
-                 success_distance: float = 1.0) -> None:
+                 success_distance: float = 1.0, visibility: VisibilityConfig = VisibilityConfig()) -> None:
         self.house = house
         self.grid: OccupancyGrid = build_occupancy(house, occupancy, camera_height)
         self.success_distance = success_distance
         self.camera_height = camera_height
+        self.visibility = visibility
         self._scene: VisibilityScene | None = None
         self._regions: dict[str, GoalRegions] = {}
         self._goals: dict[str, GoalField | None] = {}
@@ -149,7 +151,7 @@ class HouseTask:
     def scene(self) -> VisibilityScene:
         """The house's 3D occluders for the view-point test (built on first use)."""
         if self._scene is None:
-            self._scene = VisibilityScene(self.house, VisibilityConfig(camera_height=self.camera_height))
+            self._scene = VisibilityScene(self.house, self.visibility, self.camera_height)
         return self._scene
 
     def regions(self, category: str) -> GoalRegions:
@@ -213,7 +215,8 @@ def house_region_gaps(task: HouseTask) -> list[RegionGap]:
 
 
 def region_census(houses: HouseSource, house_ids: Iterable[str], occupancy: OccupancyConfig = OccupancyConfig(),
-                  camera_height: float = 0.88, success_distance: float = 1.0) -> tuple[int, list[RegionGap]]:
+                  camera_height: float = 0.88, success_distance: float = 1.0,
+                  visibility: VisibilityConfig = VisibilityConfig()) -> tuple[int, list[RegionGap]]:
     """Count the target instances without a view point over some houses.
 
     Returns:
@@ -223,7 +226,7 @@ def region_census(houses: HouseSource, house_ids: Iterable[str], occupancy: Occu
     total = 0
     gaps: list[RegionGap] = []
     for hid in dict.fromkeys(house_ids):
-        task = HouseTask(houses.get(hid), occupancy, camera_height, success_distance)
+        task = HouseTask(houses.get(hid), occupancy, camera_height, success_distance, visibility)
         total += sum(len(task.house.targets(c)) for c in task.house.target_categories())
         found = house_region_gaps(task)
         _log_gaps(found)
@@ -339,7 +342,8 @@ def _measure_or_redraw(task: HouseTask, comp: NDArray[np.bool_], config: Sampler
 
 def sample_episodes(houses: HouseSource, count: int, seed: int, config: SamplerConfig = SamplerConfig(),
                     occupancy: OccupancyConfig = OccupancyConfig(), camera_height: float = 0.88,
-                    success_distance: float = SUCCESS_DISTANCE_M) -> list[EpisodeSpec]:
+                    success_distance: float = SUCCESS_DISTANCE_M,
+                    visibility: VisibilityConfig = VisibilityConfig()) -> list[EpisodeSpec]:
     """Sample ``count`` episodes deterministically from ``seed``.
 
     Args:
@@ -351,6 +355,7 @@ def sample_episodes(houses: HouseSource, count: int, seed: int, config: SamplerC
         camera_height: metres (``sim.camera_height``): view points are tested for visibility from it.
         success_distance: metres (``sim.success_distance``): the view points the starts are measured to
             are the ones the episodes are scored against.
+        visibility: the view-point test (``sim.visibility``), the one the episodes are scored with.
 
     Houses are drawn from ``houses.sample_ids``; a house that yields no episode is skipped (logged).
 
@@ -370,7 +375,7 @@ def sample_episodes(houses: HouseSource, count: int, seed: int, config: SamplerC
         if len(out) >= count:
             break
         attempts += 1
-        task = HouseTask(houses.get(hid), occupancy, camera_height, success_distance)
+        task = HouseTask(houses.get(hid), occupancy, camera_height, success_distance, visibility)
         n = min(per, count - len(out))
         got = sample_in_house(task, rng, n, config, id_prefix=f"s{seed}-{len(out):05d}")
         if hid not in gapped:

@@ -48,10 +48,10 @@ _PART_SAMPLES = np.array(
 
 @dataclass(frozen=True)
 class VisibilityConfig:
-    """How view points test visibility.
+    """How view points test visibility (``--set sim.visibility.<key>=...``; the camera height is
+    ``sim.camera_height``, handed to :class:`VisibilityScene` on its own).
 
     Attributes:
-        camera_height: camera above the floor, metres (Habitat ObjectNav: 0.88).
         hfov_deg: horizontal field of view, degrees (79).
         vfov_deg: vertical field of view, degrees (63.4 for 79 degrees over a 640x480 image).
         tilts_deg: camera pitches tried at each point, degrees, up positive. Habitat's view-point
@@ -65,7 +65,6 @@ class VisibilityConfig:
             (grazing a face, or ending on a support's top face, does not block).
     """
 
-    camera_height: float = 0.88
     hfov_deg: float = 79.0
     vfov_deg: float = 63.4
     tilts_deg: tuple[float, ...] = (-30.0, 0.0, 30.0)
@@ -74,8 +73,6 @@ class VisibilityConfig:
     min_overlap: float = 1e-3
 
     def __post_init__(self) -> None:
-        if self.camera_height <= 0:
-            raise ConfigError(f"VisibilityConfig.camera_height must be > 0, got {self.camera_height}")
         if not (0 < self.hfov_deg < 180 and 0 < self.vfov_deg < 180):
             raise ConfigError(f"VisibilityConfig: fields of view must lie in (0, 180) degrees, got "
                               f"{self.hfov_deg}, {self.vfov_deg}")
@@ -322,11 +319,15 @@ class VisibilityScene:
     Args:
         house: the house (world frame, metres).
         config: visibility settings.
+        camera_height: camera above the floor, metres (> 0; Habitat ObjectNav: 0.88).
     """
 
-    def __init__(self, house: House, config: VisibilityConfig = VisibilityConfig()) -> None:
+    def __init__(self, house: House, config: VisibilityConfig = VisibilityConfig(), camera_height: float = 0.88) -> None:
+        if not camera_height > 0:
+            raise ConfigError(f"camera_height must be > 0 metres, got {camera_height}")
         self.house_id = house.id
         self.config = config
+        self.camera_height = camera_height
         self.boxes = house_boxes(house)
 
     def occluders_for(self, obj: HouseObject) -> BoxSet:
@@ -334,10 +335,10 @@ class VisibilityScene:
         return self.boxes.subset(self.boxes.owner != obj.instance_id)
 
     def sees(self, cams_xy: NDArray[np.floating], obj: HouseObject) -> NDArray[np.bool_]:
-        """(N,) whether a camera at :attr:`VisibilityConfig.camera_height` above each (N, 2) world
+        """(N,) whether a camera at :attr:`camera_height` above each (N, 2) world
         point (metres) sees ``obj``."""
         xy = np.asarray(cams_xy, dtype=np.float64).reshape(-1, 2)
-        cams = np.column_stack([xy, np.full(len(xy), self.config.camera_height)])
+        cams = np.column_stack([xy, np.full(len(xy), self.camera_height)])
         return sees(cams, object_samples(obj, self.config), np.array(obj.center[:2]), self.occluders_for(obj),
                     self.config)
 

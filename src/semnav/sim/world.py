@@ -92,7 +92,7 @@ class World:
                 self._truth.pop(next(iter(self._truth)))
             c = self.config
             self._truth[house_id] = HouseTask(self.houses.get(house_id), c.occupancy, c.camera_height,
-                                              c.success_distance)
+                                              c.success_distance, c.visibility)
         return self._truth[house_id]
 
     def place(self, house: HouseTask, start: Pose2D) -> None:

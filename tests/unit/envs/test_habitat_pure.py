@@ -290,7 +290,7 @@ def test_view_points_are_exactly_the_success_cells(exported: dict[str, Any]) -> 
     for row in data["episodes"]:
         hid = row["info"]["house_id"]
         if hid not in tasks:
-            tasks[hid] = HouseTask(houses.get(hid), SIM.occupancy, SIM.camera_height, SIM.success_distance)
+            tasks[hid] = HouseTask(houses.get(hid), SIM.occupancy, SIM.camera_height, SIM.success_distance, SIM.visibility)
         task = tasks[hid]
         goal = task.goal(row["object_category"])
         key = f"{os.path.basename(row['scene_id'])}_{row['object_category']}"

@@ -187,7 +187,8 @@ def export_dataset(houses: HouseSource, identity: Mapping[str, Any], episodes: S
             name = scene_filename(spec.house_id)
             if owners.setdefault(name, spec.house_id) != spec.house_id:
                 raise SemNavError(f"houses {owners[name]!r} and {spec.house_id!r} both map to scene file {name!r}")
-            task = HouseTask(houses.get(spec.house_id), sim.occupancy, sim.camera_height, sim.success_distance)
+            task = HouseTask(houses.get(spec.house_id), sim.occupancy, sim.camera_height, sim.success_distance,
+                             sim.visibility)
             tasks[spec.house_id] = task
             scene = SceneFile(spec.house_id, str(identity.get("houses", "procedural")), identity.get("asset_sizes"),
                               sim.grid_resolution, sim.agent_radius, sim.camera_height, sim.success_distance)

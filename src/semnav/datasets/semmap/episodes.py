@@ -26,6 +26,7 @@ from semnav.datasets.semmap.source import SemMapHouses
 from semnav.errors import EpisodeSamplingError, SemMapFormatError
 from semnav.sim.episodes import EpisodeSpec, HouseTask
 from semnav.sim.occupancy import OccupancyConfig, OccupancyGrid
+from semnav.sim.visibility import VisibilityConfig
 
 log = logging.getLogger(__name__)
 
@@ -183,11 +184,12 @@ class _Importer:
     """The episodes of a split as they are read, with what was skipped (scratch for :func:`import_episodes`)."""
 
     def __init__(self, houses: SemMapHouses, occupancy: OccupancyConfig, camera_height: float,
-                 success_distance: float) -> None:
+                 success_distance: float, visibility: VisibilityConfig) -> None:
         self.houses = houses
         self.occupancy = occupancy
         self.camera_height = camera_height
         self.success_distance = success_distance
+        self.visibility = visibility
         self.episodes: list[EpisodeSpec] = []
         self.skipped: list[SkippedEpisode] = []
         self.at_goal: list[str] = []
@@ -228,7 +230,7 @@ class _Importer:
         hid = fm.house_id
         if hid not in self.tasks:
             self.tasks[hid] = HouseTask(self.houses.get(hid), self.occupancy, self.camera_height,
-                                        self.success_distance)
+                                        self.success_distance, self.visibility)
         task = self.tasks[hid]
         xy = self.start(task, habitat_to_world(pos), floor)
         category = GOAL_CATEGORY[str(cat_name)]
@@ -270,7 +272,8 @@ class _Importer:
 
 
 def import_episodes(houses: SemMapHouses, content_dir: str | Path, occupancy: OccupancyConfig = OccupancyConfig(),
-                    camera_height: float = 0.88, success_distance: float = 1.0) -> ImportResult:
+                    camera_height: float = 0.88, success_distance: float = 1.0,
+                    visibility: VisibilityConfig = VisibilityConfig()) -> ImportResult:
     """Read every scene's episode file and turn its episodes into :class:`EpisodeSpec` s on our houses.
 
     Each start goes through the frame map of :func:`habitat_to_world` and :func:`habitat_yaw`; its
@@ -287,6 +290,7 @@ def import_episodes(houses: SemMapHouses, content_dir: str | Path, occupancy: Oc
         occupancy: the simulator's occupancy settings (``SimConfig.occupancy``).
         camera_height: metres (view points are tested from it).
         success_distance: metres (view points lie within it of an instance).
+        visibility: the view-point test (``SimConfig.visibility``).
 
     Returns:
         The :class:`ImportResult`; episode ids are ``"<scene>-<episode_id>"`` (numbers 4 digits wide).
@@ -304,7 +308,7 @@ def import_episodes(houses: SemMapHouses, content_dir: str | Path, occupancy: Oc
     floors_of: dict[str, dict[int, FloorMap]] = {}
     for m in maps.values():
         floors_of.setdefault(m.scene, {})[m.floor] = m
-    importer = _Importer(houses, occupancy, camera_height, success_distance)
+    importer = _Importer(houses, occupancy, camera_height, success_distance, visibility)
     missing: list[str] = []
     for scene in scenes:
         path = folder / f"{scene}{EPISODES_SUFFIX}"

@@ -163,8 +163,8 @@ def world_shots(houses: HouseSource, categories: Sequence[str], sim: SimConfig, 
     count = 30
     try:
         while True:
-            episodes = sample_episodes(houses, count, seed, SamplerConfig(success_distance=sim.success_distance),
-                                       sim.occupancy, sim.camera_height)
+            episodes = sample_episodes(houses, count, seed, SamplerConfig(), sim.occupancy, sim.camera_height,
+                                       sim.success_distance, sim.visibility)
             for spec in episodes:
                 c = spec.object_category
                 if c not in categories or c in done or spec.episode_id in tried:

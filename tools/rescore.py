@@ -43,7 +43,9 @@ def main(argv: list[str] | None = None) -> int:
     ids = {json.loads(x)["episode_id"] for x in lines if x.strip()}
     houses, _ = house_source(args.houses, args.asset_sizes)
     sim = SimConfig()
-    episodes = {e.episode_id: e for e in sample_episodes(houses, len(ids), seed, SamplerConfig(), sim.occupancy, sim.camera_height)}
+    episodes = {e.episode_id: e for e in sample_episodes(houses, len(ids), seed, SamplerConfig(), sim.occupancy,
+                                                                 sim.camera_height, sim.success_distance,
+                                                                 sim.visibility)}
     env = ObjectNavEnv(houses, sim)
     changed = dropped = 0
     with args.out.open("w") as f:

@@ -99,8 +99,7 @@ class CameraSpec:
     max_depth: float = 5.0
 
     def __post_init__(self) -> None:
-        for name in ("width", "height"):
-            v = getattr(self, name)
+        for name, v in (("width", self.width), ("height", self.height)):
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
                 raise ValueError(f"camera {name} must be an integer number of pixels, got {v!r}")
         if not (0 < self.width <= MAX_CAMERA_SIDE and 0 < self.height <= MAX_CAMERA_SIDE):

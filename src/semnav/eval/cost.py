@@ -49,8 +49,8 @@ class Price:
     per_call: float = 0.0
 
     def __post_init__(self) -> None:
-        for name in ("prompt_per_mtok", "completion_per_mtok", "per_call"):
-            v = getattr(self, name)
+        for name, v in (("prompt_per_mtok", self.prompt_per_mtok), ("completion_per_mtok", self.completion_per_mtok),
+                        ("per_call", self.per_call)):
             if not (math.isfinite(v) and v >= 0.0):
                 raise ValueError(f"{name} must be a number >= 0, got {v}")
 

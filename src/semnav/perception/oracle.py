@@ -163,8 +163,8 @@ class GroundTruthDetectorConfig:
     confusion_score: float = 0.7
 
     def __post_init__(self) -> None:
-        for name in ("miss_rate", "false_positive_rate", "confusion_prob", "confusion_score"):
-            v = getattr(self, name)
+        for name, v in (("miss_rate", self.miss_rate), ("false_positive_rate", self.false_positive_rate),
+                        ("confusion_prob", self.confusion_prob), ("confusion_score", self.confusion_score)):
             if not 0.0 <= v <= 1.0:
                 raise ValueError(f"{name} must be in [0, 1], got {v}")
         object.__setattr__(self, "confusions", _format_confusions(parse_confusions(self.confusions)))

@@ -369,8 +369,7 @@ class LSPConfig:
     hysteresis_m: float = 0.5
 
     def __post_init__(self) -> None:
-        for name in ("success_cost", "exploration_cost"):
-            v = getattr(self, name)
+        for name, v in (("success_cost", self.success_cost), ("exploration_cost", self.exploration_cost)):
             if not (math.isfinite(v) and v >= 0):
                 raise ValueError(f"{name} must be a finite number >= 0 metres, got {v}")
         if not 0.0 < self.eps < 0.5:

@@ -82,8 +82,7 @@ class RenderConfig:
     def __post_init__(self) -> None:
         if not 0.0 < self.near < self.far:
             raise ConfigError(f"RenderConfig: need 0 < near < far, got near={self.near}, far={self.far}")
-        for name in ("light_dir", "fill_dir"):
-            v = getattr(self, name)
+        for name, v in (("light_dir", self.light_dir), ("fill_dir", self.fill_dir)):
             if len(v) != 3 or float(np.linalg.norm(v)) == 0.0:
                 raise ConfigError(f"RenderConfig.{name}: need a non-zero 3-vector, got {v}")
         if len(self.background) != 3 or not all(0 <= c <= 255 for c in self.background):
@@ -345,6 +344,16 @@ class Renderer:
         self._mesh: HouseMesh | None = None
         self._vbo: Any = None
         self._draws: list[tuple[Any, int, int]] = []  # (vertex array, first vertex, count) per pattern
+        # GL objects made by _setup; declared here so that close() after a failed set-up finds them all
+        self._progs: dict[str, Any] = {}
+        self._labels: list[Any] = []
+        self._fbo: Any = None
+        self._fbo_color: Any = None
+        self._fbo_depth: Any = None
+        self._fbo_label: Any = None
+        self._color: Any = None
+        self._depth: Any = None
+        self._zbuf: Any = None
         try:
             with self._ctx:
                 self._setup()
@@ -483,15 +492,16 @@ class Renderer:
             return
         with self._ctx:
             self._release_geometry()
-            for prog in getattr(self, "_progs", {}).values():
+            for prog in self._progs.values():
                 prog.release()
             self._progs = {}
-            for name in ("_fbo", "_fbo_color", "_fbo_depth", "_fbo_label", "_color", "_depth", "_zbuf"):
-                obj = getattr(self, name, None)
+            for obj in (self._fbo, self._fbo_color, self._fbo_depth, self._fbo_label, self._color, self._depth,
+                        self._zbuf):
                 if obj is not None:
                     obj.release()
-                    setattr(self, name, None)
-            for rb in getattr(self, "_labels", []):
+            self._fbo = self._fbo_color = self._fbo_depth = self._fbo_label = None
+            self._color = self._depth = self._zbuf = None
+            for rb in self._labels:
                 rb.release()
             self._labels = []
         self._ctx.release()

@@ -162,23 +162,33 @@ class _Answer:
     completion_tokens: int
 
 
-def _extract(resp: Any) -> _Answer | None:
-    """Answer text and token counts from a chat completion, or None if it is not one."""
-    choices = getattr(resp, "choices", None)
-    if not isinstance(choices, list) or not choices:
+def _extract(resp: object) -> _Answer | None:
+    """Answer text and token counts from a chat completion, or None if it is not one.
+
+    The SDK builds its response models without validating them: a field the server left out reads as
+    None and a JSON value that is not an object stays as it came (a body that is not JSON at all comes
+    back as its text), so each level is checked against the SDK's own type.
+    """
+    from openai.types.chat import ChatCompletion, ChatCompletionMessage
+    from openai.types.chat.chat_completion import Choice
+    from openai.types.completion_usage import CompletionUsage
+
+    if not isinstance(resp, ChatCompletion):
         return None
-    message = getattr(choices[0], "message", None)
+    choices: object = resp.choices
+    if not isinstance(choices, list) or not choices or not isinstance(choices[0], Choice):
+        return None
+    message: object = choices[0].message
     if message is None:
         return None
-    content = getattr(message, "content", None)
+    content: object = message.content if isinstance(message, ChatCompletionMessage) else None
     if isinstance(content, list):  # some servers return content parts
         content = "".join(str(p.get("text", "")) if isinstance(p, dict) else str(p) for p in content)
     text = "" if content is None else str(content)  # None: a refusal; it parses as no number
-    usage = getattr(resp, "usage", None)
-    pt = getattr(usage, "prompt_tokens", None) if usage is not None else None
-    ct = getattr(usage, "completion_tokens", None) if usage is not None else None
+    usage: object = resp.usage
+    pt: object = usage.prompt_tokens if isinstance(usage, CompletionUsage) else None
+    ct: object = usage.completion_tokens if isinstance(usage, CompletionUsage) else None
     return _Answer(text, int(pt) if isinstance(pt, int) else 0, int(ct) if isinstance(ct, int) else 0)
-
 
 
 @dataclass(frozen=True)

@@ -417,6 +417,83 @@ class FrontierInfo:
     blacklisted: bool = False
 
 
+class MapGrid(typing.Protocol):
+    """The grid frame of a map's layers (:class:`~semnav.mapping.grid.GridFrame` is one; episode frame)."""
+
+    @property
+    def res(self) -> float:
+        """Cell side in metres."""
+        ...
+
+    @property
+    def row0(self) -> int:
+        """Global row index (along y) of row 0."""
+        ...
+
+    @property
+    def col0(self) -> int:
+        """Global column index (along x) of column 0."""
+        ...
+
+    @property
+    def rows(self) -> int:
+        """Number of rows."""
+        ...
+
+    @property
+    def cols(self) -> int:
+        """Number of columns."""
+        ...
+
+    def pixel_affine(self) -> NDArray[np.float64]:
+        """(3, 3) affine from layer pixel (col, row) to episode-frame metres."""
+        ...
+
+
+class MapLayers(typing.Protocol):
+    """A read-only snapshot of an agent's map, :attr:`StepRecord.map`.
+
+    :class:`~semnav.mapping.episode_map.MapSnapshot` is one (every layer but the optional ones it did
+    not keep); the map rebuilt from a record (:class:`~semnav.viz.episode.RecordedMap`) has only the bool
+    layers. Every layer is (frame.rows, frame.cols); a layer the map does not have is None.
+    """
+
+    @property
+    def frame(self) -> MapGrid:
+        """The grid frame of every layer."""
+        ...
+
+    @property
+    def explored(self) -> NDArray[np.bool_]:
+        """Cells seen at least once."""
+        ...
+
+    @property
+    def obstacles(self) -> NDArray[np.bool_] | None:
+        """Obstacle cells."""
+        ...
+
+    @property
+    def value(self) -> NDArray[np.float32] | None:
+        """Fused value V."""
+        ...
+
+    @property
+    def confidence(self) -> NDArray[np.float32] | None:
+        """Fused confidence C."""
+        ...
+
+    @property
+    def navigable(self) -> NDArray[np.bool_] | None:
+        """Explored cells the robot's centre may occupy."""
+        ...
+
+    @property
+    def visited(self) -> NDArray[np.bool_] | None:
+        """Cells along the robot centre's path."""
+        ...
+
+
 @dataclass(frozen=True, eq=False)
 class StepRecord:
     """What an agent reports about one step, besides its action. Episode frame, metres.
@@ -436,7 +513,7 @@ class StepRecord:
         saw_target_step: first step at which the target was detected (None if never).
         collisions_detected: blocked moves the agent noticed so far.
         vlm_usage: the scorer's cumulative usage counters.
-        map: a read-only snapshot of the agent's map (pictures), or None.
+        map: a read-only snapshot of the agent's map (:class:`MapLayers`; pictures, records), or None.
         extra: anything else an agent wants in plots or logs (plain values).
     """
 
@@ -452,5 +529,5 @@ class StepRecord:
     saw_target_step: int | None = None
     collisions_detected: int = 0
     vlm_usage: Mapping[str, int] | None = None
-    map: Any = None
+    map: MapLayers | None = None
     extra: Mapping[str, Any] = field(default_factory=dict)

@@ -38,19 +38,21 @@ VIEW_MIN_FRACTION = 1e-3
 def map_snapshot(step: int, rec: StepRecord) -> dict[str, Any] | None:
     """The compact snapshot (:func:`~semnav.outcomes.agent_map.encode_snapshot`) of a step record's map.
 
-    Returns None when the record carries no map. The map is read by duck typing: a ``frame`` with
-    ``res``, ``row0``, ``col0`` (a :class:`~semnav.mapping.grid.GridFrame`) and the bool layers of
-    :data:`~semnav.outcomes.agent_map.LAYER_NAMES` it has (a :class:`~semnav.mapping.episode_map.MapSnapshot`
-    has ``explored`` and ``obstacles``).
+    Returns None when the record carries no map, or none of its bool layers of
+    :data:`~semnav.outcomes.agent_map.LAYER_NAMES` has the frame's shape (a
+    :class:`~semnav.mapping.episode_map.MapSnapshot` has ``explored`` and ``obstacles``, ``navigable`` and
+    ``visited`` when kept).
     """
     amap = rec.map
-    frame = getattr(amap, "frame", None)
-    if amap is None or frame is None:
+    if amap is None:
         return None
+    frame = amap.frame
     shape = (int(frame.rows), int(frame.cols))
+    by_name = {"explored": amap.explored, "obstacles": amap.obstacles, "navigable": amap.navigable,
+               "visited": amap.visited}
     layers = {}
     for name in LAYER_NAMES:
-        a = getattr(amap, name, None)
+        a = by_name[name]
         if a is not None:
             a = np.asarray(a)
             if a.shape == shape and a.dtype == np.bool_:

@@ -345,7 +345,7 @@ class Renderer:
         self._vbo: Any = None
         self._draws: list[tuple[Any, int, int]] = []  # (vertex array, first vertex, count) per pattern
         # GL objects made by _setup; declared here so that close() after a failed set-up finds them all
-        self._progs: dict[str, Any] = {}
+        self._progs: dict[int, Any] = {}
         self._labels: list[Any] = []
         self._fbo: Any = None
         self._fbo_color: Any = None

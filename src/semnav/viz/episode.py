@@ -37,7 +37,7 @@ from matplotlib.transforms import Affine2D
 from numpy.typing import NDArray
 
 from semnav._compat import strict_zip
-from semnav.datatypes import Mode, StepRecord
+from semnav.datatypes import MapGrid, Mode, StepRecord
 from semnav.mapping.grid import GridFrame
 from semnav.outcomes.agent_map import AgentMapSnapshot, agent_maps
 from semnav.outcomes.failures import classify, stop_cause
@@ -69,12 +69,19 @@ class RecordedMap:
         explored: (rows, cols) bool cells seen at least once.
         obstacles: (rows, cols) bool obstacle cells, or None.
         navigable: (rows, cols) bool cells the robot's centre may occupy, or None (not kept).
+        value: always None (records keep no value map); with ``confidence`` and ``visited`` it makes a
+            :class:`~semnav.datatypes.MapLayers`.
+        confidence: always None.
+        visited: always None (not drawn).
     """
 
     frame: GridFrame
     explored: NDArray[np.bool_]
     obstacles: NDArray[np.bool_] | None = None
     navigable: NDArray[np.bool_] | None = None
+    value: None = None
+    confidence: None = None
+    visited: None = None
 
 
 def snapshot_step_record(snap: AgentMapSnapshot) -> StepRecord:
@@ -107,8 +114,8 @@ def map_layers_rgba(amap: Any, factor: int = 1) -> tuple[GridFrame, NDArray[np.f
     """
     frame: GridFrame = amap.frame
     explored = np.asarray(amap.explored, dtype=bool)
-    obstacles = getattr(amap, "obstacles", None)
-    navigable = getattr(amap, "navigable", None)
+    obstacles = amap.obstacles
+    navigable = amap.navigable
     ob = np.zeros_like(explored) if obstacles is None else np.asarray(obstacles, dtype=bool)
     blocked = None if navigable is None else ~np.asarray(navigable, dtype=bool)
     out_frame, explored = frame.coarsen(explored, factor)
@@ -122,7 +129,7 @@ def map_layers_rgba(amap: Any, factor: int = 1) -> tuple[GridFrame, NDArray[np.f
     return out_frame, rgba
 
 
-def _layer_transform(ax: Any, frame: GridFrame, ep_to_world: NDArray[np.float64]) -> Any:
+def _layer_transform(ax: Any, frame: MapGrid, ep_to_world: NDArray[np.float64]) -> Any:
     """Layer pixel (col, row) -> display: the layer's frame, the episode's start pose, the axes."""
     return Affine2D(matrix=ep_to_world @ frame.pixel_affine()) + ax.transData
 
@@ -150,7 +157,7 @@ def _draw_agent_info(ax: Any, fig: Figure, rec: StepRecord, ep_to_world: NDArray
         r, c = rgba.shape[:2]
         ax.imshow(rgba, origin="lower", extent=(-0.5, c - 0.5, -0.5, r - 0.5), interpolation="nearest",
                   transform=_layer_transform(ax, lay_frame, ep_to_world), zorder=1.5)
-    conf = getattr(amap, "confidence", None)
+    conf = None if amap is None else amap.confidence
     if amap is not None and conf is not None and bool(np.any(np.asarray(conf) > 0)):
         v = np.ma.masked_where(np.asarray(conf) <= 0, np.asarray(amap.value, dtype=np.float64))
         r, c = v.shape

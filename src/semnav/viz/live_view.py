@@ -53,7 +53,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from semnav.categories import SEMANTIC_ID
-from semnav.datatypes import Action, CameraSpec, StepRecord
+from semnav.datatypes import Action, CameraSpec, MapLayers, StepRecord
 from semnav.errors import DependencyNotInstalled, SemNavError
 from semnav.viz.episode import FREE_RGB, MARGIN_RGB, OBSTACLE_RGB, UNKNOWN_RGB
 from semnav.viz.topdown import episode_to_world_affine, probability_colour
@@ -284,7 +284,7 @@ class EpisodeView:
         record = s.record
         if record is not None:
             if record.map is not None:
-                self._map(record, s.pose)
+                self._map(record, record.map, s.pose)
             det = "" if record.detections is None else f"  detections {record.detections}"
             self.stream.log(f"{self.root}/status", rr.TextLog(
                 f"step {s.step}  mode {record.mode.value}  action {s.action}: {record.reason}{det}  "
@@ -337,9 +337,8 @@ class EpisodeView:
         rows = frame.shape[0]
         return np.stack([rc[:, 1] + 0.5, rows - rc[:, 0] - 0.5], axis=-1).astype(np.float64)
 
-    def _map(self, record: StepRecord, pose: tuple[float, float, float]) -> None:
+    def _map(self, record: StepRecord, amap: MapLayers, pose: tuple[float, float, float]) -> None:
         rr = self.rr
-        amap = record.map
         frame = amap.frame
         root = f"{self.root}/map"
         classes = map_classes(amap)

@@ -24,7 +24,7 @@ import cv2
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from semnav.datatypes import StepRecord
+from semnav.datatypes import MapLayers, StepRecord
 from semnav.sim.geodesic import GoalField
 from semnav.sim.house import House
 from semnav.viz.text import draw_label
@@ -194,17 +194,14 @@ class EpisodeTopDown:
         """Episode-frame (..., 2) metres -> canvas pixels (u, v)."""
         return self.canvas.world_to_px(apply_affine(self.ep_to_world, xy))
 
-    def _draw_map(self, img: NDArray[np.uint8], amap: Any) -> None:
-        frame = getattr(amap, "frame", None)
-        if frame is None or not hasattr(frame, "cell_to_world"):
-            return
-        m = self.ep_to_world @ frame.pixel_affine()
-        explored = getattr(amap, "explored", None)
+    def _draw_map(self, img: NDArray[np.uint8], amap: MapLayers) -> None:
+        m = self.ep_to_world @ amap.frame.pixel_affine()
+        explored = amap.explored
         if explored is not None:
             seen = self.canvas.warp(np.asarray(explored), m).astype(bool)
             dark = ~seen
             img[dark] = (img[dark].astype(np.uint16) * 3 // 5).astype(np.uint8)
-        value, conf = getattr(amap, "value", None), getattr(amap, "confidence", None)
+        value, conf = amap.value, amap.confidence
         if value is not None and conf is not None:
             v = self.canvas.warp(np.asarray(value, dtype=np.float32), m, nearest=True)
             c = self.canvas.warp(np.asarray(conf, dtype=np.float32), m, nearest=True)
@@ -214,7 +211,7 @@ class EpisodeTopDown:
                 colours = lut[np.clip(np.round(v[scored] * 255), 0, 255).astype(np.int64)].astype(np.float32)
                 a = 0.25 + 0.35 * np.clip(c[scored], 0.0, 1.0)[:, None]
                 img[scored] = np.clip(img[scored].astype(np.float32) * (1.0 - a) + colours * a, 0, 255).astype(np.uint8)
-        obstacles = getattr(amap, "obstacles", None)
+        obstacles = amap.obstacles
         if obstacles is not None:
             ob = self.canvas.warp(np.asarray(obstacles), m).astype(bool)
             _blend(img, ob, (60, 20, 20), 0.55)

@@ -12,6 +12,7 @@ falls back to a GIF (frames halved in size, kept in memory until closed).
 from __future__ import annotations
 
 import dataclasses
+import enum
 import logging
 import os
 from collections.abc import Mapping
@@ -22,7 +23,7 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
-from semnav.datatypes import StepRecord
+from semnav.datatypes import MapLayers, StepRecord
 from semnav.viz.text import draw_label
 from semnav.viz.topdown import EpisodeTopDown
 
@@ -137,7 +138,7 @@ class EpisodeVideoRecorder:
         self.hold_last_s = hold_last_s
         self.trajectory: list[tuple[float, float, float]] = []
         self.last_record: StepRecord | None = None
-        self.last_map: Any = None
+        self.last_map: MapLayers | None = None
 
     def __call__(self, obs: dict[str, Any], info: dict[str, Any], action: Any, record: StepRecord | None) -> None:
         pose = info["pose"]
@@ -177,7 +178,7 @@ class EpisodeVideoRecorder:
             top = np.asarray(cv2.resize(top, (int(round(top.shape[1] * ph / th)), ph), interpolation=cv2.INTER_AREA),
                              np.uint8)
         scale = max(0.4, ph / 800.0)
-        act = "" if action is None else getattr(action, "name", str(action))
+        act = "" if action is None else action.name if isinstance(action, enum.Enum) else str(action)
         _label(ego, f"step {info.get('steps', 0)}  find {self.target}", (8, int(24 * scale / 0.6)), scale)
         if act:
             _label(ego, act, (8, ph - 10), scale)

@@ -38,6 +38,8 @@ class Snap:
     obstacles: np.ndarray
     value: np.ndarray
     confidence: np.ndarray
+    navigable: np.ndarray | None = None
+    visited: np.ndarray | None = None
 
 
 def house_like_map(frame: GridFrame, seed: int = 0) -> Snap:
@@ -115,7 +117,8 @@ def test_empty_map_and_no_map() -> None:
     s = decode_snapshot(map_snapshot(0, StepRecord(Mode.SPIN, map=Snap(frame, z, z, f32, f32))))  # type: ignore[arg-type]
     assert s.shape == (1, 1) and not s.layers["explored"].any()
     assert map_snapshot(0, StepRecord(Mode.SPIN)) is None
-    assert map_snapshot(0, StepRecord(Mode.SPIN, map=object())) is None  # no frame: not a map
+    other = np.zeros((3, 3), bool)  # no layer has the frame's shape: nothing to record
+    assert map_snapshot(0, StepRecord(Mode.SPIN, map=Snap(frame, other, other, f32, f32))) is None
     with pytest.raises(ValueError, match="share one"):
         encode_snapshot(0, "x", "", 0.1, 0, 0, {"explored": np.zeros((2, 2), bool), "obstacles": np.zeros((2, 3), bool)})
 

@@ -38,6 +38,8 @@ class FakeMap:
     value: np.ndarray
     confidence: np.ndarray
     obstacles: np.ndarray
+    navigable: np.ndarray | None = None
+    visited: np.ndarray | None = None
 
 
 def fake_map() -> FakeMap:

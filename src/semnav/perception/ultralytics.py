@@ -44,6 +44,7 @@ from __future__ import annotations
 import importlib
 import logging
 import math
+import sys
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -205,13 +206,14 @@ def coco_class_id(target: str, names: Mapping[int, str] | Sequence[str] | None) 
 
 
 def as_numpy(x: Any) -> NDArray[Any]:
-    """A torch tensor (any device) or array-like as a numpy array."""
-    if hasattr(x, "detach"):
-        x = x.detach()
-    if hasattr(x, "cpu"):
-        x = x.cpu()
-    if hasattr(x, "numpy"):
-        x = x.numpy()
+    """A torch tensor (any device) or array-like as a numpy array.
+
+    A tensor can only exist once torch is imported, so torch is looked up among the loaded modules and
+    never imported here (stand-in models answer with numpy arrays).
+    """
+    torch = sys.modules.get("torch")
+    if torch is not None and isinstance(x, torch.Tensor):
+        return np.asarray(x.detach().cpu().numpy())
     return np.asarray(x)
 
 
@@ -219,13 +221,14 @@ def boxes_from_result(result: Any) -> tuple[NDArray[np.float64], NDArray[np.int6
     """Read the boxes of one ultralytics ``Results`` (or any object with the same fields).
 
     Args:
-        result: has ``boxes`` (None, or with ``xyxy`` (N, 4), ``cls`` (N,), ``conf`` (N,)).
+        result: has ``boxes`` (None, or with ``xyxy`` (N, 4), ``cls`` (N,), ``conf`` (N,)); an ultralytics
+            ``Results`` always has the attribute (None for a model without boxes).
 
     Returns:
         ``(xyxy, cls, conf)``: (N, 4) float64 pixel corners (x0, y0, x1, y1) in the original
         image, (N,) int64 class ids, (N,) float64 confidences. N may be 0.
     """
-    boxes = getattr(result, "boxes", None)
+    boxes = result.boxes
     if boxes is None:
         return np.zeros((0, 4)), np.zeros(0, dtype=np.int64), np.zeros(0)
     xyxy = as_numpy(boxes.xyxy).astype(np.float64).reshape(-1, 4)
@@ -237,8 +240,11 @@ def boxes_from_result(result: Any) -> tuple[NDArray[np.float64], NDArray[np.int6
 
 
 def masks_from_result(result: Any) -> NDArray[np.float32] | None:
-    """Read the masks of one ultralytics ``Results``: (N, h, w) float32 from ``masks.data``, or None."""
-    masks = getattr(result, "masks", None)
+    """Read the masks of one ultralytics ``Results``: (N, h, w) float32 from ``masks.data``, or None.
+
+    ``Results.masks`` is None for a model without masks (and for SAM given no prompt).
+    """
+    masks = result.masks
     if masks is None:
         return None
     data = as_numpy(masks.data).astype(np.float32)
@@ -376,8 +382,8 @@ class UltralyticsDetector(DetectorBase):
 
     Args:
         config: weights, thresholds and device.
-        yolo_model: an ultralytics ``YOLO`` (or compatible) object to use instead of loading
-            ``config.yolo_weights``.
+        yolo_model: an ultralytics ``YOLO`` (or compatible: ``names``, ``predict``, and
+            ``set_classes`` for ``open_vocabulary``) object to use instead of loading ``config.yolo_weights``.
         sam_model: an ultralytics ``SAM`` object to use instead of loading ``config.sam_weights``.
 
     Raises:
@@ -425,11 +431,11 @@ class UltralyticsDetector(DetectorBase):
             return self._vocabulary_id(target)
         if target not in self._class_ids:
             if target in NATURAL_NAMES:
-                self._class_ids[target] = coco_class_id(target, getattr(self.yolo, "names", None))
+                self._class_ids[target] = coco_class_id(target, self.yolo.names)
             else:
                 from semnav.vlm.prompt import natural_name
 
-                table = class_table(getattr(self.yolo, "names", None))
+                table = class_table(self.yolo.names)
                 if not table:
                     table = {v: k for k, v in COCO80_CLASS_ID.items()}
                 want = {natural_name(target), target, target.replace("_", " ")}

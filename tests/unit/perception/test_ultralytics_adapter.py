@@ -19,6 +19,7 @@ from semnav.interfaces import Detector
 from semnav.perception.ultralytics import (
     UltralyticsDetector,
     UltralyticsDetectorConfig,
+    as_numpy,
     box_masks,
     boxes_from_result,
     coco_class_id,
@@ -376,3 +377,34 @@ def test_real_results_object_converts() -> None:
     np.testing.assert_allclose(conf, [0.9, 0.2], rtol=1e-6)
     m = masks_from_result(r)
     assert m is not None and m.shape == (2, 16, 20) and m[0].sum() == 90
+
+
+def test_as_numpy_reads_torch_tensors_and_array_likes(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A tensor of the loaded torch goes through detach/cpu/numpy; anything else through np.asarray."""
+    calls: list[str] = []
+
+    class Tensor:
+        def __init__(self, a: np.ndarray) -> None:
+            self.a = a
+
+        def detach(self) -> Tensor:
+            calls.append("detach")
+            return self
+
+        def cpu(self) -> Tensor:
+            calls.append("cpu")
+            return self
+
+        def numpy(self) -> np.ndarray:
+            calls.append("numpy")
+            return self.a
+
+    fake_torch = types.ModuleType("torch")
+    fake_torch.Tensor = Tensor  # type: ignore[attr-defined]
+    monkeypatch.setitem(sys.modules, "torch", fake_torch)
+    a = np.arange(6, dtype=np.float32).reshape(2, 3)
+    out = as_numpy(Tensor(a))
+    assert calls == ["detach", "cpu", "numpy"] and out is a
+    assert as_numpy([[1, 2], [3, 4]]).tolist() == [[1, 2], [3, 4]]
+    monkeypatch.delitem(sys.modules, "torch")
+    assert as_numpy(a) is a  # no torch loaded: arrays pass through

@@ -87,8 +87,8 @@ def termination_as_interrupt() -> Iterator[None]:
     _received.clear()
     old: dict[int, Any] = {}
     for name in TERMINATION_SIGNALS:
-        sig = getattr(signal, name, None)
-        if sig is not None:
+        if name in signal.Signals.__members__:  # SIGHUP, SIGBREAK: one platform's only
+            sig = signal.Signals[name]
             old[sig] = signal.signal(sig, handler)
     try:
         yield

@@ -477,8 +477,8 @@ def _signal_handlers_kept() -> Iterator[None]:
         return
     before = {}
     for name in KEPT_SIGNALS:
-        sig = getattr(signal, name, None)
-        if sig is not None:
+        if name in signal.Signals.__members__:  # a signal this platform lacks is skipped
+            sig = signal.Signals[name]
             before[sig] = signal.getsignal(sig)
     try:
         yield

@@ -88,8 +88,7 @@ def termination_as_interrupt() -> Iterator[None]:
     old: dict[int, Any] = {}
     for name in TERMINATION_SIGNALS:
         if name in signal.Signals.__members__:  # SIGHUP, SIGBREAK: one platform's only
-            sig = signal.Signals[name]
-            old[sig] = signal.signal(sig, handler)
+            old[signal.Signals[name]] = signal.signal(signal.Signals[name], handler)
     try:
         yield
     finally:

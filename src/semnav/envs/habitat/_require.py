@@ -67,7 +67,7 @@ def require_habitat() -> Any:
     try:
         habitat = importlib.import_module("habitat")
     except ImportError as e:
-        name = (getattr(e, "name", None) or "").split(".")[0]
+        name = (e.name or "").split(".")[0]
         if name in COMPILED:
             raise DependencyNotInstalled(f"habitat-lab is installed but its compiled module {name!r} is not; "
                                          f"{HABITAT_SIM_INSTALL}; semnav's habitat support", "habitat",

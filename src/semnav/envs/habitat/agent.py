@@ -23,6 +23,8 @@ import logging
 from collections.abc import Callable, Mapping
 from typing import Any
 
+import numpy as np
+
 from semnav.envs.habitat._require import require_habitat
 
 habitat = require_habitat()
@@ -47,7 +49,7 @@ def goal_names(categories: Any) -> dict[int, str]:
     Raises:
         ConfigError: two categories share an id.
     """
-    table = getattr(categories, "category_to_task_category_id", categories)
+    table = categories.category_to_task_category_id if isinstance(categories, habitat.Dataset) else categories
     if table is None:
         table = GOAL_ID
     out: dict[int, str] = {}
@@ -125,8 +127,7 @@ class HabitatAgent(habitat.Agent):  # type: ignore[name-defined]
         Raises:
             SemNavError: an id the dataset's categories do not name.
         """
-        gid = int(observations["objectgoal"].reshape(-1)[0]) if hasattr(observations["objectgoal"], "reshape") \
-            else int(observations["objectgoal"][0])
+        gid = int(np.asarray(observations["objectgoal"]).reshape(-1)[0])
         if gid not in self.goals:
             raise SemNavError(f"objectgoal {gid} is not in the dataset's categories {self.goals}")
         return self.goals[gid]

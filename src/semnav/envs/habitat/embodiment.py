@@ -25,12 +25,10 @@ ACTION_TYPES: dict[str, str] = {
 
 
 def _get(node: Any, key: str, default: Any = ...) -> Any:
+    """``node[key]`` of a config node (an omegaconf ``DictConfig`` or a dict: both are Mappings)."""
     try:
-        if isinstance(node, Mapping) or hasattr(node, "keys"):
-            if key in node:
-                return node[key]
-        elif hasattr(node, key):
-            return getattr(node, key)
+        if isinstance(node, Mapping) and key in node:
+            return node[key]
     except Exception:  # noqa: BLE001 - DictConfig missing values
         pass
     if default is ...:
@@ -41,6 +39,12 @@ def _get(node: Any, key: str, default: Any = ...) -> Any:
 def habitat_node(config: Any) -> Any:
     """The ``habitat`` node of a config (the config itself when it is that node)."""
     return _get(config, "habitat", config)
+
+
+def gpu_device_id(config: Any) -> Any:
+    """``habitat.simulator.habitat_sim_v0.gpu_device_id`` of a config, ``"?"`` where it has none."""
+    sim = _get(habitat_node(config), "simulator", None)
+    return _get(_get(sim, "habitat_sim_v0", None), "gpu_device_id", "?")
 
 
 def main_agent(sim: Any) -> Any:
@@ -130,4 +134,4 @@ def action_names(config: Any) -> dict[str, str]:
     return out
 
 
-__all__ = ["ACTION_TYPES", "action_names", "habitat_node", "main_agent", "sim_config_from_habitat"]
+__all__ = ["ACTION_TYPES", "action_names", "gpu_device_id", "habitat_node", "main_agent", "sim_config_from_habitat"]

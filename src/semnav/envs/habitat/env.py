@@ -35,7 +35,7 @@ habitat = require_habitat()
 from semnav.datasets.habitat.frames import world_xy, world_yaw  # noqa: E402
 from semnav.datasets.habitat.objectnav import spec_of_episode  # noqa: E402
 from semnav.datatypes import Action, GoalTruth, Pose2D  # noqa: E402
-from semnav.envs.habitat.embodiment import action_names, habitat_node, sim_config_from_habitat  # noqa: E402
+from semnav.envs.habitat.embodiment import action_names, gpu_device_id, habitat_node, sim_config_from_habitat  # noqa: E402
 from semnav.envs.habitat.simulator import SemnavSim  # noqa: E402  (registers Semnav-v0)
 from semnav.errors import SemNavError  # noqa: E402
 from semnav.measures.base import StepFacts  # noqa: E402
@@ -127,8 +127,7 @@ def _make_env(cfg: Any, dataset: Any = None) -> Any:
     except Exception as e:  # noqa: BLE001
         msg = str(e)
         if any(w in msg for w in _GPU_WORDS):
-            h = habitat_node(cfg)
-            gpu = getattr(getattr(h.simulator, "habitat_sim_v0", None), "gpu_device_id", "?")
+            gpu = gpu_device_id(cfg)
             raise SemNavError(f"habitat-sim found no EGL/GPU device to render with (gpu_device_id={gpu}): "
                               f"{_one_line(e)}; run on a machine with an NVIDIA driver and EGL, or set "
                               "habitat.simulator.habitat_sim_v0.gpu_device_id") from None

@@ -172,7 +172,7 @@ class SemnavSim(Simulator):
         self._check_scene(scene, scene_path)
         task = self._env_for(scene).house_task(scene.house_id)
         agent = main_agent(config)
-        if bool(getattr(agent, "is_set_start_state", False)):
+        if bool(agent.is_set_start_state):  # habitat's AgentConfig declares it (False by default)
             xy = world_xy(agent.start_position)
             yaw = world_yaw(agent.start_rotation)
         else:
@@ -187,7 +187,7 @@ class SemnavSim(Simulator):
             if not cats:
                 raise SemNavError(f"scene {scene_path}: the house has no target with a view point")
             category = cats[0]
-        ep_id = str(getattr(ep_info, "episode_id", "")) if ep_info is not None else ""
+        ep_id = str(ep_info.episode_id) if ep_info is not None else ""
         self._spec = EpisodeSpec(ep_id, scene.house_id, xy, yaw, str(category), math.nan)
         self._scene = scene
 

@@ -22,11 +22,7 @@ GENERATED_TABLES: frozenset[str] = frozenset()
 TEMPORARY_FILES: dict[str, str] = {}
 """TEMPORARY (issue 25, being split by their owners): file -> owner. Remove each entry when its split lands."""
 
-TEMPORARY_FUNCTIONS: dict[str, str] = {
-    # TEMPORARY: 84 lines at the time this test landed; owner: the config helper (cli/ package). Split it and
-    # delete this entry (the stale-entry test below fails once the function is short enough).
-    "semnav/cli/__init__.py:build_parser": "config",
-}
+TEMPORARY_FUNCTIONS: dict[str, str] = {}
 """TEMPORARY (issue 25, being split by their owners): ``file:function`` -> owner. Remove when split."""
 
 

@@ -25,6 +25,7 @@ import argparse
 import logging
 import signal
 import sys
+from typing import Any
 
 from semnav.agents import DEFAULT_AGENT
 from semnav.cli.common import (
@@ -48,10 +49,17 @@ from semnav.errors import SemNavError
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The ``semnav`` parser: one subcommand per job, each with its ``func``."""
     p = Parser(prog="semnav", description="Zero-shot object-goal navigation (SemNav) on an embedded simulator.")
     p.add_argument("-v", "--verbose", action="store_true", help="debug logging")
     sub = p.add_subparsers(dest="command", required=True, parser_class=Parser)
+    _add_runs(sub)
+    _add_tools(sub)
+    return p
 
+
+def _add_runs(sub: Any) -> None:
+    """``eval``, ``sweep``, ``report`` and ``demo``."""
     e = sub.add_parser("eval", help="run agents on sampled episodes; write episodes.jsonl, summary.json/.md, plots")
     add_run_options(e, "eval")
     e.add_argument("--env", choices=["embedded", "habitat"], default="embedded",
@@ -97,6 +105,9 @@ def build_parser() -> argparse.ArgumentParser:
     add_view_options(d)
     d.set_defaults(func=cmd_demo)
 
+
+def _add_tools(sub: Any) -> None:
+    """``export-habitat-dataset``, ``show-house`` and ``bench``."""
     x = sub.add_parser("export-habitat-dataset",
                        help="write sampled episodes as a habitat ObjectNav-v1 dataset + config for the Semnav-v0 simulator")
     x.add_argument("--out", required=True, help="dataset folder (scenes/, objectnav/SPLIT/SPLIT.json.gz, a config)")
@@ -130,7 +141,6 @@ def build_parser() -> argparse.ArgumentParser:
                    help="options of the benchmark script, e.g. `semnav bench mapping --source synthetic` "
                         "(`semnav bench WHAT --help` lists them)")
     b.set_defaults(func=cmd_bench)
-    return p
 
 
 def main(argv: list[str] | None = None) -> int:

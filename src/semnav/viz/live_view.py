@@ -17,8 +17,9 @@ entity (under the episode's path)    what
 ``map/layers``                       the agent's map as a segmentation image (:data:`MAP_CLASSES`: unknown
                                      grey, explored white, too close to obstacles tan, obstacles brown);
                                      one image pixel per map cell, north up
-``map/value``, ``map/confidence``    its value map V (viridis, 0 dark blue .. 1 yellow) and confidence C
-                                     (grey, 0 black .. 1 white), 8-bit images
+``map/value``, ``map/confidence``    its value map V (a segmentation image of 256 levels, coloured by
+                                     viridis, 0 dark blue .. 1 yellow, each labelled with its value) and
+                                     confidence C (grey, 0 black .. 1 white); 8 bits, one channel
 ``map/frontiers``                    the frontiers, coloured by P_S (red 0 .. green 1), labelled ``id P_S``
 ``map/chosen``                       the frontier being pursued (ringed)
 ``map/path``                         the planned path
@@ -142,14 +143,23 @@ def map_classes(amap: Any) -> NDArray[np.uint8]:
     return np.ascontiguousarray(np.flipud(out))
 
 
-def unit_image(layer: NDArray[np.float32], colour: bool) -> NDArray[np.uint8]:
-    """A [0, 1] map layer as an image, north up: (rows, cols, 3) viridis RGB if ``colour``, else (rows, cols) grey."""
+def unit_image(layer: NDArray[np.float32]) -> NDArray[np.uint8]:
+    """A [0, 1] map layer as (rows, cols) uint8 levels 0..255 (rounded), north up (row 0 at the top)."""
     import cv2
 
-    grey = np.flipud(cv2.convertScaleAbs(np.clip(layer, 0.0, 1.0), alpha=255.0))  # rounds to uint8
-    if not colour:
-        return np.ascontiguousarray(grey)
-    return np.ascontiguousarray(cv2.applyColorMap(np.ascontiguousarray(grey), cv2.COLORMAP_VIRIDIS)[..., ::-1])
+    return np.ascontiguousarray(np.flipud(cv2.convertScaleAbs(np.clip(layer, 0.0, 1.0), alpha=255.0)))
+
+
+def value_classes() -> list[tuple[int, str, tuple[int, int, int]]]:
+    """The 256 classes of ``map/value`` (a segmentation image of :func:`unit_image` levels): level i is
+    V = i / 255, coloured by viridis (0 dark blue .. 1 yellow) and labelled with its value.
+
+    One channel with a palette costs a third of an RGB image per step, and the viewer still shows colours.
+    """
+    import cv2
+
+    rgb = cv2.applyColorMap(np.arange(256, dtype=np.uint8).reshape(-1, 1), cv2.COLORMAP_VIRIDIS)[:, 0, ::-1]
+    return [(i, f"V {i / 255:.2f}", (int(c[0]), int(c[1]), int(c[2]))) for i, c in enumerate(rgb)]
 
 
 def _digest(a: NDArray[Any]) -> tuple[tuple[int, ...], int]:
@@ -270,6 +280,7 @@ class EpisodeView:
                                                                             (1, self.target, (255, 0, 0, 140))]),
                         static=True)
         self.stream.log(f"{self.root}/map/layers", rr.AnnotationContext(list(MAP_CLASSES)), static=True)
+        self.stream.log(f"{self.root}/map/value", rr.AnnotationContext(value_classes()), static=True)
 
     def _log(self, s: _Step) -> None:
         """Log one step (on the stream's thread)."""
@@ -345,9 +356,9 @@ class EpisodeView:
         if self._changed("layers", classes):
             self.stream.log(f"{root}/layers", rr.SegmentationImage(classes))
         for name in ("value", "confidence"):
-            layer = np.asarray(amap.value if name == "value" else amap.confidence, dtype=np.float32)
-            if self._changed(name, layer):
-                self.stream.log(f"{root}/{name}", rr.Image(unit_image(layer, name == "value")))
+            levels = unit_image(np.asarray(amap.value if name == "value" else amap.confidence, dtype=np.float32))
+            if self._changed(name, levels):
+                self.stream.log(f"{root}/{name}", rr.SegmentationImage(levels) if name == "value" else rr.Image(levels))
         self._marks(record, frame, root)
         x, y, yaw = pose
         head = self._px(frame, [(x, y), (x + 0.4 * math.cos(yaw), y + 0.4 * math.sin(yaw))])

@@ -510,6 +510,8 @@ class StepRecord:
             view, or with late answers the last one that arrived; see :mod:`semnav.scoring.schedule`),
             None when none was fused.
         detections: detections of the target tracked so far (None: the agent has no detector).
+        frame_detections: the detector's detections of the target in this step's image (boxes and
+            (H, W) masks in that image's pixels; empty: none, or an agent that does not say).
         saw_target_step: first step at which the target was detected (None if never).
         collisions_detected: blocked moves the agent noticed so far.
         vlm_usage: the scorer's cumulative usage counters.
@@ -526,6 +528,7 @@ class StepRecord:
     goal_confirmed: bool = False
     score: float | None = None
     detections: int | None = None
+    frame_detections: tuple[Detection, ...] = ()
     saw_target_step: int | None = None
     collisions_detected: int = 0
     vlm_usage: Mapping[str, int] | None = None

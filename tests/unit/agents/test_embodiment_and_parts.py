@@ -140,6 +140,34 @@ def test_step_record_is_typed_and_its_map_is_a_frozen_snapshot(fine_env) -> None
     assert agent.map.explored.sum() > explored.sum()
 
 
+def test_step_record_carries_this_frames_detections(fine_env) -> None:
+    """Each record holds the detector's detections of that step's image (for the live view): every mask
+    has that image's shape and lies on that image's target pixels; steps without the target have none."""
+    from semnav.categories import SEMANTIC_ID
+
+    env, eps = fine_env
+    ep = eps[0]
+    agent = make_agent("semnav", env.embodiment)
+    obs, info = env.reset(options={"episode": ep})
+    agent.reset(ep.object_category)
+    with_dets = without = 0
+    for _ in range(120):
+        priv = Privileged.select(agent.privileged, info)
+        action, rec = agent.act(Observation.from_dict(obs), priv)
+        truth = np.asarray(info["labels"].semantic) == SEMANTIC_ID[ep.object_category]
+        if rec.frame_detections:
+            with_dets += 1
+            for d in rec.frame_detections:
+                assert d.category == ep.object_category and d.mask.shape == truth.shape
+                assert d.mask.any() and not (d.mask & ~truth).any()
+        else:
+            without += 1
+        obs, _, done, _, info = env.step(action)
+        if done:
+            break
+    assert with_dets > 0 and without > 0
+
+
 def test_runner_hands_only_declared_privileged_fields(fine_env) -> None:
     env, eps = fine_env
     seen: list[Privileged | None] = []

@@ -220,6 +220,7 @@ class SemNavAgent(AgentBase):
                 labels: Any) -> bool:
         """Detect the target, track its goal point (``depth_m``: (H, W) metres), and verify a new goal."""
         dets = self.detector.detect(obs.rgb, ep.target, labels)
+        ep.frame_detections = tuple(dets)
         pts, hts = [], []
         ep.verify.frame_dets = []
         ep.verify.frame = (obs.rgb, labels)
@@ -267,6 +268,7 @@ class SemNavAgent(AgentBase):
             goal_confirmed=self.tracker.confirmed,
             score=score,
             detections=int(self.tracker.hits),
+            frame_detections=ep.frame_detections,
             saw_target_step=ep.saw_target_step,
             collisions_detected=ep.escape.collisions,
             vlm_usage=self.usage(),

@@ -10,7 +10,7 @@ from semnav.agents.semnav.behaviours.escape import EscapeState
 from semnav.agents.semnav.behaviours.explore import ExploreState
 from semnav.agents.semnav.behaviours.spin import SpinState
 from semnav.agents.semnav.behaviours.verify import VerifyState
-from semnav.datatypes import Action, Mode, Pose2D
+from semnav.datatypes import Action, Detection, Mode, Pose2D
 
 
 @dataclass
@@ -66,6 +66,7 @@ class EpisodeState:
         last_pose: the pose the last action was sent from.
         asked_at: the camera pose of the last frame sent to the scorer.
         saw_target_step: the first step with a goal point from a detection.
+        frame_detections: the detector's detections of the target in the last image (its pixels).
     """
 
     target: str
@@ -81,6 +82,7 @@ class EpisodeState:
     last_pose: Pose2D | None = None
     asked_at: Pose2D | None = None
     saw_target_step: int | None = None
+    frame_detections: tuple[Detection, ...] = ()
 
 
 __all__ = ["Counters", "EpisodeState"]

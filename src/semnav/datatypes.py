@@ -207,6 +207,23 @@ class Detection:
     box: tuple[int, int, int, int]
 
 
+class Fallback(float):
+    """A score that is a scorer's fallback, not an answer: no usable answer came (a failure, a timeout,
+    an answer without a likelihood, no labels for the simulator stand-in). It is the float itself, in
+    [0, 1] (the neutral prior), so callers that only want the value need not know; the agent counts it
+    apart from real answers (:mod:`semnav.scoring.schedule`).
+
+    >>> s = Fallback(0.5)
+    >>> s == 0.5, isinstance(s, Fallback), isinstance(float(s), Fallback)
+    (True, True, False)
+    """
+
+    __slots__ = ()
+
+    def __repr__(self) -> str:
+        return f"Fallback({float(self)!r})"
+
+
 @dataclass(frozen=True, eq=False)
 class Frontier:
     """A frontier segment between explored free space and unknown space.

@@ -128,8 +128,9 @@ class Agent(Protocol):
 
     def episode_facts(self) -> dict[str, Any]:
         """Facts about the episode so far for its record: ``confusions_reported`` (sorted ids of the
-        distractor instances the detector reported as the target; only when there are any) and
-        ``vlm_model`` (the frontier scorer's model name, when it has one)."""
+        distractor instances the detector reported as the target; only when there are any),
+        ``vlm_model`` (the frontier scorer's model name, when it has one) and ``scoring_min_answered``
+        (the share of answered frames below which the summary warns, when the agent fuses scores)."""
         ...
 
     def close(self, wait: bool = False) -> None:
@@ -215,7 +216,10 @@ class FrontierScorer(Part, Protocol):
     """Image + target -> likelihood in [0, 1] of finding the target by moving in this direction."""
 
     def score(self, rgb: NDArray[np.uint8], target: str, labels: LabelFrames | None = None) -> float:
-        """Score one (H, W, 3) uint8 view for a target category name. Never raises into the agent."""
+        """Score one (H, W, 3) uint8 view for a target category name. Never raises into the agent.
+
+        A value given without a usable answer (the scorer's fallback after a failure) is a
+        :class:`~semnav.datatypes.Fallback`, so that the agent counts it apart from answers."""
         ...
 
     @property

@@ -21,7 +21,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from semnav.datatypes import LabelFrames
+from semnav.datatypes import Fallback, LabelFrames
 from semnav.errors import ConfigError, DependencyNotInstalled, VLMError
 from semnav.interfaces import ScorerBase
 from semnav.vlm.image import check_rgb
@@ -133,7 +133,8 @@ class Blip2ITMScorer(ScorerBase):
         return self._usage.snapshot()
 
     def score(self, rgb: NDArray[np.uint8], target: str, labels: LabelFrames | None = None) -> float:
-        """Likelihood in [0, 1] for an (H, W, 3) uint8 RGB view; ``fallback`` if inference fails."""
+        """Likelihood in [0, 1] for an (H, W, 3) uint8 RGB view; ``fallback`` (a
+        :class:`~semnav.datatypes.Fallback`) if inference fails."""
         check_rgb(rgb)
         self._usage.add(calls=1)
         try:
@@ -143,7 +144,7 @@ class Blip2ITMScorer(ScorerBase):
             log.warning(
                 "BLIP-2 scoring failed (%s); returning fallback %.3f", type(e).__name__, self.config.fallback
             )
-            return self.config.fallback
+            return Fallback(self.config.fallback)
 
     def _infer(self, rgb: NDArray[np.uint8], text: str) -> float:
         torch = self._torch

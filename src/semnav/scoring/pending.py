@@ -28,7 +28,7 @@ from typing import Any, Generic, TypeVar
 import numpy as np
 from numpy.typing import NDArray
 
-from semnav.datatypes import LabelFrames
+from semnav.datatypes import Fallback, LabelFrames
 from semnav.interfaces import FrontierScorer
 
 log = logging.getLogger(__name__)
@@ -44,11 +44,14 @@ class Answer(Generic[P]):
         step: the step of the frame it is about.
         payload: what :meth:`PendingScores.submit` was given with the frame.
         score: the scorer's value in [0, 1].
+        answered: False when the value is the scorer's fallback (a :class:`~semnav.datatypes.Fallback`:
+            no usable answer came).
     """
 
     step: int
     payload: P
     score: float
+    answered: bool = True
 
 
 @dataclass
@@ -98,7 +101,7 @@ class PendingScores(Generic[P]):
             fut = self._pool.submit(self.scorer.score, np.array(rgb, copy=True), target, copy.deepcopy(labels))
         else:
             fut = Future()
-            fut.set_result(float(self.scorer.score(rgb, target, labels)))
+            fut.set_result(self.scorer.score(rgb, target, labels))  # a Fallback stays one
         self._queue.append(_Request(int(step), payload, fut))
 
     def due(self, step: int) -> list[Answer[P]]:
@@ -108,7 +111,8 @@ class PendingScores(Generic[P]):
         for req in self._queue:
             ready = step >= req.step + self.delay_steps
             if ready and (req.future.done() or not self.background or self.exact):
-                out.append(Answer(req.step, req.payload, float(req.future.result())))
+                value = req.future.result()
+                out.append(Answer(req.step, req.payload, float(value), not isinstance(value, Fallback)))
             else:
                 keep.append(req)
         self._queue = keep

@@ -49,7 +49,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from semnav.categories import ALL_CATEGORIES, SEMANTIC_ID
-from semnav.datatypes import LabelFrames
+from semnav.datatypes import Fallback, LabelFrames
 from semnav.errors import ConfigError
 from semnav.interfaces import ScorerBase
 from semnav.scoring.priors import (
@@ -277,7 +277,8 @@ class SimSemanticScorer(ScorerBase):
         Args:
             rgb: (H, W, 3) uint8 frame (only its shape is used: it must match the labels).
             target: a target category name.
-            labels: the frame's ground-truth label frames; None returns ``neutral``.
+            labels: the frame's ground-truth label frames; None returns ``neutral`` (a
+                :class:`~semnav.datatypes.Fallback`, as for a target without a prior).
 
         Raises:
             ValueError: for a malformed ``rgb`` or labels not aligned with it (a caller bug).
@@ -287,7 +288,7 @@ class SimSemanticScorer(ScorerBase):
         c = self.config
         if labels is None:
             self._usage.add(failures=1)
-            return c.neutral
+            return Fallback(c.neutral)
         if np.shape(labels.semantic) != rgb.shape[:2]:
             raise ValueError(
                 f"labels are {np.shape(labels.semantic)}, rgb is {rgb.shape[:2]}; they must align"
@@ -299,7 +300,7 @@ class SimSemanticScorer(ScorerBase):
                 log.warning(
                     "SimSemanticScorer has no prior for %r; returning neutral %.3f", target, c.neutral
                 )
-            return c.neutral
+            return Fallback(c.neutral)
         p = miscalibrate(estimate(labels, target, c).raw, c)
         if c.flip_prob > 0.0 or c.noise_sigma > 0.0:
             rng = self._view_rng(labels, target) if c.noise_per_view else self._rng

@@ -52,6 +52,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
+from semnav.datatypes import Fallback
 from semnav.errors import (
     ConfigError,
     DependencyNotInstalled,
@@ -286,7 +287,8 @@ class VLMClient:
             rgb: (H, W, 3) uint8 image (a frame, a crop).
             prompt: the full question text.
             parse: answer text -> value, or None when it holds no usable answer.
-            fallback: returned after a failure or an unparsable answer.
+            fallback: returned after a failure or an unparsable answer, as a
+                :class:`~semnav.datatypes.Fallback` (a float that says it is no answer).
             what: what a usable answer holds, for messages ("a yes or no").
 
         Raises:
@@ -310,7 +312,7 @@ class VLMClient:
             log.warning("VLM call failed unexpectedly (%s); returning fallback %.3f", type(e).__name__, fallback)
             value, fell_back = fallback, True
         self._count(fell_back)
-        return value
+        return Fallback(value) if fell_back else value
 
     # ---------------------------------------------------------------- internal
     def _raise_if_fatal(self) -> None:

@@ -9,6 +9,7 @@ import pytest
 from tests.waiting import HANG_GUARD_S, wait_for
 
 from semnav.config import from_mapping
+from semnav.datatypes import Fallback
 from semnav.errors import ConfigError, VLMEndpointError
 from semnav.scoring.pending import PendingScores
 from semnav.scoring.schedule import ScoringConfig, decide
@@ -200,3 +201,28 @@ def test_the_gain_is_measured_only_when_the_rule_needs_it() -> None:
     assert decide(new, 0, 1, 0, 4, False, True, never).reason == "in flight"
     assert decide(ScoringConfig(), 0, 1, 0, 0, False, False, never).reason == "every"
     assert decide(new, 0, 1, 0, 0, False, False, lambda: 0.7) == decide(new, 0, 1, 0, 0, False, False, 0.7)
+
+
+class FallingBack:
+    """A scorer whose every other call has no usable answer (its fallback, 0.5, as a ``Fallback``)."""
+
+    def __init__(self) -> None:
+        self.calls = 0
+
+    def score(self, rgb, target, labels=None) -> float:
+        self.calls += 1
+        return Fallback(0.5) if self.calls % 2 else 0.5
+
+
+@pytest.mark.parametrize("background", [False, True])
+def test_answers_say_whether_they_are_the_scorers_fallback(background: bool) -> None:
+    p: PendingScores[str] = PendingScores(FallingBack(), background=background, exact=True)
+    try:
+        p.submit(0, RGB, "bed", None, "a")
+        p.submit(0, RGB, "bed", None, "b")
+        got = p.due(0)
+        assert [(a.payload, a.score, a.answered) for a in got] == [("a", 0.5, False), ("b", 0.5, True)]
+        assert not isinstance(got[0].score, Fallback)  # the value itself is a plain float
+    finally:
+        p.close()
+

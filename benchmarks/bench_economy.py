@@ -14,7 +14,8 @@ The server's answers are a hash of the image, not a judgement of it: the SPL fig
 rules' quality (``docs/vlm-economy.md`` has those), only the wall times and call counts do.
 
 Run: ``semnav bench economy [--episodes 3] [--latency-s 1.0] [--width 640 --height 480]`` (prints JSON:
-per agent, wall seconds per episode, steps, calls per step, SR and SPL, and the wall-time ratio).
+per agent, wall seconds per episode, steps, calls per step, SR and SPL, the share of the frames its rule
+wanted scored that got an answer (:func:`semnav.eval.report.scoring_summary`), and the wall-time ratio).
 """
 
 from __future__ import annotations
@@ -33,6 +34,7 @@ from typing import Any
 import numpy as np
 
 from semnav.agents import make_agent
+from semnav.eval.report import scoring_summary
 from semnav.eval.runner import run_episode
 from semnav.outcomes.metrics import spl
 from semnav.sim.env import ObjectNavEnv, SimConfig
@@ -114,6 +116,7 @@ def bench_economy(episodes: int = 3, latency_s: float = 1.0, width: int = 640, h
                 "success_rate": round(float(np.mean([r.success for r in rows])), 3),
                 "spl": round(float(np.mean([spl(r) for r in rows])), 3),
                 "late_answers": int(sum(r.extra.get("agent_counters", {}).get("scores_late", 0) for r in rows)),
+                "answered_share": (scoring_summary(rows) or {}).get("answered_share"),
             }
     finally:
         env.close()

@@ -212,7 +212,8 @@ def test_error_status_per_agent() -> None:
                           "c": {"episodes": 3, "errors": 3}, "d": {"episodes": 5, "errors": 0}}}
     status, lines = error_status(summary, ["a", "b", "c", "d"])
     assert status == EXIT_ALL_ERRORED
-    assert [line.split(":")[1:3] for line in lines] == [[" error", " agent a"], [" warning", " agent b"]]
+    # warnings first, errors last (the final line of a failed run is its error)
+    assert [line.split(":")[1:3] for line in lines] == [[" warning", " agent b"], [" error", " agent a"]]
     assert error_status(summary, ["c", "d"]) == (0, [])  # exactly half is not "most"
     assert error_status({"agents": {}}, ["x"]) == (0, [])
 

@@ -37,6 +37,10 @@ EXIT_USAGE = 2
 """Exit status of a user-facing error (one line on stderr)."""
 
 
+ERROR_PREFIX = "semnav: error: "
+"""How an error line on stderr starts (a command's last line when it fails)."""
+
+
 MOST_ERRORED_FRACTION = 0.5
 """Above this fraction of error records for an agent, ``eval`` prints a warning line."""
 
@@ -182,11 +186,19 @@ def error_status(summary: Mapping[str, Any], agents: list[str]) -> tuple[int, li
     """The exit status of a finished ``eval`` from its summary, and the lines to print on stderr.
 
     :data:`EXIT_ALL_ERRORED` when every episode of one of ``agents`` is an error record (nothing was
-    measured for it); a warning line for an agent with more than :data:`MOST_ERRORED_FRACTION` errors.
+    measured for it); a warning line for an agent with more than :data:`MOST_ERRORED_FRACTION` errors,
+    for one whose scorer calls fell back (``scorer_failures``) and for one whose value map got answers
+    for too few frames (``scoring_shortfall``, :mod:`semnav.eval.report`). Warnings come first, errors last.
     """
-    status, lines = 0, []
+    from semnav.eval.report import fallback_line, shortfall_line
+
+    status, lines, fatal = 0, [], []
     for a in agents:
         s = (summary.get("agents") or {}).get(a) or {}
+        if s.get("scorer_failures"):
+            lines.append(f"semnav: warning: agent {fallback_line(a, s['scorer_failures'])} (see summary.md)")
+        if s.get("scoring_shortfall"):
+            lines.append(f"semnav: warning: agent {shortfall_line(a, s['scoring_shortfall'])} (see summary.md)")
         ok, errors = int(s.get("episodes", 0) or 0), int(s.get("errors", 0) or 0)
         total = ok + errors
         if not total or not errors:
@@ -194,12 +206,12 @@ def error_status(summary: Mapping[str, Any], agents: list[str]) -> tuple[int, li
         who = f"agent {a}: " if len(agents) > 1 else ""
         if not ok:
             status = EXIT_ALL_ERRORED
-            lines.append(f"semnav: error: {who}every episode ({errors} of {total}) ended in an error; nothing was "
+            fatal.append(f"{ERROR_PREFIX}{who}every episode ({errors} of {total}) ended in an error; nothing was "
                          "measured (errors in summary.md, tracebacks in episodes.jsonl)")
         elif errors > MOST_ERRORED_FRACTION * total:
             lines.append(f"semnav: warning: {who}{errors} of {total} episodes ({100 * errors / total:.0f}%) ended in an "
                          "error; the figures cover the others only (errors in summary.md, tracebacks in episodes.jsonl)")
-    return status, lines
+    return status, lines + fatal
 
 
 def sampled(args: argparse.Namespace, cfg: RunConfig, count: int) -> tuple[HouseSource, dict[str, Any], list[EpisodeSpec]]:
@@ -240,11 +252,15 @@ def eval_plan(args: argparse.Namespace, labels: list[str], episodes: Any, cfg: R
 
 
 def finish(summary: Mapping[str, Any], labels: list[str], table: Path, where: str) -> int:
-    """Print a finished run's table and where it is; the exit status of :func:`error_status`."""
+    """Print a finished run's table, its warnings, where it is and, last, its error line if any; the exit
+    status of :func:`error_status`."""
     print(table.read_text(encoding="utf-8"))
-    print(where, file=sys.stderr)
     status, lines = error_status(summary, labels)
-    for line in lines:
+    warnings = [line for line in lines if not line.startswith(ERROR_PREFIX)]
+    for line in warnings:
+        print(line, file=sys.stderr)
+    print(where, file=sys.stderr)
+    for line in lines[len(warnings):]:
         print(line, file=sys.stderr)
     return status
 

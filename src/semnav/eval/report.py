@@ -11,6 +11,14 @@ Scorer failures: an agent whose records' ``vlm_usage`` count any ``failures`` or
 top-level ``scorer_failures``, and is named in a warning above the tables of ``summary.md``: its
 metrics rest partly on fallback scores.
 
+Scoring shortfall: an agent whose records count what its value map got (SemNav's ``agent_counters``:
+``score_calls``, ``score_skips_busy``, ``scores_fused``, ``scores_late``, ``scores_out``) gets a
+``scoring`` entry; when its answers cover less than ``scoring_min_answered`` (the records' value of
+``agent.scoring.min_answered``, default :data:`~semnav.scoring.schedule.MIN_ANSWERED`) of the frames its
+rule wanted scored (asked, or skipped because ``max_in_flight`` calls were out), over all its episodes, it
+also gets a ``scoring_shortfall`` entry, is listed in the top-level ``scoring_shortfall`` and is named in
+a warning above the tables (:func:`shortfall_line`): its metrics rest mostly on the value map's prior.
+
 Error records are not part of the metrics (their count and episode ids are reported, and they
 appear as the ``error`` failure mode). Records are sorted by episode id before any sum, so the
 summary does not depend on the order in which workers finished. Timings, which differ between runs,
@@ -45,6 +53,7 @@ from semnav.outcomes.failures import (
     stop_cause,
 )
 from semnav.outcomes.metrics import EpisodeRecord, soft_spl, spl
+from semnav.scoring.schedule import MIN_ANSWERED
 
 log = logging.getLogger(__name__)
 
@@ -140,6 +149,60 @@ def _scorer_failures(recs: Sequence[EpisodeRecord], usage: Mapping[str, Any] | N
             "episodes": episodes, "episodes_with_usage": usage["episodes_with_usage"]}
 
 
+SCORING_KEYS = ("score_calls", "score_skips_busy", "scores_fused", "scores_fallback", "scores_late", "scores_out")
+"""The ``agent_counters`` that say what an agent's value map got from its scorer (see :func:`scoring_summary`)."""
+
+
+def scoring_summary(recs: Sequence[EpisodeRecord]) -> dict[str, Any] | None:
+    """What the value map got from the scorer over ``recs`` (None: no record counts it).
+
+    ``frames_wanted`` are the frames the rule wanted scored (``score_calls`` sent + ``score_skips_busy``
+    skipped for want of a free slot); ``answered`` those whose answer was fused (``scores_fused``, on time
+    or ``scores_late``) and was one (not ``scores_fallback``), ``answered_share`` their share;
+    ``scores_out``: calls still out when an episode ended.
+    """
+    counted = [r for r in recs if "scores_fused" in ((r.extra or {}).get("agent_counters") or {})]
+    if not counted:
+        return None
+    cs = [(r.extra or {})["agent_counters"] for r in counted]
+    tot = {k: int(sum(int(c.get(k, 0) or 0) for c in cs)) for k in SCORING_KEYS}
+    wanted = tot["score_calls"] + tot["score_skips_busy"]
+    answered = tot["scores_fused"] - tot["scores_fallback"]
+    steps = sum(int(r.steps) for r in counted)
+    floors = [float((r.extra or {}).get("scoring_min_answered", MIN_ANSWERED)) for r in counted]
+    return {"episodes": len(counted), "totals": tot, "frames_wanted": wanted, "answered": answered,
+            "answered_share": round(answered / wanted, 4) if wanted else None,
+            "asked_per_step": round(tot["score_calls"] / steps, 4) if steps else None,
+            "answered_per_step": round(answered / steps, 4) if steps else None,
+            "min_answered": max(floors)}
+
+
+def _shortfall(scoring: Mapping[str, Any] | None) -> dict[str, Any] | None:
+    """The ``scoring_shortfall`` entry when the answered share is below ``min_answered`` (else None)."""
+    if scoring is None or scoring["answered_share"] is None or scoring["answered_share"] >= scoring["min_answered"]:
+        return None
+    return {"answered_share": scoring["answered_share"], "min_answered": scoring["min_answered"],
+            "frames_wanted": scoring["frames_wanted"], "answered": scoring["answered"], **scoring["totals"]}
+
+
+def shortfall_line(agent: str, f: Mapping[str, Any]) -> str:
+    """One line on an agent's ``scoring_shortfall`` entry (``summary.md`` and the CLI's stderr say the same)."""
+    return (f"{agent}: the value map got answers for {f['answered']} of the {f['frames_wanted']} frames its rule "
+            f"wanted scored ({100 * f['answered_share']:.1f}%, below agent.scoring.min_answered "
+            f"{100 * f['min_answered']:.0f}%): {f['score_calls']} asked, {f['score_skips_busy']} skipped while "
+            f"max_in_flight calls were out, {f['scores_out']} still out when an episode ended, "
+            f"{f['scores_fallback']} fallbacks (no answer), {f['scores_late']} fused late; a slow or throttled "
+            "scorer: raise agent.scoring.max_in_flight (with agent.scorer.max_concurrency) or agent.scorer.timeout, "
+            "or set agent.scoring.background=off (agent.scoring.min_answered=0 silences this)")
+
+
+def fallback_line(agent: str, f: Mapping[str, Any]) -> str:
+    """One line on an agent's ``scorer_failures`` entry (``summary.md`` and the CLI's stderr say the same)."""
+    return (f"{agent}: {f['failures'] + f['parse_failures']} of {f['calls']} scorer calls "
+            f"({100 * (f['fallback_rate'] or 0):.1f}%) fell back ({f['failures']} failed, "
+            f"{f['parse_failures']} unparsable) in {f['episodes']} of {f['episodes_with_usage']} episodes")
+
+
 def _agent_summary(rows: Sequence[Mapping[str, Any]],
                    prices: PriceTable | None = None) -> dict[str, Any]:
     rows = sorted(rows, key=lambda d: str(d["episode_id"]))
@@ -182,6 +245,12 @@ def _agent_summary(rows: Sequence[Mapping[str, Any]],
     scorer_failures = _scorer_failures(recs, usage)
     if scorer_failures is not None:
         out["scorer_failures"] = scorer_failures
+    scoring = scoring_summary(recs)
+    if scoring is not None:
+        out["scoring"] = scoring
+    shortfall = _shortfall(scoring)
+    if shortfall is not None:
+        out["scoring_shortfall"] = shortfall
     return out
 
 
@@ -226,6 +295,7 @@ def build_summary(rows: Sequence[Mapping[str, Any]], agents: Sequence[str] | Non
         "comparisons": [_comparison(a, b, by_agent[a], by_agent[b]) for a, b in combinations(order, 2)],
     }
     summary["scorer_failures"] = [a for a in order if "scorer_failures" in summary["agents"][a]]
+    summary["scoring_shortfall"] = [a for a in order if "scoring_shortfall" in summary["agents"][a]]
     timing: dict[str, Any] = {}
     for a in order:
         ex = [d.get("extra") or {} for d in by_agent[a] if not is_error(d)]
@@ -260,10 +330,13 @@ def summary_markdown(summary: Mapping[str, Any]) -> str:
     if marked:
         lines += ["**Warning: scorer failures.** Some frontier scores fell back to the neutral value (no usable "
                   "answer from the scorer); the metrics of these agents rest partly on them:", ""]
-        lines += [f"- {a}: {f['failures'] + f['parse_failures']} of {f['calls']} scorer calls "
-                  f"({100 * (f['fallback_rate'] or 0):.1f}%) fell back ({f['failures']} failed, "
-                  f"{f['parse_failures']} unparsable) in {f['episodes']} of {f['episodes_with_usage']} episodes"
-                  for a, f in marked]
+        lines += [f"- {fallback_line(a, f)}" for a, f in marked]
+        lines += [""]
+    short = [(a, s["scoring_shortfall"]) for a, s in agents.items() if s.get("scoring_shortfall")]
+    if short:
+        lines += ["**Warning: few scorer answers.** The value map of these agents got answers for too few of the "
+                  "frames their rule wanted scored; their metrics rest mostly on its prior:", ""]
+        lines += [f"- {shortfall_line(a, f)}" for a, f in short]
         lines += [""]
     lines += _table(["agent", "episodes", "errors"] + [lab for _, lab in _METRICS],
                     [[a, s["episodes"], s["errors"]] + [_fmt(s[k], 2 if k == "distance_to_goal" else 3) for k, _ in _METRICS]
@@ -306,6 +379,7 @@ def summary_markdown(summary: Mapping[str, Any]) -> str:
                             [[a, c["currency"], f"{c['per_episode']:.4f}", f"{c['total']:.4f}",
                               f"{c['episodes_priced']} of {c['episodes_priced'] + c['episodes_unpriced']}",
                               ", ".join(c["models"])] for a, c in costs.items()])
+    lines += _scoring_table(agents)
     if summary["comparisons"]:
         lines += ["", "## Paired comparisons (other - reference, same episodes)", ""]
         lines += _table(["reference", "other", "episodes", "SR diff", "SPL diff", "only other succeeded",
@@ -323,6 +397,27 @@ def summary_markdown(summary: Mapping[str, Any]) -> str:
         lines += [f"- {a}: {len(ids)} episode(s) crashed: {', '.join(ids[:20])}{' ...' if len(ids) > 20 else ''} "
                   "(tracebacks in episodes.jsonl)" for a, ids in errs]
     return "\n".join(lines) + "\n"
+
+
+def _scoring_table(agents: Mapping[str, Any]) -> list[str]:
+    """The "what the value map got" table of the agents with a ``scoring`` entry (none: no lines)."""
+    rows = []
+    for a, s in agents.items():
+        sc = s.get("scoring")
+        if sc is None:
+            continue
+        t = sc["totals"]
+        share = "n/a" if sc["answered_share"] is None else f"{100 * sc['answered_share']:.1f}%"
+        rows.append([a, sc["episodes"], sc["frames_wanted"], t["score_calls"], t["score_skips_busy"],
+                     t["scores_fused"], t["scores_fallback"], t["scores_late"], t["scores_out"], share])
+    if not rows:
+        return []
+    return ["", "## Scorer answers", "", "What the value map got: the frames its rule wanted scored, those sent, "
+            "those skipped while `max_in_flight` calls were out, the values fused (of them, fallbacks that were no "
+            "answer, and late ones), the calls still out when an episode ended, and the share of the wanted frames "
+            "answered (`agent.scoring.*`, docs/vlm-economy.md).", "",
+            *_table(["agent", "episodes", "frames wanted", "asked", "skipped (no free slot)", "fused", "fallbacks",
+                     "late", "out at episode end", "answered share"], rows)]
 
 
 # ----------------------------------------------------------------------------- files
@@ -389,5 +484,5 @@ def strip_timing(summary: Mapping[str, Any]) -> dict[str, Any]:
     return {k: v for k, v in summary.items() if k != "timing"}
 
 
-__all__ = ["CONFIG_JSON", "PLOTS_DIR", "SUMMARY_JSON", "SUMMARY_MD", "build_summary", "run_agents", "strip_timing",
-           "summary_markdown", "write_json", "write_report", "write_text"]
+__all__ = ["CONFIG_JSON", "PLOTS_DIR", "SCORING_KEYS", "SUMMARY_JSON", "SUMMARY_MD", "build_summary", "fallback_line",
+           "run_agents", "scoring_summary", "shortfall_line", "strip_timing", "summary_markdown", "write_json", "write_report", "write_text"]

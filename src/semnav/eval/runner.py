@@ -24,7 +24,10 @@ Besides the metrics, the record's ``extra`` keeps what failure analysis and pict
 
 * ``vlm_usage``: this episode's scorer usage (see :func:`run_episode`);
 * ``agent_counters``: the integer counters of the agent's last ``StepRecord.extra`` (SemNav: ``plans``,
-  ``defers``, ``blacklists`` of frontiers this episode);
+  ``defers``, ``blacklists`` of frontiers this episode; ``score_calls``, ``score_skips_busy``,
+  ``scores_fused``, ``scores_late`` and ``scores_out``, what its value map got from the scorer);
+* ``scoring_min_answered``: from ``agent.episode_facts()``, the share of answered frames below which the
+  summary warns (:mod:`semnav.eval.report`);
 * what the env adds at the end (:meth:`~semnav.interfaces.Env.record_extra`): ``habitat``,
   habitat-lab's own measures (``success``, ``spl``, ``soft_spl``, ``distance_to_goal``, ...) when the
   env runs habitat's task (:mod:`semnav.envs.habitat.env`);
@@ -127,7 +130,8 @@ def run_episode(env: Env, agent: Agent, spec: EpisodeSpec, agent_name: str,
     after and before the episode (so cumulative counters are fine); when it gives None, the last
     ``vlm_usage`` of the agent's step records, taken as the counts of this episode. The model name of
     ``agent.episode_facts()`` goes into ``extra["vlm_model"]`` with the usage (prices are per model,
-    :mod:`semnav.eval.cost`); its ``confusions_reported`` into ``extra["confusions_reported"]``.
+    :mod:`semnav.eval.cost`); its ``confusions_reported`` into ``extra["confusions_reported"]``, its
+    ``scoring_min_answered`` into ``extra["scoring_min_answered"]``.
 
     Raises:
         Whatever the env or the agent raises (the caller turns it into an error record).
@@ -160,6 +164,9 @@ def run_episode(env: Env, agent: Agent, spec: EpisodeSpec, agent_name: str,
     model = facts.get("vlm_model")
     if "vlm_usage" in extra and isinstance(model, str):
         extra["vlm_model"] = model  # for the price table (semnav.eval.cost)
+    share = facts.get("scoring_min_answered")
+    if isinstance(share, (int, float)) and not isinstance(share, bool):
+        extra["scoring_min_answered"] = float(share)  # the summary's rule (semnav.eval.report)
     if seed is not None:
         extra["seed"] = seed
     extra.update(env.record_extra())

@@ -22,6 +22,11 @@ Rules (``agent.scoring.rule``):
 
 With either rule: at most ``budget`` calls an episode, and with background calls no new call while
 ``max_in_flight`` are out (the frame is skipped: a slow endpoint never builds up a queue).
+
+What the value map got is counted (the agent's ``agent_counters``: frames asked, skipped for want of a
+free slot, answers fused, late, still out at the episode's end), and a run whose value map got answers
+for less than ``min_answered`` of the frames its rule wanted scored is flagged in its summary
+(:data:`MIN_ANSWERED`, ``docs/vlm-economy.md``).
 """
 
 from __future__ import annotations
@@ -36,6 +41,9 @@ BACKGROUND_MODES = ("auto", "on", "off")
 """Values of :attr:`ScoringConfig.background`."""
 DELIVERY_MODES = ("asap", "exact")
 """Values of :attr:`ScoringConfig.deliver`."""
+MIN_ANSWERED = 0.5
+"""Default of :attr:`ScoringConfig.min_answered`: a run whose value map got answers for fewer than half of
+the frames its rule wanted scored is flagged."""
 
 
 @dataclass(frozen=True)
@@ -65,6 +73,10 @@ class ScoringConfig:
         max_in_flight: with background calls, at most this many unanswered calls, any rule (a
             frame that would be asked about meanwhile is not; with ``new_view`` its gain is still
             there at the next step).
+        min_answered: the summary warns about an agent whose value map got answers (fused, on time
+            or late) for less than this share of the frames its rule wanted scored (those asked
+            about, and those skipped because ``max_in_flight`` calls were out), over all its
+            episodes; in [0, 1], 0: never.
     """
 
     rule: str = "every"
@@ -77,6 +89,7 @@ class ScoringConfig:
     background: str = "auto"
     deliver: str = "asap"
     max_in_flight: int = 4
+    min_answered: float = MIN_ANSWERED
 
     def __post_init__(self) -> None:
         if self.rule not in SCORING_RULES:
@@ -95,6 +108,8 @@ class ScoringConfig:
             raise ValueError(f"budget and delay_steps must be >= 0, got {self.budget}, {self.delay_steps}")
         if self.max_in_flight < 1:
             raise ValueError(f"max_in_flight must be >= 1, got {self.max_in_flight}")
+        if not (0.0 <= self.min_answered <= 1.0):
+            raise ValueError(f"min_answered must be in [0, 1], got {self.min_answered}")
 
 
 @dataclass(frozen=True)

@@ -21,8 +21,8 @@ from semnav.sim.episodes import SamplerConfig, sample_episodes
 from semnav.sim.houses import HouseList
 
 SMALL = replace(SimConfig(), width=64, height=48)
-RECORD_KEYS = ["plans", "defers", "blacklists", "score_calls", "scores_late", "verify_calls", "verify_rejects",
-               "verify_bans"]
+RECORD_KEYS = ["plans", "defers", "blacklists", "score_calls", "scores_late", "scores_fused", "scores_fallback",
+               "scores_out", "score_skips_busy", "verify_calls", "verify_rejects", "verify_bans"]
 """``agent_counters`` in today's records, in their order."""
 
 
@@ -76,7 +76,9 @@ def test_parts_declare_their_capabilities() -> None:
     agent = make_agent("semnav", Embodiment(camera=SMALL.camera))
     assert agent.verifier.asks and agent.verifier.needs_labels and not agent.scorer.remote
     assert agent.detector.reported_confusions == frozenset() and agent.scorer.vlm_model is None
-    assert agent.privileged == frozenset({"labels"}) and agent.episode_facts() == {}
+    assert agent.privileged == frozenset({"labels"}) and agent.episode_facts() == {"scoring_min_answered": 0.5}
+    blind = make_agent("semnav", Embodiment(camera=SMALL.camera), {"use_values": False})
+    assert blind.episode_facts() == {}  # no scores fused: no share to hold its answers to
     usage = agent.usage()
     assert usage is not None and usage["calls"] == 0
     paper = make_agent("semnav-paper", Embodiment(camera=SMALL.camera))

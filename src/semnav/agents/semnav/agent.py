@@ -173,8 +173,12 @@ class SemNavAgent(AgentBase):
         return None if u is None else u.as_dict()
 
     def episode_facts(self) -> dict[str, Any]:
-        """``confusions_reported`` by the detector (when any) and the scorer's ``vlm_model`` (when named)."""
+        """``confusions_reported`` by the detector (when any), the scorer's ``vlm_model`` (when named) and,
+        when scores are fused, ``scoring_min_answered`` (``agent.scoring.min_answered``: the summary's
+        share of answered frames below which it warns)."""
         facts: dict[str, Any] = {}
+        if self.config.use_values:
+            facts["scoring_min_answered"] = float(self.config.scoring.min_answered)
         confused = self.detector.reported_confusions
         if confused:
             facts["confusions_reported"] = sorted(int(i) for i in confused)
@@ -202,18 +206,25 @@ class SemNavAgent(AgentBase):
         moved = math.inf if ep.asked_at is None else ep.asked_at.distance_to(view.pose)
         d = decide(sc, ep.steps, cfg.score_every, ep.counters.score_calls, len(self.pending),
                    self.tracker.confirmed, self.background_scoring, lambda: vm.gain(view, sc.closer), moved)
+        counters = ep.counters
         if d.ask:
             ep.asked_at = view.pose
             if sc.rule == "new_view":
                 vm.request(view)
-            ep.counters.score_calls += 1
+            counters.score_calls += 1
             self.pending.submit(ep.steps, obs.rgb, ep.target, labels, view)
+        elif d.reason == "in flight":
+            counters.score_skips_busy += 1
         score = None
         for ans in self.pending.due(ep.steps):
             self.map.fuse_score(ans.payload, ans.score)
             score = ans.score
+            counters.scores_fused += 1
+            if not ans.answered:
+                counters.scores_fallback += 1
             if ans.step != ep.steps:
-                ep.counters.scores_late += 1
+                counters.scores_late += 1
+        counters.scores_out = len(self.pending)
         return score
 
     def _detect(self, ep: EpisodeState, obs: Observation, depth_m: NDArray[np.float32], pose: Pose2D,

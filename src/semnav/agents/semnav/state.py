@@ -23,6 +23,13 @@ class Counters:
         blacklists: frontiers given up for the episode.
         score_calls: frames sent to the scorer.
         scores_late: answers fused at a later step than they were asked at.
+        scores_fused: answers fused into the value map (on time or late) ...
+        scores_fallback: ... and those among them that were the scorer's fallback, no answer
+            (:class:`~semnav.datatypes.Fallback`).
+        scores_out: frames sent whose answer is not fused yet; in the last step's record, those still
+            out when the episode ended (their answers, if they ever come, are not used).
+        score_skips_busy: frames the rule would have sent but did not, because ``max_in_flight``
+            calls were out (background scoring).
         verify_calls: questions to the verifier.
         verify_rejects: goals the verifier's answers rejected ...
         verify_bans: ... and those among them whose place was banned.
@@ -35,6 +42,10 @@ class Counters:
     blacklists: int = 0
     score_calls: int = 0
     scores_late: int = 0
+    scores_fused: int = 0
+    scores_fallback: int = 0
+    scores_out: int = 0
+    score_skips_busy: int = 0
     verify_calls: int = 0
     verify_rejects: int = 0
     verify_bans: int = 0

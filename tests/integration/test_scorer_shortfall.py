@@ -9,9 +9,13 @@ opens on an event (the episode's end, a line on stderr), never after a sleep.
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
 import threading
 from collections.abc import Callable, Iterator
 from dataclasses import replace
+from pathlib import Path
 from typing import Any
 
 import pytest
@@ -143,3 +147,37 @@ def test_throttled_calls_that_give_up_are_fallbacks_not_answers(env, episode, se
     assert s["scoring_shortfall"] == ["semnav"] and s["scorer_failures"] == ["semnav"]
     assert s["agents"]["semnav"]["scoring"]["answered"] == 0
 
+
+@pytest.mark.egl
+@pytest.mark.subprocess
+def test_the_cli_warns_before_its_final_line_and_nothing_comes_after(tmp_path: Path, episode, server, gate) -> None:
+    server.default = held(gate, Reply(status=500))  # held through the episode, then each call fails and warns
+    out = tmp_path / "run"
+    cmd = [sys.executable, "-m", "semnav.cli", "eval", "--out", str(out), "--episodes", "1", "--quiet",
+           "--agent", "semnav", "--set", "sim.width=64", "--set", "sim.height=48", "--set", "sim.max_steps=60",
+           "--set", "agent.scorer.name=openai", "--set", f"agent.scorer.base_url={server.url}",
+           "--set", "agent.scorer.max_retries=0"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=dict(os.environ))
+    err: list[str] = []
+
+    def read() -> None:
+        assert proc.stderr is not None
+        for line in proc.stderr:
+            err.append(line.rstrip("\n"))
+            if "results in" in line or "scorer call(s) still out" in line:
+                gate.set()  # the run ended (or waits for its calls): now the held calls fail
+
+    reader = threading.Thread(target=read, daemon=True)
+    reader.start()
+    try:
+        assert proc.wait(HANG_GUARD_S) == 0, "\n".join(err)
+    finally:
+        gate.set()
+        proc.kill()
+    reader.join(HANG_GUARD_S)
+    lines = [s for s in err if s.strip()]
+    assert lines[-1] == f"results in {out.resolve()}", "\n".join(lines)  # the final line, nothing after it
+    assert any(s.startswith("WARNING semnav.vlm.client:") for s in lines)  # the held calls' failures: before it
+    assert any(s.startswith("semnav: warning: agent semnav: the value map got answers for 0 of the") for s in lines)
+    head = (out / "summary.md").read_text().split("| agent |")[0]
+    assert "**Warning: few scorer answers.**" in head

@@ -383,11 +383,13 @@ class _Running:
 # ----------------------------------------------------------------------------- dispatch
 def _run_serial(setup: WorkerSetup, jobs: list[Job], sink: Any) -> None:
     worker = Worker(setup)
+    done = False
     try:
         for job in jobs:
             sink(worker.run(job))
+        done = True
     finally:
-        worker.close()
+        worker.close(wait=done)  # an interrupt or a fatal error does not wait for calls still out
 
 
 def _stop_pool(pool: cf.ProcessPoolExecutor, grace_s: float = 2.0) -> None:

@@ -112,10 +112,15 @@ class Worker:
         self.agents: dict[str, Agent] = {}
         self._view_stream: Any = None
 
-    def close(self) -> None:
-        """Release the agents' background work (e.g. scorer threads), the renderer and the live view's stream."""
+    def close(self, wait: bool = False) -> None:
+        """Release the agents' background work (e.g. scorer threads), the renderer and the live view's stream.
+
+        Args:
+            wait: wait for the scorer calls still out (a run that ended normally: what they log comes
+                before the run's last lines, and the process would wait for them at exit anyway).
+        """
         for agent in self.agents.values():
-            agent.close()
+            agent.close(wait)
         self.env.close()
         if self._view_stream is not None:
             stream, self._view_stream = self._view_stream, None

@@ -83,10 +83,16 @@ class PendingScores(Generic[P]):
         self.max_workers = int(max_workers)
         self._pool: ThreadPoolExecutor | None = None
         self._queue: deque[_Request[P]] = deque()
+        self._dropped: list[Future[float]] = []  # calls of dropped requests that were still running
 
     def __len__(self) -> int:
         """Requests not yet handed out."""
         return len(self._queue)
+
+    def running(self) -> int:
+        """Calls not ended yet: of requests not handed out, and of those dropped while their call ran."""
+        self._dropped = [f for f in self._dropped if not f.done()]
+        return len(self._dropped) + sum(1 for r in self._queue if not r.future.done())
 
     def submit(self, step: int, rgb: NDArray[np.uint8], target: str, labels: LabelFrames | None,
                payload: P) -> None:
@@ -130,6 +136,8 @@ class PendingScores(Generic[P]):
         for req in self._queue:
             if not self.exact:
                 req.future.cancel()
+            if not req.future.done():
+                self._dropped.append(req.future)
         self._queue.clear()
         if n:
             log.debug("%d score request(s) dropped unanswered", n)
@@ -137,8 +145,12 @@ class PendingScores(Generic[P]):
 
     def close(self, wait: bool = False) -> None:
         """Drop the requests and stop the thread pool; ``wait``: until every call sent has ended
-        (their answers still reach the scorer's cache)."""
+        (their answers still reach the scorer's cache, and what the scorer logs about them comes now,
+        not after the caller's last line)."""
         self.clear()
+        running = self.running()
+        if wait and running:
+            log.info("waiting for %d scorer call(s) still out (their answers are not used)", running)
         if self._pool is not None:
             self._pool.shutdown(wait=wait, cancel_futures=not (wait or self.exact))
             self._pool = None
@@ -148,4 +160,5 @@ class PendingScores(Generic[P]):
         state = dict(self.__dict__)
         state["_pool"] = None
         state["_queue"] = deque()
+        state["_dropped"] = []
         return state

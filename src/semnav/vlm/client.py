@@ -27,7 +27,8 @@ Faults that no retry can cure stop the run instead of turning every answer into 
 
 Both derive from :class:`~semnav.errors.VLMFatalError` (``exit_code`` 3), their message is one line
 naming the endpoint as ``scheme://host:port/path`` (never the key, never URL credentials), and once
-raised the client raises the same error on every later call without sending a request.
+raised the client raises the same error on every later call without sending a request; the calls
+already out then end at their current request, without a retry or a warning (the run is stopping).
 
 Requests are counted by an event hook of the HTTP client on every request it sends, retries by the
 retry loop, and the concurrency limit is held per request, so no slot is held while the client waits
@@ -415,6 +416,9 @@ class VLMClient:
             outcome = self._attempt(kwargs, retry)
             if outcome.answer is not None:
                 return outcome.answer
+            if self._fatal is not None:  # the run is stopping: no retry, and nothing logged after its last line
+                log.debug("VLM request to %s failed (%s) after the scorer stopped the run", self.url, outcome.why)
+                return None
             if outcome.wait is None or retry + 1 >= self.retry.attempts:
                 break
             log.debug("VLM request to %s failed (%s); retrying in %.2f s", self.url, outcome.why, outcome.wait)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 import threading
 
 import numpy as np
@@ -226,3 +227,40 @@ def test_answers_say_whether_they_are_the_scorers_fallback(background: bool) -> 
     finally:
         p.close()
 
+
+class _OpenOnWait(logging.Handler):
+    """Opens ``gate`` when ``PendingScores.close`` says it waits (the calls it waits for are held there)."""
+
+    def __init__(self, gate: threading.Event) -> None:
+        super().__init__()
+        self.gate, self.messages = gate, []
+
+    def emit(self, record: logging.LogRecord) -> None:
+        self.messages.append(record.getMessage())
+        if "still out" in record.getMessage():
+            self.gate.set()
+
+
+def test_calls_still_running_are_counted_after_a_clear_and_waited_for_at_close() -> None:
+    gate = threading.Event()
+    scorer = Counting(gate)
+    p: PendingScores[str] = PendingScores(scorer, background=True, max_workers=2)
+    logger = logging.getLogger("semnav.scoring.pending")
+    handler, level = _OpenOnWait(gate), logger.level
+    logger.addHandler(handler)
+    logger.setLevel(logging.INFO)
+    try:
+        p.submit(0, RGB, "bed", None, "a")
+        p.submit(0, RGB, "bed", None, "b")
+        wait_for(lambda: scorer.calls == 2, "both calls started on the pool")
+        assert p.running() == 2
+        assert p.clear() == 2 and len(p) == 0
+        assert p.running() == 2  # dropped, but their calls still run (a new episode does not end them)
+        p.close(wait=True)  # says so, then waits: the handler opens the gate
+        assert p.running() == 0
+        assert handler.messages == ["waiting for 2 scorer call(s) still out (their answers are not used)"]
+    finally:
+        gate.set()
+        logger.removeHandler(handler)
+        logger.setLevel(level)
+        p.close()

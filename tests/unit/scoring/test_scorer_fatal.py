@@ -17,7 +17,9 @@ import numpy as np
 import pytest
 from tests.unit.scoring.chat_server import TEST_KEY, ChatServer, Reply
 from tests.unit.scoring.fake_clock import FakeClock
+from tests.waiting import HANG_GUARD_S, wait_for
 
+from semnav.datatypes import Fallback
 from semnav.errors import ConfigError, SemNavError, VLMEndpointError, VLMFailureRateExceeded, VLMFatalError
 from semnav.scoring.openai_vlm import OpenAIVLMScorer
 from semnav.vlm.client import OpenAIVLMConfig
@@ -282,3 +284,33 @@ def test_warnings_name_the_endpoint_without_credentials(
     assert scorer.score(rgb(0), "bed") == 0.5
     assert "failed: HTTP 500" in caplog.text and chat_server.url in caplog.text
     assert SECRET not in caplog.text and SECRET not in repr(scorer)
+
+
+def test_a_call_out_when_the_run_stops_ends_at_its_request_without_retry_or_warning(
+    chat_server: ChatServer, caplog: pytest.LogCaptureFixture
+) -> None:
+    """Issue 26: after a fatal error, a call still out neither retries nor warns (after the run's last line)."""
+    gate = threading.Event()
+
+    def reply(body: dict[str, Any]) -> Reply:
+        if chat_server.count == 1:  # the first request: held, then a retryable failure
+            assert gate.wait(HANG_GUARD_S), "the gate never opened"
+            return Reply(status=500)
+        return Reply(status=401)
+
+    chat_server.default = reply
+    scorer = make(chat_server.url, max_retries=3)
+    out: list[float] = []
+    caplog.set_level(logging.DEBUG, logger="semnav")
+    worker = threading.Thread(target=lambda: out.append(scorer.score(rgb(1), "bed")))
+    worker.start()
+    try:
+        wait_for(lambda: chat_server.count == 1, "the first call reached the server")
+        with pytest.raises(VLMEndpointError):
+            scorer.score(rgb(2), "bed")  # the run stops here
+    finally:
+        gate.set()
+        worker.join(HANG_GUARD_S)
+    assert out == [0.5] and isinstance(out[0], Fallback)
+    assert chat_server.count == 2 and scorer.usage().retries == 0 and waits(scorer) == []
+    assert [r.getMessage() for r in caplog.records if r.levelno >= logging.WARNING] == []

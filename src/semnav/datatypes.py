@@ -23,6 +23,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from semnav.camera import MAX_CAMERA_SIDE, CameraSpec  # noqa: F401 - re-exported: datatypes is their old home
+from semnav.pose import Pose2D, wrap_angle  # noqa: F401 - re-exported: datatypes is their old home
+
 
 class Action(enum.IntEnum):
     """Discrete ObjectNav actions with habitat-lab's ``HabitatSimActions`` numbering."""
@@ -31,121 +34,6 @@ class Action(enum.IntEnum):
     MOVE_FORWARD = 1
     TURN_LEFT = 2
     TURN_RIGHT = 3
-
-
-def wrap_angle(angle: float) -> float:
-    """Wrap an angle in radians to [-pi, pi).
-
-    >>> round(wrap_angle(3 * math.pi / 2), 6)
-    -1.570796
-    """
-    return (angle + math.pi) % (2.0 * math.pi) - math.pi
-
-
-@dataclass(frozen=True)
-class Pose2D:
-    """A planar pose: position in metres and heading in radians (CCW positive) in some frame."""
-
-    x: float
-    y: float
-    yaw: float
-
-    @property
-    def xy(self) -> NDArray[np.float64]:
-        """Position as a (2,) float64 array in metres."""
-        return np.array([self.x, self.y], dtype=np.float64)
-
-    def distance_to(self, other: Pose2D) -> float:
-        """Euclidean distance in metres between the two positions."""
-        return math.hypot(self.x - other.x, self.y - other.y)
-
-    @staticmethod
-    def from_gps_compass(gps: NDArray[np.floating[Any]], compass: NDArray[np.floating[Any]] | float) -> Pose2D:
-        """Episode-frame pose from Habitat's GPS ``[forward, right]`` and compass (left positive).
-
-        >>> Pose2D.from_gps_compass(np.array([1.0, 2.0]), np.array([0.5]))
-        Pose2D(x=1.0, y=-2.0, yaw=0.5)
-        """
-        c = float(np.asarray(compass).reshape(-1)[0])
-        g = np.asarray(gps, dtype=np.float64).reshape(-1)
-        return Pose2D(float(g[0]), float(-g[1]), c)
-
-
-MAX_CAMERA_SIDE = 16384
-"""Largest image side (pixels) a :class:`CameraSpec` accepts (beyond any depth camera made)."""
-
-
-@dataclass(frozen=True)
-class CameraSpec:
-    """A pinhole depth camera mounted on the agent, looking along its heading, pitch 0.
-
-    Attributes:
-        width: image width in pixels (1 to 16384).
-        height: image height in pixels (1 to 16384).
-        hfov: horizontal field of view in RADIANS, in (0, pi).
-        height_m: camera height above the floor in metres (> 0).
-        min_depth: depth normalisation lower bound in metres (Habitat: 0.5; >= 0).
-        max_depth: depth normalisation upper bound in metres (Habitat: 5.0; finite, > min_depth).
-
-    Raises:
-        ValueError: a value out of its range (NaN included).
-    """
-
-    width: int = 640
-    height: int = 480
-    hfov: float = math.radians(79.0)
-    height_m: float = 0.88
-    min_depth: float = 0.5
-    max_depth: float = 5.0
-
-    def __post_init__(self) -> None:
-        for name, v in (("width", self.width), ("height", self.height)):
-            if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
-                raise ValueError(f"camera {name} must be an integer number of pixels, got {v!r}")
-        if not (0 < self.width <= MAX_CAMERA_SIDE and 0 < self.height <= MAX_CAMERA_SIDE):
-            raise ValueError(f"camera size must be positive and at most {MAX_CAMERA_SIDE} pixels a side, "
-                             f"got {self.width}x{self.height}")
-        if not 0.0 < self.hfov < math.pi:
-            raise ValueError(f"hfov must be in (0, pi) radians, got {self.hfov}")
-        if not 0.0 <= self.min_depth < self.max_depth < math.inf:
-            raise ValueError(f"need 0 <= min_depth < max_depth (finite metres), got {self.min_depth}, {self.max_depth}")
-        if not (math.isfinite(self.height_m) and self.height_m > 0.0):
-            raise ValueError(f"camera height must be > 0 metres, got {self.height_m}")
-
-    @property
-    def fx(self) -> float:
-        """Focal length in pixels, horizontal (square pixels: fy == fx)."""
-        return (self.width / 2.0) / math.tan(self.hfov / 2.0)
-
-    @property
-    def fy(self) -> float:
-        """Focal length in pixels, vertical (equal to fx)."""
-        return self.fx
-
-    @property
-    def cx(self) -> float:
-        """Principal point column (image centre) in pixels."""
-        return self.width / 2.0
-
-    @property
-    def cy(self) -> float:
-        """Principal point row (image centre) in pixels."""
-        return self.height / 2.0
-
-    @property
-    def vfov(self) -> float:
-        """Vertical field of view in radians implied by hfov and the aspect ratio."""
-        return 2.0 * math.atan((self.height / 2.0) / self.fy)
-
-    def intrinsics(self) -> NDArray[np.float64]:
-        """The (3, 3) pinhole matrix K in pixels."""
-        return np.array([[self.fx, 0.0, self.cx], [0.0, self.fy, self.cy], [0.0, 0.0, 1.0]])
-
-    def denormalize_depth(self, depth: NDArray[np.floating[Any]]) -> NDArray[np.float32]:
-        """Habitat-normalised depth in [0, 1] -> metres (same shape). 0 stays 0 (invalid)."""
-        d = np.asarray(depth, dtype=np.float32)
-        metres = self.min_depth + d * (self.max_depth - self.min_depth)
-        return np.where(d > 0.0, metres, 0.0).astype(np.float32)
 
 
 @dataclass(frozen=True, eq=False)
@@ -287,12 +175,16 @@ class Embodiment:
     habitat-lab's ObjectNav HM3D settings.
 
     Attributes:
-        camera: the RGB-D camera (pitch 0: tilted cameras are not supported by the mapping).
+        camera: the depth camera the map is built with (with ``rgb_camera`` None: the RGB-D camera,
+            the RGB and depth images aligned pixel for pixel).
         forward_step_m: metres per MOVE_FORWARD.
         turn_rad: RADIANS per TURN_LEFT / TURN_RIGHT.
         agent_radius_m: robot radius in metres (obstacle inflation, collision checks).
         max_steps: episode step limit (STOP counts as a step).
         actions: the actions the environment accepts.
+        rgb_camera: the RGB camera when it is another camera than ``camera`` (its own resolution,
+            intrinsics and mounting: it is scored and detected, and a detection's pixels get their
+            depth through the depth camera's registration); None: the images are aligned.
 
     >>> Embodiment(turn_rad=math.radians(15)).turns_per_circle
     24
@@ -304,6 +196,7 @@ class Embodiment:
     agent_radius_m: float = AGENT_RADIUS_M
     max_steps: int = 500
     actions: tuple[Action, ...] = ALL_ACTIONS
+    rgb_camera: CameraSpec | None = None
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.forward_step_m) and self.forward_step_m > 0.0):

@@ -39,7 +39,7 @@ SRC = Path(__file__).resolve().parents[2] / "src"
 PKG = SRC / "semnav"
 
 LAYERS: dict[str, tuple[str, ...]] = {
-    "core": ("semnav", "_compat", "errors", "datatypes", "categories", "spaces", "plans", "interfaces"),
+    "core": ("semnav", "_compat", "errors", "pose", "camera", "datatypes", "categories", "spaces", "plans", "interfaces"),
     "geometry": ("geometry",),
     "vlm": ("vlm",),
     "outcomes": ("outcomes",),
@@ -48,6 +48,7 @@ LAYERS: dict[str, tuple[str, ...]] = {
     "planning": ("planning",),
     "parts": ("scoring", "perception", "navigation"),
     "agents": ("agents",),
+    "robot": ("robot",),
     "measures": ("measures",),
     "sim": ("sim",),
     "datasets": ("datasets",),
@@ -68,12 +69,13 @@ BELOW: dict[str, tuple[str, ...]] = {
     "planning": ("mapping",),
     "parts": ("planning", "vlm"),
     "agents": ("parts",),
+    "robot": ("agents",),
     "measures": ("outcomes",),
     "sim": ("config", "geometry", "measures"),
     "datasets": ("sim",),
     "viz": ("datasets", "mapping"),
     "envs": ("agents", "datasets"),
-    "eval": ("agents", "datasets", "viz"),
+    "eval": ("robot", "datasets", "viz"),
     "cli": ("envs", "eval"),
 }
 """Layer -> the layers directly below it: it may import them and everything below them."""

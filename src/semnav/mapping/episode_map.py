@@ -118,6 +118,26 @@ class MapSnapshot:
     visited: NDArray[np.bool_] | None = None
 
 
+def band_in_view(camera: CameraSpec, low_m: float, high_m: float) -> tuple[float, float]:
+    """(near, far) horizontal metres between which the whole height band [low_m, high_m] (above the
+    floor) is inside the camera's vertical field of view (far is inf for a level camera; near > far:
+    never). A tilted camera's band is judged along its optical axis' bearing (roll is ignored here)."""
+    hc = camera.height_m
+    if camera.is_level:
+        half = math.tan(camera.vfov / 2.0)
+        return max((hc - low_m) / half, (high_m - hc) / half), math.inf
+    up, down = camera.fov_up - camera.pitch, camera.fov_down + camera.pitch  # elevation limits, radians
+    near, far = 0.0, math.inf
+    for gap, limit in ((hc - low_m, down), (high_m - hc, up)):  # metres below / above the camera
+        if gap > 0.0:
+            if limit <= 0.0:
+                return math.inf, 0.0
+            near = max(near, gap / math.tan(limit) if limit < math.pi / 2 else 0.0)
+        elif gap < 0.0 and limit < 0.0:  # the band lies beyond the other edge: it leaves the view far away
+            far = min(far, -gap / math.tan(-limit))
+    return near, far
+
+
 def _frozen_copy(a: NDArray[Any]) -> NDArray[Any]:
     c = np.array(a, copy=True)
     c.flags.writeable = False
@@ -230,7 +250,7 @@ class EpisodeMap:
         rows, cols = frame.world_to_cell_xy(projected.x, projected.y)
         changed = changed.union(self._obstacles.add_cells(np.stack([rows[band], cols[band]], axis=-1)))
         self._mark_heights(projected, rows, cols)
-        view = visible_wedge(frame, pose, projected.bearing, ranges)
+        view = visible_wedge(frame, projected.pose, projected.bearing, ranges)
         if not view.empty:
             self._explored[view.window.slices] |= view.mask
             changed = changed.union(view.window)
@@ -267,17 +287,18 @@ class EpisodeMap:
         through = visible_wedge(self._frame, projected.pose, projected.bearing, np.maximum(short, 0).astype(np.float32))
         if through.empty:
             return Window.none()
-        cam = self.camera
-        half = math.tan(cam.vfov / 2.0)
-        near = max((cam.height_m - cfg.obstacles.min_height_m) / half, (cfg.obstacles.max_height_m - cam.height_m) / half)
+        near, far = band_in_view(self.camera, cfg.obstacles.min_height_m, cfg.obstacles.max_height_m)
         win = through.window
         # Only obstacle cells can be cleared: measure the distance of those alone.
         rc = np.argwhere(through.mask & self._obstacles.obstacles[win.slices]) + np.array([win.r0, win.c0])
         if rc.shape[0] == 0:
             return Window.none()
         c = self._frame.cell_to_world(rc)
-        far = (c[:, 0] - projected.pose.x) ** 2 + (c[:, 1] - projected.pose.y) ** 2 >= near * near
-        return self._obstacles.clear_cells(rc[far])
+        d2 = (c[:, 0] - projected.pose.x) ** 2 + (c[:, 1] - projected.pose.y) ** 2
+        seen = d2 >= near * near
+        if math.isfinite(far):
+            seen &= d2 <= far * far
+        return self._obstacles.clear_cells(rc[seen])
 
     def _mark_heights(self, projected: ProjectedDepth, rows: NDArray[np.int64], cols: NDArray[np.int64]) -> None:
         """Raise the height layer to the in-band-or-higher points under ``height_cap_m``.

@@ -105,7 +105,8 @@ class ViewWedge:
 def column_ranges(
     projected: ProjectedDepth, obstacle_mask: NDArray[np.bool_], obstacle_margin_m: float
 ) -> NDArray[np.float32]:
-    """(w,) float32 horizontal reach in metres of every sampled column (rule in module docstring).
+    """(w,) float32 horizontal reach in metres of every sampled column, or of every bearing bin of a
+    tilted camera (:attr:`ProjectedDepth.column`; rule in module docstring).
 
     Args:
         projected: lifted depth points.
@@ -113,8 +114,16 @@ def column_ranges(
         obstacle_margin_m: metres added past an obstacle.
     """
     r = projected.range_m
-    r_obs = np.where(obstacle_mask, r, np.float32(np.inf)).min(axis=0)
-    r_valid = np.where(projected.valid, r, np.float32(0.0)).max(axis=0)
+    col = projected.column
+    if col is not None:  # a tilted camera: points binned by bearing
+        n = projected.bearing.size
+        r_obs = np.full(n, np.inf, dtype=np.float32)
+        np.minimum.at(r_obs, col[obstacle_mask], r[obstacle_mask])
+        r_valid = np.zeros(n, dtype=np.float32)
+        np.maximum.at(r_valid, col[projected.valid], r[projected.valid])
+    else:
+        r_obs = np.where(obstacle_mask, r, np.float32(np.inf)).min(axis=0)
+        r_valid = np.where(projected.valid, r, np.float32(0.0)).max(axis=0)
     return np.where(np.isfinite(r_obs), r_obs + np.float32(obstacle_margin_m), r_valid).astype(np.float32)
 
 

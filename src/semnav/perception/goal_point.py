@@ -24,6 +24,7 @@ from numpy.typing import NDArray
 
 from semnav.datatypes import CameraSpec, Pose2D, wrap_angle
 from semnav.interfaces import GoalPointBase
+from semnav.mapping.projection import camera_points
 
 
 @dataclass(frozen=True)
@@ -116,24 +117,31 @@ def goal_point(mask: NDArray[np.bool_], depth_m: NDArray[np.floating], camera: C
     lifted = _lift(mask, depth_m, camera, config)
     if lifted is None:
         return None
-    us, _, z = lifted
-    xr = (us + 0.5 - camera.cx) / camera.fx * z  # camera right, metres
-    fwd, left = z, -xr
+    us, vs, z = lifted
+    if camera.is_level:
+        xr = (us + 0.5 - camera.cx) / camera.fx * z  # camera right, metres
+        fwd, left = z, -xr
+    else:
+        fwd, left, _ = camera_points(camera, us, vs, z)
     rng = np.hypot(fwd, left)
     i = int(np.argsort(rng)[int(config.nearest_quantile * (len(rng) - 1))])
-    c, s = math.cos(pose.yaw), math.sin(pose.yaw)
-    return np.array([pose.x + c * fwd[i] - s * left[i], pose.y + s * fwd[i] + c * left[i]])
+    view = camera.view_pose(pose)
+    c, s = math.cos(view.yaw), math.sin(view.yaw)
+    return np.array([view.x + c * fwd[i] - s * left[i], view.y + s * fwd[i] + c * left[i]])
 
 
 def height_range(mask: NDArray[np.bool_], depth_m: NDArray[np.floating], camera: CameraSpec,
                  config: GoalPointConfig = GoalPointConfig()) -> tuple[float, float] | None:
     """(lowest, highest) metres above the floor of the object's pixels (the same pixels as
-    :func:`goal_point`; a pitch-0 camera at ``camera.height_m``), or None when none survives."""
+    :func:`goal_point`; a camera at ``camera.height_m``, tilted or not), or None when none survives."""
     lifted = _lift(mask, depth_m, camera, config)
     if lifted is None:
         return None
-    _, vs, z = lifted
-    h = camera.height_m + (camera.cy - (vs + 0.5)) / camera.fy * z
+    us, vs, z = lifted
+    if camera.is_level:
+        h = camera.height_m + (camera.cy - (vs + 0.5)) / camera.fy * z
+    else:
+        h = camera.height_m + camera_points(camera, us, vs, z)[2]
     return float(h.min()), float(h.max())
 
 
@@ -162,21 +170,43 @@ def in_view(point: NDArray[np.floating], pose: Pose2D, camera: CameraSpec, margi
     above the floor) is given: then part of that height range must also lie inside the vertical
     field of view at the point's horizontal distance (a wall-mounted tv seen from below is not).
     """
-    bearing = wrap_angle(math.atan2(point[1] - pose.y, point[0] - pose.x) - pose.yaw)
-    if abs(bearing) > camera.hfov / 2.0 - margin:
+    view = camera.view_pose(pose)
+    bearing = wrap_angle(math.atan2(point[1] - view.y, point[0] - view.x) - view.yaw)
+    if camera.has_intrinsics:
+        if not -(camera.fov_right - margin) <= bearing <= camera.fov_left - margin:
+            return False
+    elif abs(bearing) > camera.hfov / 2.0 - margin:
         return False
-    return heights is None or vertically_in_view(heights, float(np.hypot(point[0] - pose.x, point[1] - pose.y)), camera)
+    return heights is None or vertically_in_view(heights, float(np.hypot(point[0] - view.x, point[1] - view.y)), camera)
 
 
 def vertically_in_view(heights: tuple[float, float], distance_m: float, camera: CameraSpec) -> bool:
     """Whether part of a height range (metres above the floor) at ``distance_m`` (horizontal, along
-    the optical axis) lies inside a pitch-0 camera's vertical field of view."""
+    the optical axis) lies inside the camera's vertical field of view (a pitched camera's too)."""
+    if not (camera.is_level and not camera.has_intrinsics):
+        d = max(distance_m, 1e-9)
+        lo, hi = camera.pitch + camera.fov_down, camera.fov_up - camera.pitch  # below / above the horizon
+        return (math.atan2(heights[1] - camera.height_m, d) >= -lo
+                and math.atan2(heights[0] - camera.height_m, d) <= hi)
     half = math.tan(camera.vfov / 2.0) * max(distance_m, 0.0)
     return heights[1] >= camera.height_m - half and heights[0] <= camera.height_m + half
 
 
 def min_view_distance(heights: tuple[float, float], camera: CameraSpec) -> float:
-    """The smallest horizontal distance, metres, at which part of ``heights`` enters the vertical view."""
+    """The smallest horizontal distance, metres, at which part of ``heights`` enters the vertical view
+    (``max_depth`` when it never does within range, for a camera pitched away from it)."""
+    if not (camera.is_level and not camera.has_intrinsics):
+        above, below = heights[0] - camera.height_m, camera.height_m - heights[1]
+        if above > 0.0:
+            limit = camera.fov_up - camera.pitch
+        elif below > 0.0:
+            limit = camera.fov_down + camera.pitch
+        else:
+            return 0.0
+        gap = max(above, below)
+        if limit <= 0.0:
+            return camera.max_depth
+        return 0.0 if limit >= math.pi / 2 else min(gap / math.tan(limit), camera.max_depth)
     gap = max(heights[0] - camera.height_m, camera.height_m - heights[1], 0.0)
     return gap / math.tan(camera.vfov / 2.0)
 

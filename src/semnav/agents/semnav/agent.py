@@ -39,6 +39,7 @@ from semnav.datatypes import (
 from semnav.interfaces import AgentBase, Detector, FrontierScorer, GoalPointExtractor, Planner, Verifier
 from semnav.mapping.episode_map import EpisodeMap
 from semnav.mapping.explored import ViewWedge
+from semnav.mapping.registration import register_depth
 from semnav.navigation.controller import Controller
 from semnav.perception.goal_point import GoalTracker
 from semnav.planning.selection import FrontierSelector
@@ -73,6 +74,7 @@ class SemNavAgent(AgentBase):
         cfg = config if config is not None else SemNavConfig()
         self.embodiment = embodiment
         self.camera = embodiment.camera
+        self.rgb_camera = embodiment.rgb_camera if embodiment.rgb_camera is not None else embodiment.camera
         self.config = cfg
         self.name = name
         self.scorer: FrontierScorer = scorer if scorer is not None else build("scorer", cfg.scorer)
@@ -229,19 +231,24 @@ class SemNavAgent(AgentBase):
 
     def _detect(self, ep: EpisodeState, obs: Observation, depth_m: NDArray[np.float32], pose: Pose2D,
                 labels: Any) -> bool:
-        """Detect the target, track its goal point (``depth_m``: (H, W) metres), and verify a new goal."""
+        """Detect the target, track its goal point (``depth_m``: (H, W) metres of the depth camera), and
+        verify a new goal. With a separate RGB camera, the masks get their depth through the depth
+        camera's registration into the RGB image (:func:`~semnav.mapping.registration.register_depth`)."""
         dets = self.detector.detect(obs.rgb, ep.target, labels)
         ep.frame_detections = tuple(dets)
+        cam = self.rgb_camera
+        if dets and self.embodiment.rgb_camera is not None:
+            depth_m = register_depth(depth_m, self.camera, cam)
         pts, hts = [], []
         ep.verify.frame_dets = []
         ep.verify.frame = (obs.rgb, labels)
         for d in dets:
-            p = self.goal_points.extract(d.mask, depth_m, self.camera, pose)
+            p = self.goal_points.extract(d.mask, depth_m, cam, pose)
             if p is not None:
                 pts.append(p)
-                hts.append(self.goal_points.height_range(d.mask, depth_m, self.camera))
+                hts.append(self.goal_points.height_range(d.mask, depth_m, cam))
                 ep.verify.frame_dets.append((p, d))
-        seen = self.tracker.update(pts, pose, self.camera, hts,
+        seen = self.tracker.update(pts, pose, cam, hts,
                                    occluded=lambda p, h: not self.shared.in_sight(p, pose.xy, h))
         if pts and ep.saw_target_step is None:
             ep.saw_target_step = ep.steps

@@ -46,6 +46,11 @@ def turn_toward(bearing: float) -> Action:
 class Shared:
     """The agent's parts and the grid rule the behaviours plan on (see module docstring).
 
+    Attributes:
+        camera: the depth camera (the map's).
+        rgb_camera: the camera detections come from (``camera`` when the images are aligned): view and
+            line-of-sight checks of a goal use it.
+
     Args:
         embodiment: the robot.
         config: agent settings.
@@ -63,6 +68,7 @@ class Shared:
                  factor: int) -> None:
         self.embodiment = embodiment
         self.camera = embodiment.camera
+        self.rgb_camera = embodiment.rgb_camera if embodiment.rgb_camera is not None else embodiment.camera
         self.config = config
         self.map = map
         self.tracker = tracker
@@ -86,13 +92,13 @@ class Shared:
 
     def in_sight(self, goal: NDArray[np.float64], xy: NDArray[np.float64],
                  heights: tuple[float, float] | None = None) -> bool:
-        """Whether nothing on the map stands between the camera at ``xy`` and the (2,) goal point
+        """Whether nothing on the map stands between the (RGB) camera at ``xy`` and the (2,) goal point
         (episode frame, metres); True off the map."""
         frame = self.map.frame
         rc = frame.world_to_cell(xy)
         if not frame.contains(rc):
             return True
-        return bool(sees_from(frame, self.map.heights, self.camera.height_m, goal, heights, rc[None, :],
+        return bool(sees_from(frame, self.map.heights, self.rgb_camera.height_m, goal, heights, rc[None, :],
                               self.config.sight_ignore_m)[0])
 
 

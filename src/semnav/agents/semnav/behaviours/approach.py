@@ -78,7 +78,7 @@ class Approach:
         if action is not None:
             return _approach(action, f"approach ({dist:.2f} m)")
         if status == NavStatus.REACHED:
-            if dist <= cfg.stop_radius_m + 0.3 and not in_view(goal, pose, sh.camera, margin=0.05):
+            if dist <= cfg.stop_radius_m + 0.3 and not in_view(goal, pose, sh.rgb_camera, margin=0.05):
                 return _approach(Action.TURN_LEFT if bearing > 0 else Action.TURN_RIGHT, "turn toward the goal")
             # close but not stopped at (not re-detected, or just beyond the stop radius): look again by
             # turning, for at most a full turn's worth of steps; then a well-confirmed goal about
@@ -103,15 +103,15 @@ class Approach:
         heights = sh.tracker.heights
         if sh.config.stop_rule == "distance":  # the paper's and VLFM's stop
             return True, self.verify.stop(ep, "goal within stop radius")
-        if in_view(goal, pose, sh.camera, margin=0.0, heights=heights):
+        if in_view(goal, pose, sh.rgb_camera, margin=0.0, heights=heights):
             if seen and sh.tracker.ready_to_stop():
                 return True, self.verify.stop(ep, "goal within stop radius and in view")
-        elif (in_view(goal, pose, sh.camera, margin=0.0) and sh.tracker.ready_to_stop()
+        elif (in_view(goal, pose, sh.rgb_camera, margin=0.0) and sh.tracker.ready_to_stop()
               and sh.in_sight(goal, pose.xy, heights)):
             # in front but above or below the view (a wall-mounted tv from under it): its last
             # close views detected it, and nothing on the map stands between
             return True, self.verify.stop(ep, "goal within stop radius, out of the vertical view")
-        if not in_view(goal, pose, sh.camera, margin=0.05):
+        if not in_view(goal, pose, sh.rgb_camera, margin=0.05):
             return True, _approach(Action.TURN_LEFT if bearing > 0 else Action.TURN_RIGHT, "turn toward the goal")
         return False, None
 
@@ -144,7 +144,7 @@ class Approach:
         cfg = sh.config
         frame = sh.map.frame
         outer = max(cfg.stop_radius_m - 0.2, 0.3)
-        inner = min_view_distance(heights, sh.camera) if heights is not None else 0.0
+        inner = min_view_distance(heights, sh.rgb_camera) if heights is not None else 0.0
         hole = frame.disk_mask(goal, inner) if inner > 0 else np.zeros(frame.shape, dtype=np.bool_)
         out: list[NDArray[np.bool_]] = []
         # the controller reaches a set when its coarse cell touches it: up to a coarse cell's half
@@ -152,7 +152,7 @@ class Approach:
         for r_out in (outer, cfg.stop_radius_m - cfg.grid_cell_m):
             ring = frame.disk_mask(goal, r_out) & ~hole & nav
             if ring.any():
-                visible = sees(frame, sh.map.heights, sh.camera.height_m, goal, heights, ring, cfg.sight_ignore_m)
+                visible = sees(frame, sh.map.heights, sh.rgb_camera.height_m, goal, heights, ring, cfg.sight_ignore_m)
                 out += [visible, ring] if visible.any() else [ring]
         disk = frame.disk_mask(goal, outer)
         out.append(disk & nav if (disk & nav).any() else disk)

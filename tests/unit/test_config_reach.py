@@ -28,6 +28,12 @@ SRC = Path(semnav.__file__).parent
 
 OUTSIDE_THE_TREE: dict[str, str] = {
     "OccupancyConfig": "derived from sim: SimConfig.occupancy (grid_resolution, agent_radius, camera_height)",
+    "RobotBenchConfig": "the root of `semnav bench robot`'s own keys (--set robot.*, kinematics.*), beside eval's "
+                        "RunConfig so that eval's config.json stays as it is; tests/unit/robot/test_robot_config.py "
+                        "checks that each of its fields has a key",
+    "RobotConfig": "in RobotBenchConfig (--set robot.* of `semnav bench robot`; the ROS node's parameters)",
+    "KinematicsConfig": "in RobotBenchConfig (--set kinematics.* of `semnav bench robot`)",
+    "GoalFollowerConfig": "in RobotBenchConfig (--set kinematics.goal.* of `semnav bench robot`)",
 }
 """Config classes no run sets, by class name, with the reason."""
 

@@ -77,6 +77,13 @@ def episode_seed(run_seed: int, agent_name: str, episode_id: str) -> int:
     return int.from_bytes(h[:4], "little")
 
 
+def seed_episode(agent: Agent, seed: int) -> None:
+    """Seed Python's and numpy's global generators and the agent (before its ``reset``)."""
+    random.seed(seed)
+    np.random.seed(seed)  # noqa: NPY002 - guards agents that use numpy's legacy global generator
+    agent.seed(seed)
+
+
 def _usage(x: Mapping[str, Any] | None) -> dict[str, int] | None:
     if x is None:
         return None
@@ -138,9 +145,7 @@ def run_episode(env: Env, agent: Agent, spec: EpisodeSpec, agent_name: str,
     """
     t_start = time.perf_counter()
     if seed is not None:
-        random.seed(seed)
-        np.random.seed(seed)  # noqa: NPY002 - guards agents that use numpy's legacy global generator
-        agent.seed(seed)
+        seed_episode(agent, seed)
     usage0 = _usage(agent.usage())
     if on_step is not None:
         recorder = StepRecorder(env, on_step)
@@ -176,4 +181,4 @@ def run_episode(env: Env, agent: Agent, spec: EpisodeSpec, agent_name: str,
     return record_of(spec, agent_name, info, to_jsonable(extra))
 
 
-__all__ = ["TIMING_KEYS", "append_record", "episode_seed", "run_episode"]
+__all__ = ["TIMING_KEYS", "append_record", "episode_seed", "run_episode", "seed_episode"]

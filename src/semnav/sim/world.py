@@ -136,6 +136,25 @@ class World:
         self._trajectory.append((motion.pose.x, motion.pose.y, motion.pose.yaw))
         return motion
 
+    def drive(self, forward_m: float, turn_rad: float) -> Motion:
+        """One short continuous move (a kinematic sub-step): turn half of ``turn_rad``, go ``forward_m``
+        metres along that heading, turn the other half (a unicycle's arc, to second order).
+
+        A translation onto a cell that is not navigable is blocked (the agent stays, no sliding) and the
+        turn still happens; ``collided`` says so.
+        """
+        p = self._pose
+        mid = p.yaw + turn_rad / 2.0
+        nxt = np.array([p.x + forward_m * math.cos(mid), p.y + forward_m * math.sin(mid)])
+        collided = forward_m != 0.0 and not self.house.grid.segment_free(p.xy, nxt)
+        if collided or forward_m == 0.0:
+            nxt = p.xy
+        motion = Motion(Pose2D(float(nxt[0]), float(nxt[1]), wrap_angle(p.yaw + turn_rad)), collided,
+                        0.0 if collided else abs(forward_m))
+        self._pose = motion.pose
+        self._trajectory.append((motion.pose.x, motion.pose.y, motion.pose.yaw))
+        return motion
+
     def gps_compass(self, pose: Pose2D) -> tuple[NDArray[np.float32], NDArray[np.float32]]:
         """Habitat GPS ``[forward, right]`` (metres) and compass (radians, left positive) of a world pose."""
         s = self._start

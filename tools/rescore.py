@@ -7,6 +7,8 @@ record re-scored here is what the run would have measured with today's regions: 
 today's region at the last position of the recorded trajectory; ``distance_to_goal`` and
 ``geodesic_distance`` are recomputed. The episodes are sampled again from the run's own ``config.json``
 (seed, count, sampler); records whose episode is no longer drawn the same way are dropped with a warning.
+The records are read as ``semnav report`` reads them (:func:`semnav.eval.report.run_records`): a bad line
+is refused in one line (exit 2), and records that are not of the run are set aside with a warning.
 Not for the oracle, whose actions do aim at the regions of its day. Used for the paired comparisons in
 docs/results.md.
 """
@@ -22,6 +24,9 @@ from pathlib import Path
 import numpy as np
 
 from semnav.datasets.sources import house_source
+from semnav.errors import SemNavError
+from semnav.eval.records import is_error
+from semnav.eval.report import run_records
 from semnav.sim.env import ObjectNavEnv, SimConfig
 from semnav.sim.episodes import SamplerConfig, sample_episodes
 
@@ -39,8 +44,13 @@ def main(argv: list[str] | None = None) -> int:
     cfg_json = json.loads((args.run_dir / "config.json").read_text())
     src = cfg_json.get("source", {})
     seed = int(src.get("seed", 0))
-    lines = (args.run_dir / "episodes.jsonl").read_text().splitlines()
-    ids = {json.loads(x)["episode_id"] for x in lines if x.strip()}
+    try:
+        recs = run_records(args.run_dir)
+    except SemNavError as e:
+        log.error("%s", e)
+        return 2
+    recs.warn(args.run_dir)
+    ids = {d["episode_id"] for d in recs.rows}
     houses, _ = house_source(args.houses, args.asset_sizes)
     sim = SimConfig()
     episodes = {e.episode_id: e for e in sample_episodes(houses, len(ids), seed, SamplerConfig(), sim.occupancy,
@@ -49,12 +59,9 @@ def main(argv: list[str] | None = None) -> int:
     env = ObjectNavEnv(houses, sim)
     changed = dropped = 0
     with args.out.open("w") as f:
-        for line in lines:
-            if not line.strip():
-                continue
-            d = json.loads(line)
+        for d in recs.rows:
             e = episodes.get(d["episode_id"])
-            if "error" in d or e is None:
+            if is_error(d) or e is None:
                 dropped += e is None
                 continue
             old_start = d["extra"]["trajectory"][0][:2]

@@ -66,13 +66,11 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 def _report_running(run_dir: Path) -> int:
     """``semnav report`` on a folder an evaluation is writing: print the summary so far, write nothing."""
-    from semnav.eval.records import RECORDS_FILENAME, RecordFile
-    from semnav.eval.report import build_summary, run_agents, summary_markdown
+    from semnav.eval.report import run_records, summary_markdown, summary_of
 
-    rows = RecordFile(run_dir / RECORDS_FILENAME).load(repair=False).rows
-    from semnav.eval.cost import run_prices
-
-    print(summary_markdown(build_summary(rows, run_agents(run_dir), prices=run_prices(run_dir))))
+    recs = run_records(run_dir)
+    recs.warn(run_dir)
+    print(summary_markdown(summary_of(run_dir, recs)))
     print(f"an evaluation is writing to {run_dir}: this is its summary so far; nothing was written "
           "(it writes its summary when it ends)", file=sys.stderr)
     return 0

@@ -5,7 +5,8 @@ A run folder holds:
 * ``config.json``: the resolved run config, the episode source (houses, seed), the agents and the
   episode count; a resume compares the run config and the source and refuses a different one
   (unless ``force``: then the run goes on and the old identity is kept under ``previous``);
-* ``episodes.json.gz``: the episode set of the latest invocation;
+* ``episodes.json.gz``: the episode set of the latest invocation: the run's episodes (a record of
+  another episode is set aside from the summary with a warning, :func:`semnav.eval.report.run_records`);
 * ``episodes.jsonl``: one record per finished (agent, episode), all agents in one file, each with
   its ``"agent"`` field (see :mod:`semnav.eval.records`);
 * ``summary.json``, ``summary.md``, ``plots/``: rebuilt from ``episodes.jsonl`` at the end
@@ -57,7 +58,7 @@ from semnav.errors import SemNavError
 from semnav.eval.agents import AgentFactory, build_agent
 from semnav.eval.ray_backend import RayOptions, RaySession, ray_session, require_ray
 from semnav.eval.records import RECORDS_FILENAME, LoadedRecords, RecordFile, is_error, record_key
-from semnav.eval.report import CONFIG_JSON, write_json, write_report
+from semnav.eval.report import CONFIG_JSON, EPISODES_FILENAME, write_json, write_report
 from semnav.eval.run_config import RunConfig
 from semnav.eval.worker import Job, Worker, WorkerSetup, error_record, init_worker, run_job
 from semnav.outcomes.metrics import EpisodeRecord, spl
@@ -69,7 +70,6 @@ if TYPE_CHECKING:
 
 log = logging.getLogger(__name__)
 
-EPISODES_FILENAME = "episodes.json.gz"
 BACKENDS: tuple[str, ...] = ("process", "ray")
 """Where the jobs run: this process or a process pool, or the actors of a Ray cluster."""
 VIDEOS_DIR = "videos"

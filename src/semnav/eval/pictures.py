@@ -21,8 +21,8 @@ from typing import Any
 
 from semnav.config import from_mapping
 from semnav.errors import SemNavError
-from semnav.eval.records import RECORDS_FILENAME, RecordFile, is_error
-from semnav.eval.report import CONFIG_JSON
+from semnav.eval.records import is_error
+from semnav.eval.report import CONFIG_JSON, run_records
 from semnav.outcomes.agent_map import AGENT_MAP_KEY
 from semnav.outcomes.failures import classify_row
 from semnav.outcomes.metrics import EpisodeRecord
@@ -41,7 +41,7 @@ def draw_topdowns(run_dir: Path, per_outcome: int = 1) -> list[Path]:
         SemNavError: no ``config.json`` / ``episodes.jsonl``, or the houses cannot be rebuilt.
     """
     run_dir = Path(run_dir)
-    rows = RecordFile(run_dir / RECORDS_FILENAME).load(repair=False).rows
+    rows = run_records(run_dir).rows
     chosen: dict[tuple[str, str], list[dict]] = {}
     for d in sorted((d for d in rows if not is_error(d)), key=lambda d: (str(d["agent"]), str(d["episode_id"]))):
         key = (str(d["agent"]), classify_row(d))

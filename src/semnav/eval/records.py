@@ -5,18 +5,25 @@ Write protocol (only one process writes; the parent of an evaluation):
 * every record is one line, written with a single ``write`` of the whole line, then ``flush`` and
   ``fsync``, so a kill at any moment leaves every earlier line intact and at most a torn last line;
 * before appending to an existing file, :meth:`RecordFile.load` checks the tail: a last line
-  without its newline, or one that is not valid JSON, is reported with a warning and **truncated
-  away** (that episode simply runs again); it is never kept;
-* a bad line anywhere else cannot come from a kill and is an error (the file was edited or
-  corrupted; nothing is guessed).
+  without its newline, or one that is not valid JSON, is what a kill leaves; it is reported with a
+  warning and **truncated away** (that episode simply runs again); it is never kept;
+* any other bad line (anywhere else, or a last line that is whole JSON but not a valid record)
+  cannot come from a kill and is an error: the file was edited or corrupted; nothing is guessed,
+  and the message names the line and how to repair it (fix it, or delete it: its episode then
+  runs again on resume).
 
-A line is either an episode record (:meth:`EpisodeRecord.to_json`: a JSON object with every field
-of :class:`EpisodeRecord` that has no default, ``extra`` an object or null) or an error record, which
-has an ``"error"`` key (``episode_id``, ``agent``, ``house_id``, ``object_category``, ``error``: one
-line, ``traceback``). A JSON object that is neither (a field missing) is not a valid record and is
-treated like any other bad line. Blank lines are skipped. Records are keyed by ``(agent,
-episode_id)``; a repeated key (possible only if the file was written by hand or by two unlocked
-processes) keeps the first and warns.
+A line is either an episode record (:meth:`EpisodeRecord.to_json`) or an error record
+(:class:`ErrorRecord`, with an ``"error"`` key). Both are checked field by field against their
+dataclass (:func:`~semnav.outcomes.metrics.fields_from_json`: every field without a default present,
+strings strings, booleans booleans, counts whole numbers >= 0, distances numbers of metres >= 0 or
+null, ``extra`` an object or null): ``"success": "false"``, ``"agent": ["a"]``, ``"steps": -5`` or
+``"distance_to_goal": "abc"`` are bad lines, not records. Blank lines are skipped. Records are keyed
+by ``(agent, episode_id)``; a repeated key (possible only if the file was written by hand or by two
+unlocked processes) keeps the first and warns.
+
+Whether a valid record belongs to a run (its agent one of the run's, its episode one of the run's
+episode set, with the same house and target) is :func:`split_members`; the run folder's readers set
+the others aside with a warning (:func:`set_aside_lines`) and leave them out of every figure.
 
 The only error :meth:`RecordFile.load` raises on bad content is :class:`~semnav.errors.SemNavError`
 (plus the ``OSError`` of an unreadable file).
@@ -28,15 +35,15 @@ import json
 import logging
 import math
 import os
-from collections.abc import Iterable, Mapping
-from dataclasses import MISSING, dataclass, field, fields
+from collections.abc import Collection, Iterable, Mapping, Sequence
+from dataclasses import MISSING, asdict, dataclass, field, fields
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
 from semnav.errors import SemNavError
-from semnav.outcomes.metrics import EpisodeRecord
+from semnav.outcomes.metrics import DISTANCE, EpisodeRecord, fields_from_json
 
 log = logging.getLogger(__name__)
 
@@ -48,7 +55,39 @@ Key = tuple[str, str]
 
 REQUIRED_FIELDS: frozenset[str] = frozenset(
     f.name for f in fields(EpisodeRecord) if f.default is MISSING and f.default_factory is MISSING)
-"""Keys every episode record line must have (error records need ``agent``, ``episode_id``, ``error``)."""
+"""Keys every episode record line must have (error records: the fields of :class:`ErrorRecord` without a default)."""
+
+
+@dataclass(frozen=True)
+class ErrorRecord:
+    """The record of an (agent, episode) that crashed, as written to ``episodes.jsonl``.
+
+    Attributes:
+        episode_id: episode id.
+        agent: agent name.
+        error: the exception's first line (``"RuntimeError: ..."``).
+        house_id: the episode's house.
+        object_category: its target category.
+        geodesic_distance: metres from the start to the nearest view point (inf: unknown; null in JSON).
+        traceback: the whole traceback ("" when there is none: a worker process died).
+    """
+
+    episode_id: str
+    agent: str
+    error: str
+    house_id: str = ""
+    object_category: str = ""
+    geodesic_distance: float = field(default=math.inf, metadata=DISTANCE)
+    traceback: str = ""
+
+    def to_json(self) -> dict[str, Any]:
+        """A JSON-safe dict (an infinite distance becomes None)."""
+        return to_jsonable(asdict(self))
+
+    @staticmethod
+    def from_json(d: Mapping[str, Any]) -> ErrorRecord:
+        """Inverse of :meth:`to_json`, every field checked (:func:`~semnav.outcomes.metrics.fields_from_json`)."""
+        return ErrorRecord(**fields_from_json(ErrorRecord, d))
 
 
 def record_key(d: Mapping[str, Any]) -> Key:
@@ -99,12 +138,15 @@ def _check_record(d: Any) -> None:
     if not isinstance(d, dict) or "agent" not in d or "episode_id" not in d:
         raise ValueError("not a record object (needs 'agent' and 'episode_id')")
     if is_error(d):
-        return
-    missing = sorted(REQUIRED_FIELDS - d.keys())
-    if missing:
-        raise ValueError(f"an episode record without {', '.join(missing)}")
-    if d.get("extra") is not None and not isinstance(d["extra"], dict):
-        raise ValueError("'extra' is not an object")
+        ErrorRecord.from_json(d)
+    else:
+        EpisodeRecord.from_json(d)
+
+
+def _bad_line(path: Path, lineno: int, why: str) -> SemNavError:
+    """The one-line refusal of a bad line that a kill cannot have left, with how to repair it."""
+    return SemNavError(f"{path}: line {lineno} is not a valid record ({why}); fix that line, or delete it "
+                       f"(sed -i '{lineno}d' {path}) and its episode runs again on resume")
 
 
 def _parse(path: Path, data: bytes) -> tuple[LoadedRecords, int]:
@@ -129,16 +171,18 @@ def _parse(path: Path, data: bytes) -> tuple[LoadedRecords, int]:
             continue
         try:
             d = json.loads(raw.decode("utf-8"))
-            _check_record(d)
             if nl < 0:
                 raise ValueError("no newline at the end")
         except (ValueError, RecursionError) as e:  # UnicodeDecodeError and JSONDecodeError are ValueErrors
-            if last:
+            if last:  # what a kill leaves: a prefix of a line
                 out.torn_line = raw.decode("utf-8", errors="replace")
                 log.warning("%s: line %d is torn (%s); dropped, its episode will run again", path, lineno, e)
                 return out, good_end
-            raise SemNavError(f"{path}: line {lineno} is not a valid record ({e}); the file is corrupted "
-                              "(only a torn last line is repaired automatically)") from None
+            raise _bad_line(path, lineno, str(e)) from None
+        try:
+            _check_record(d)
+        except ValueError as e:  # whole JSON with its newline: written so, never torn
+            raise _bad_line(path, lineno, str(e)) from None
         key = record_key(d)
         if key in seen:
             out.duplicates.append(key)
@@ -149,6 +193,81 @@ def _parse(path: Path, data: bytes) -> tuple[LoadedRecords, int]:
         pos = nl + 1
         good_end = pos
     return out, good_end
+
+
+class _EpisodeIdentity(Protocol):
+    """What membership compares of a run's episode (:class:`~semnav.sim.episodes.EpisodeSpec` is one)."""
+
+    @property
+    def house_id(self) -> str: ...
+
+    @property
+    def object_category(self) -> str: ...
+
+
+SET_ASIDE_WHY: dict[str, str] = {
+    "agent": "of an agent this run does not have",
+    "episode": "of an episode not in this run's episode set",
+    "mismatch": "whose house or target is not that of this run's episode of the same id",
+}
+"""Why a valid record is not one of the run's (the ``"why"`` of a :func:`split_members` entry) -> how to say it."""
+
+_SET_ASIDE_FIX: dict[str, str] = {
+    "agent": "delete their lines, or run the agent into this folder ({flags}) to count them",
+    "episode": "delete their lines, or rerun with the --episodes and --seed that drew those episodes",
+    "mismatch": "delete their lines (an eval resume then runs those episodes again)",
+}
+
+
+def split_members(rows: Iterable[dict[str, Any]], agents: Collection[str] | None,
+                  episodes: Mapping[str, _EpisodeIdentity] | None) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
+    """The records that belong to a run, and the others, each with why it is set aside.
+
+    Args:
+        rows: valid records (:meth:`RecordFile.load`'s ``rows``), episode and error records.
+        agents: the run's agent names (``config.json``'s ``agents``); None: any agent.
+        episodes: the run's episodes by id (``episodes.json.gz``); None: any episode.
+
+    Returns:
+        (records of the run, in order; set aside: ``{"agent", "episode_id", "why", "detail"}`` each, ``why``
+        a key of :data:`SET_ASIDE_WHY`).
+    """
+    members: list[dict[str, Any]] = []
+    aside: list[dict[str, Any]] = []
+    wanted = None if agents is None else set(agents)
+    for d in rows:
+        a, e = record_key(d)
+        why, detail = "", ""
+        if wanted is not None and a not in wanted:
+            why, detail = "agent", f"agent {a!r}"
+        elif episodes is not None and e not in episodes:
+            why, detail = "episode", f"{a}/{e}"
+        elif episodes is not None:
+            spec = episodes[e]
+            said = (d.get("house_id", spec.house_id), d.get("object_category", spec.object_category))
+            if said != (spec.house_id, spec.object_category):
+                why, detail = "mismatch", (f"{a}/{e} says {said[0]!r}/{said[1]!r}, the run's episode is "
+                                           f"{spec.house_id!r}/{spec.object_category!r}")
+        if why:
+            aside.append({"agent": a, "episode_id": e, "why": why, "detail": detail})
+        else:
+            members.append(d)
+    return members, aside
+
+
+def set_aside_lines(aside: Sequence[Mapping[str, Any]]) -> list[str]:
+    """One line per kind of set-aside record (:func:`split_members`): how many, which, and how to repair it."""
+    lines = []
+    for why, said in SET_ASIDE_WHY.items():
+        group = [str(d["detail"]) for d in aside if d["why"] == why]
+        if not group:
+            continue
+        shown = list(dict.fromkeys(group))
+        more = f" and {len(shown) - 3} more" if len(shown) > 3 else ""
+        flags = " ".join(f"--agent {a}" for a in dict.fromkeys(str(d["agent"]) for d in aside if d["why"] == why))
+        lines.append(f"{len(group)} record(s) {said} left out of the summary ({', '.join(shown[:3])}{more}); "
+                     + _SET_ASIDE_FIX[why].format(flags=flags))
+    return lines
 
 
 def to_jsonable(obj: Any) -> Any:
@@ -234,4 +353,5 @@ def append_record(path: Path, record: Mapping[str, Any]) -> None:
     RecordFile(path).append(record)
 
 
-__all__ = ["RECORDS_FILENAME", "REQUIRED_FIELDS", "Key", "LoadedRecords", "RecordFile", "append_record", "is_error", "record_key", "to_jsonable"]
+__all__ = ["RECORDS_FILENAME", "REQUIRED_FIELDS", "SET_ASIDE_WHY", "ErrorRecord", "Key", "LoadedRecords", "RecordFile",
+           "append_record", "is_error", "record_key", "set_aside_lines", "split_members", "to_jsonable"]

@@ -19,6 +19,13 @@ rule wanted scored (asked, or skipped because ``max_in_flight`` calls were out),
 also gets a ``scoring_shortfall`` entry, is listed in the top-level ``scoring_shortfall`` and is named in
 a warning above the tables (:func:`shortfall_line`): its metrics rest mostly on the value map's prior.
 
+Only the run's own records count (:func:`run_records`): a valid record of an agent that is not in
+``config.json``'s ``agents``, or of an episode that is not in ``episodes.json.gz`` (or whose house or
+target is not that episode's), is set aside: listed under ``set_aside`` in ``summary.json``, in a
+warning above the tables of ``summary.md`` and in a warning line on stderr, each saying how to repair
+it, and left out of every figure. A record that is not valid at all refuses the whole file
+(:mod:`semnav.eval.records`).
+
 Error records are not part of the metrics (their count and episode ids are reported, and they
 appear as the ``error`` failure mode). Records are sorted by episode id before any sum, so the
 summary does not depend on the order in which workers finished. Timings, which differ between runs,
@@ -32,6 +39,7 @@ import logging
 import math
 import os
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from itertools import combinations
 from pathlib import Path
 from typing import Any
@@ -41,7 +49,7 @@ import numpy as np
 from semnav._compat import strict_zip
 from semnav.errors import SemNavError
 from semnav.eval.cost import ANY_MODEL, PRICES_JSON, PriceTable, run_prices
-from semnav.eval.records import RECORDS_FILENAME, RecordFile, is_error
+from semnav.eval.records import RECORDS_FILENAME, RecordFile, is_error, set_aside_lines, split_members
 from semnav.eval.stats import CONFIDENCE, RESAMPLES, SEED, bootstrap_ci, paired_difference_ci
 from semnav.outcomes.failures import (
     FAILURE_MODES,
@@ -60,6 +68,8 @@ log = logging.getLogger(__name__)
 SUMMARY_JSON = "summary.json"
 SUMMARY_MD = "summary.md"
 CONFIG_JSON = "config.json"
+EPISODES_FILENAME = "episodes.json.gz"
+"""The run folder's episode set (of the latest invocation): which episodes are the run's."""
 PLOTS_DIR = "plots"
 FORMAT_VERSION = 1
 MAX_FAILURE_ROWS = 100
@@ -272,14 +282,16 @@ def _comparison(a: str, b: str, ra: Sequence[Mapping[str, Any]], rb: Sequence[Ma
 
 
 def build_summary(rows: Sequence[Mapping[str, Any]], agents: Sequence[str] | None = None,
-                  prices: PriceTable | None = None) -> dict[str, Any]:
+                  prices: PriceTable | None = None, set_aside: Sequence[Mapping[str, Any]] = ()) -> dict[str, Any]:
     """The summary of a run's record dicts (episode and error records, any order).
 
     Args:
-        rows: record dicts as read from ``episodes.jsonl``.
+        rows: record dicts as read from ``episodes.jsonl``, the run's own (:func:`run_records`).
         agents: agent order for tables and comparisons (agents without records are skipped; agents
             not listed follow in name order). Default: name order.
         prices: a price table (:mod:`semnav.eval.cost`): each agent's ``vlm_usage`` gets a ``cost``.
+        set_aside: the records left out as not of the run (:attr:`RunRecords.set_aside`), kept under
+            ``set_aside`` with the lines that say how to repair them.
     """
     by_agent: dict[str, list[Mapping[str, Any]]] = {}
     for d in rows:
@@ -296,6 +308,7 @@ def build_summary(rows: Sequence[Mapping[str, Any]], agents: Sequence[str] | Non
     }
     summary["scorer_failures"] = [a for a in order if "scorer_failures" in summary["agents"][a]]
     summary["scoring_shortfall"] = [a for a in order if "scoring_shortfall" in summary["agents"][a]]
+    summary["set_aside"] = {"records": [dict(d) for d in set_aside], "warnings": set_aside_lines(set_aside)}
     timing: dict[str, Any] = {}
     for a in order:
         ex = [d.get("extra") or {} for d in by_agent[a] if not is_error(d)]
@@ -318,6 +331,29 @@ def _table(header: Sequence[str], rows: Sequence[Sequence[Any]]) -> list[str]:
     return out
 
 
+def _warnings(summary: Mapping[str, Any]) -> list[str]:
+    """The warnings above the tables of ``summary.md``: records set aside, scorer failures, few scorer answers."""
+    lines: list[str] = []
+    aside = (summary.get("set_aside") or {}).get("warnings") or []
+    if aside:
+        lines += [f"**Warning: records set aside.** {RECORDS_FILENAME} holds records that are not of this run; "
+                  "they are left out of every figure below:", ""]
+        lines += [f"- {w}" for w in aside] + [""]
+    marked = [(a, s["scorer_failures"]) for a, s in summary["agents"].items() if s.get("scorer_failures")]
+    if marked:
+        lines += ["**Warning: scorer failures.** Some frontier scores fell back to the neutral value (no usable "
+                  "answer from the scorer); the metrics of these agents rest partly on them:", ""]
+        lines += [f"- {fallback_line(a, f)}" for a, f in marked]
+        lines += [""]
+    short = [(a, s["scoring_shortfall"]) for a, s in summary["agents"].items() if s.get("scoring_shortfall")]
+    if short:
+        lines += ["**Warning: few scorer answers.** The value map of these agents got answers for too few of the "
+                  "frames their rule wanted scored; their metrics rest mostly on its prior:", ""]
+        lines += [f"- {shortfall_line(a, f)}" for a, f in short]
+        lines += [""]
+    return lines
+
+
 def summary_markdown(summary: Mapping[str, Any]) -> str:
     """The summary as Markdown tables (main metrics, per category, failure modes, failed episodes with
     their causes, VLM usage, paired comparisons, timing)."""
@@ -326,18 +362,7 @@ def summary_markdown(summary: Mapping[str, Any]) -> str:
     lines = ["# Evaluation summary", "",
              f"Means with {100 * b['confidence']:.0f}% percentile bootstrap intervals ({b['resamples']} resamples, "
              f"seed {b['seed']}). Error records are excluded from the metrics.", ""]
-    marked = [(a, s["scorer_failures"]) for a, s in agents.items() if s.get("scorer_failures")]
-    if marked:
-        lines += ["**Warning: scorer failures.** Some frontier scores fell back to the neutral value (no usable "
-                  "answer from the scorer); the metrics of these agents rest partly on them:", ""]
-        lines += [f"- {fallback_line(a, f)}" for a, f in marked]
-        lines += [""]
-    short = [(a, s["scoring_shortfall"]) for a, s in agents.items() if s.get("scoring_shortfall")]
-    if short:
-        lines += ["**Warning: few scorer answers.** The value map of these agents got answers for too few of the "
-                  "frames their rule wanted scored; their metrics rest mostly on its prior:", ""]
-        lines += [f"- {shortfall_line(a, f)}" for a, f in short]
-        lines += [""]
+    lines += _warnings(summary)
     lines += _table(["agent", "episodes", "errors"] + [lab for _, lab in _METRICS],
                     [[a, s["episodes"], s["errors"]] + [_fmt(s[k], 2 if k == "distance_to_goal" else 3) for k, _ in _METRICS]
                      for a, s in agents.items()])
@@ -435,26 +460,92 @@ def write_text(path: Path, text: str) -> None:
     os.replace(tmp, path)
 
 
-def run_agents(run_dir: Path) -> list[str] | None:
-    """The agent order recorded in ``config.json`` (None if there is none)."""
-    p = run_dir / CONFIG_JSON
+def _config_value(run_dir: Path, key: str) -> Any:
+    """``config.json``'s value of ``key`` (None if there is no readable config or no such key)."""
+    p = Path(run_dir) / CONFIG_JSON
     if not p.is_file():
         return None
     try:
-        return [str(a) for a in json.loads(p.read_text(encoding="utf-8")).get("agents", [])]
-    except (ValueError, AttributeError):
+        data = json.loads(p.read_text(encoding="utf-8"))
+    except ValueError:
         return None
+    return data.get(key) if isinstance(data, dict) else None
+
+
+def run_agents(run_dir: Path) -> list[str] | None:
+    """The agent order recorded in ``config.json`` (None if there is none)."""
+    agents = _config_value(run_dir, "agents")
+    return [str(a) for a in agents] if isinstance(agents, list) else None
+
+
+@dataclass(frozen=True)
+class RunRecords:
+    """The records of a run folder that are the run's own, and those set aside (:func:`run_records`).
+
+    Attributes:
+        rows: the run's records (episode and error records), in file order.
+        set_aside: the valid records that are not the run's (:func:`~semnav.eval.records.split_members`).
+        agents: the run's agents in order (``config.json``), or None when the folder does not say.
+    """
+
+    rows: list[dict[str, Any]]
+    set_aside: list[dict[str, Any]]
+    agents: list[str] | None
+
+    def warn(self, run_dir: Path) -> None:
+        """Log one warning line per kind of set-aside record (how many, which, how to repair it)."""
+        for line in set_aside_lines(self.set_aside):
+            log.warning("%s: %s", run_dir / RECORDS_FILENAME, line)
+
+
+def run_episodes(run_dir: Path) -> dict[str, Any] | None:
+    """The run's episodes by id (``episodes.json.gz``), or None when the folder has no episode set.
+
+    Raises:
+        SemNavError: the episode set cannot be read.
+    """
+    from semnav.sim.episodes import load_episodes
+
+    path = Path(run_dir) / EPISODES_FILENAME
+    if not path.is_file():
+        return None
+    try:
+        return {e.episode_id: e for e in load_episodes(path)}
+    except (OSError, EOFError, ValueError, KeyError, TypeError) as e:
+        raise SemNavError(f"{path}: cannot read the run's episode set ({type(e).__name__}: {e}); "
+                          "rerun the eval command to write it again") from None
+
+
+def run_records(run_dir: Path, agents: Sequence[str] | None = None) -> RunRecords:
+    """Read ``episodes.jsonl`` (without repairing it) and keep the records that are the run's own.
+
+    A record is the run's when its agent is one of ``agents`` (default: ``config.json``'s) and its
+    episode one of ``episodes.json.gz``'s, with that episode's house and target; a folder without
+    one of these files does not limit that side.
+
+    Raises:
+        SemNavError: no record file, a bad line in it, or an unreadable episode set.
+    """
+    run_dir = Path(run_dir)
+    path = run_dir / RECORDS_FILENAME
+    if not path.is_file():
+        raise SemNavError(f"{run_dir}: no {RECORDS_FILENAME} (not a run folder?)")
+    loaded = RecordFile(path).load(repair=False)
+    order = list(agents) if agents is not None else run_agents(run_dir)
+    rows, aside = split_members(loaded.rows, order, run_episodes(run_dir))
+    return RunRecords(rows, aside, order)
 
 
 def write_report(run_dir: Path, agents: Sequence[str] | None = None, plots: bool = True) -> dict[str, Any]:
     """Rebuild ``summary.json``, ``summary.md`` and (optionally) ``plots/*.png`` from ``episodes.jsonl``.
 
-    Reads the record file without repairing it (safe while an evaluation appends to it). The
+    Reads the record file without repairing it (safe while an evaluation appends to it); only the
+    run's own records count (:func:`run_records`: the others are set aside with a warning). The
     folder's ``prices.json`` (:mod:`semnav.eval.cost`), if any, prices the VLM usage.
 
     Args:
         run_dir: the run folder.
-        agents: agent order; default: the order in ``config.json``, else names.
+        agents: the run's agents in order; default: those of ``config.json``, else every agent, by name.
         plots: also draw the bar charts.
 
     Returns:
@@ -464,12 +555,9 @@ def write_report(run_dir: Path, agents: Sequence[str] | None = None, plots: bool
         SemNavError: no record file, or it is corrupted.
     """
     run_dir = Path(run_dir)
-    path = run_dir / RECORDS_FILENAME
-    if not path.is_file():
-        raise SemNavError(f"{run_dir}: no {RECORDS_FILENAME} (not a run folder?)")
-    loaded = RecordFile(path).load(repair=False)
-    summary = build_summary(loaded.rows, agents if agents is not None else run_agents(run_dir),
-                            prices=run_prices(run_dir))
+    recs = run_records(run_dir, agents)
+    recs.warn(run_dir)
+    summary = summary_of(run_dir, recs)
     write_json(run_dir / SUMMARY_JSON, summary)
     write_text(run_dir / SUMMARY_MD, summary_markdown(summary))
     if plots and summary["agents"]:
@@ -479,10 +567,16 @@ def write_report(run_dir: Path, agents: Sequence[str] | None = None, plots: bool
     return summary
 
 
+def summary_of(run_dir: Path, recs: RunRecords) -> dict[str, Any]:
+    """The summary of a run folder's own records (:func:`run_records`), priced with its ``prices.json``."""
+    return build_summary(recs.rows, recs.agents, prices=run_prices(run_dir), set_aside=recs.set_aside)
+
+
 def strip_timing(summary: Mapping[str, Any]) -> dict[str, Any]:
     """The summary without its run-dependent ``timing`` section (for comparisons)."""
     return {k: v for k, v in summary.items() if k != "timing"}
 
 
-__all__ = ["CONFIG_JSON", "PLOTS_DIR", "SCORING_KEYS", "SUMMARY_JSON", "SUMMARY_MD", "build_summary", "fallback_line",
-           "run_agents", "scoring_summary", "shortfall_line", "strip_timing", "summary_markdown", "write_json", "write_report", "write_text"]
+__all__ = ["CONFIG_JSON", "EPISODES_FILENAME", "PLOTS_DIR", "SCORING_KEYS", "SUMMARY_JSON", "SUMMARY_MD", "RunRecords",
+           "build_summary", "fallback_line", "run_agents", "run_episodes", "run_records", "scoring_summary",
+           "shortfall_line", "strip_timing", "summary_markdown", "summary_of", "write_json", "write_report", "write_text"]

@@ -31,9 +31,10 @@ from urllib.parse import quote
 from semnav._compat import strict_zip
 from semnav.errors import SemNavError
 from semnav.eval.html_assets import SCRIPT, STYLE
-from semnav.eval.records import RECORDS_FILENAME, RecordFile, is_error
-from semnav.eval.report import CONFIG_JSON, PLOTS_DIR, write_text
+from semnav.eval.records import is_error
+from semnav.eval.report import CONFIG_JSON, PLOTS_DIR, run_records, write_text
 from semnav.outcomes.failures import FAILURE_MODES, classify_row, stop_cause
+from semnav.outcomes.metrics import EpisodeRecord, spl
 
 log = logging.getLogger(__name__)
 
@@ -87,7 +88,7 @@ def episode_row(d: Mapping[str, Any]) -> EpisodeRow:
         agent=str(d["agent"]), episode_id=str(d["episode_id"]), house_id=str(d.get("house_id", "")),
         target=str(d.get("object_category", "")), outcome=classify_row(d),
         steps=None if err else int(d.get("steps", 0)),
-        spl=None if err or d.get("spl") is None else float(d["spl"]),
+        spl=None if err else spl(EpisodeRecord.from_json(d)),
         distance_to_goal=None if err or dist is None else float(dist),
         cause=str(d.get("error", "")).splitlines()[0] if err else stop_cause(d.get("extra") or {}))
 
@@ -207,6 +208,10 @@ def _summary_tables(summary: Mapping[str, Any]) -> list[str]:
         out.append('<p class="warn"><b>Scorer failures:</b> ' + "; ".join(
             f"{_e(a)}: {f['failures'] + f['parse_failures']} of {f['calls']} scorer calls fell back" for a, f in marked)
             + ". Their metrics rest partly on neutral fallback scores.</p>")
+    aside = (summary.get("set_aside") or {}).get("warnings") or []
+    if aside:
+        out.append('<p class="warn"><b>Records set aside</b> (not of this run; left out of every figure): '
+                   + "; ".join(_e(w) for w in aside) + "</p>")
     out.append(_table(["agent", "episodes", "errors"] + [lab for _, lab, _ in _METRICS],
                       [[_e(a), str(s["episodes"]), str(s["errors"])] + [_iv(s[k], d) for k, _, d in _METRICS]
                        for a, s in agents.items()], ' id="summary"'))
@@ -326,7 +331,7 @@ def write_run_page(run_dir: Path, summary: Mapping[str, Any], pictures: bool = T
     for sub in ("topdown", "videos", "plots"):
         shutil.rmtree(out / sub, ignore_errors=True)
     out.mkdir(parents=True, exist_ok=True)
-    loaded = RecordFile(run_dir / RECORDS_FILENAME).load(repair=False).rows
+    loaded = run_records(run_dir).rows
     order = {a: i for i, a in enumerate(summary["agents"])}
     records = sorted(loaded, key=lambda d: (order.get(str(d["agent"]), len(order)), str(d["episode_id"])))
     rows = [episode_row(d) for d in records]

@@ -507,19 +507,14 @@ def write_sweep_report(out_dir: Path, summary: Mapping[str, Any] | None = None) 
     Raises:
         SemNavError: no ``sweep.json`` (not a sweep folder) or no records.
     """
-    from semnav.eval.cost import run_prices
-    from semnav.eval.records import RECORDS_FILENAME, RecordFile
-    from semnav.eval.report import build_summary, run_agents, write_text
+    from semnav.eval.report import run_records, summary_of, write_text
 
     out = Path(out_dir)
     definition = read_definition(out)
     if definition is None:
         raise SemNavError(f"{out}: no {SWEEP_JSON} (not a sweep folder?)")
     if summary is None:
-        path = out / RECORDS_FILENAME
-        if not path.is_file():
-            raise SemNavError(f"{out}: no {RECORDS_FILENAME} (not a run folder?)")
-        summary = build_summary(RecordFile(path).load(repair=False).rows, run_agents(out), prices=run_prices(out))
+        summary = summary_of(out, run_records(out))
     write_text(out / SWEEP_MD, sweep_markdown(summary, definition))
     return [out / SWEEP_MD, save_sweep_plot(summary, definition, out / SWEEP_PNG)]
 

@@ -28,6 +28,7 @@ from typing import TYPE_CHECKING, Any
 
 from semnav.errors import DependencyNotInstalled, RendererUnavailable, SemNavError, VLMFatalError
 from semnav.eval.agents import AgentFactory, build_agent
+from semnav.eval.records import ErrorRecord
 from semnav.eval.run_config import RunConfig
 from semnav.eval.runner import episode_seed, run_episode
 from semnav.interfaces import Agent
@@ -95,9 +96,8 @@ def error_record(job: Job, exc: BaseException | None = None, message: str | None
         tb = "".join(traceback.format_exception(exc))
     else:
         one, tb = message or "unknown error", ""
-    return {"episode_id": s.episode_id, "agent": job.agent, "house_id": s.house_id,
-            "object_category": s.object_category, "geodesic_distance": s.geodesic_distance,
-            "error": one, "traceback": tb}
+    return ErrorRecord(episode_id=s.episode_id, agent=job.agent, error=one, house_id=s.house_id,
+                       object_category=s.object_category, geodesic_distance=s.geodesic_distance, traceback=tb).to_json()
 
 
 class Worker:

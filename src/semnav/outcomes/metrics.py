@@ -5,14 +5,100 @@ Definitions follow habitat-lab (``Success``, ``SPL``, ``SoftSPL``, ``DistanceToG
 * success: the agent called STOP inside the success region (a view point of a target instance).
 * SPL = S * l / max(p, l), l = geodesic start -> nearest view point, p = path length walked.
 * SoftSPL = max(0, 1 - d_T / l) * l / max(p, l), d_T = final geodesic distance to the goal.
+
+:class:`EpisodeRecord` is the one schema of an episode record: :func:`record_of` makes one,
+:meth:`EpisodeRecord.to_json` writes it and :meth:`EpisodeRecord.from_json` reads it back with every
+field checked against its annotation and its metadata (:func:`fields_from_json`), so a record edited by
+hand or written by another tool is refused with the field, its value and what is wanted, never
+misread (``"success": "false"`` is not a success).
 """
 
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Iterable, Mapping
-from dataclasses import asdict, dataclass, fields
-from typing import Any, Protocol
+from dataclasses import MISSING, asdict, dataclass, field, fields
+from typing import Any, Protocol, TypeVar
+
+DISTANCE: Mapping[str, Any] = {"min": 0.0, "null": math.inf, "unit": "metres"}
+"""Field metadata of a distance: a finite number of metres >= 0; JSON null stands for infinity
+(unreachable, or not measured) and is read back as ``math.inf``."""
+COUNT: Mapping[str, Any] = {"min": 0}
+"""Field metadata of a count: a whole number >= 0."""
+
+_T = TypeVar("_T")
+
+
+class RecordFieldError(ValueError):
+    """A record field that is missing or does not hold what its annotation and metadata say (one line)."""
+
+
+def _json_kind(v: Any) -> str:
+    """How a JSON value is named in messages."""
+    if v is None:
+        return "null"
+    if isinstance(v, bool):
+        return "a boolean"
+    if isinstance(v, (int, float)):
+        return "a number"
+    if isinstance(v, str):
+        return "a string"
+    return "a list" if isinstance(v, list) else "an object" if isinstance(v, dict) else type(v).__name__
+
+
+def _check_number(name: str, v: Any, meta: Mapping[str, Any], whole: bool) -> Any:
+    """``v`` as the field's value, or :class:`RecordFieldError` naming what is wanted."""
+    low = meta.get("min")
+    want = ("a whole number" if whole else f"a number of {meta.get('unit', 'units')}") + (
+        f" >= {low:g}" if low is not None else "") + (", or null" if "null" in meta else "")
+    if v is None and "null" in meta:
+        return meta["null"]
+    ok = isinstance(v, int) if whole else isinstance(v, (int, float))
+    if not ok or isinstance(v, bool) or not math.isfinite(v) or (low is not None and v < low):
+        raise RecordFieldError(f"'{name}' is {json.dumps(v)[:40]} ({_json_kind(v)}): want {want}")
+    return int(v) if whole else float(v)
+
+
+def _check_value(name: str, annotation: str, v: Any, meta: Mapping[str, Any]) -> Any:
+    """The value of field ``name`` (annotated ``annotation``) read from JSON, checked."""
+    optional = annotation.endswith(" | None")
+    base = annotation[: -len(" | None")] if optional else annotation
+    if optional and v is None:
+        return None
+    if base in ("float", "int"):
+        return _check_number(name, v, meta if not optional else {**meta, "null": None}, whole=base == "int")
+    checks: dict[str, tuple[type, str]] = {"str": (str, "a string"), "bool": (bool, "true or false"),
+                                           "Mapping[str, Any]": (dict, "an object")}
+    if base not in checks:
+        raise TypeError(f"no JSON check for the annotation {annotation!r} of field {name!r}")
+    cls, want = checks[base]
+    if not isinstance(v, cls):
+        raise RecordFieldError(f"'{name}' is {json.dumps(v)[:40]} ({_json_kind(v)}): want {want}"
+                               + (" or null" if optional else ""))
+    return v
+
+
+def fields_from_json(cls: type[_T], d: Mapping[str, Any]) -> dict[str, Any]:
+    """The keyword arguments of the dataclass ``cls`` from a JSON object, each field checked.
+
+    The checks come from the dataclass itself: a field without a default is required; its annotation
+    (``str``, ``bool``, ``int``, ``float``, ``Mapping[str, Any]``, each optionally ``| None``) is the JSON
+    type wanted (a boolean is not a number, a number is not a boolean); a number must be finite and at
+    least the ``"min"`` of its metadata (:data:`DISTANCE`, :data:`COUNT`), and JSON null is read as the
+    metadata's ``"null"`` value. Keys that are not fields are ignored.
+
+    Raises:
+        RecordFieldError: a required field is missing, or a value is not what its field holds (one line:
+            the field, its value and what is wanted).
+    """
+    if not isinstance(d, Mapping):
+        raise RecordFieldError(f"not a JSON object ({_json_kind(d)})")
+    fs = fields(cls)  # type: ignore[arg-type]
+    missing = [f.name for f in fs if f.name not in d and f.default is MISSING and f.default_factory is MISSING]
+    if missing:
+        raise RecordFieldError(f"a record without {', '.join(missing)}")
+    return {f.name: _check_value(f.name, str(f.type), d[f.name], f.metadata) for f in fs if f.name in d}
 
 
 @dataclass(frozen=True)
@@ -38,13 +124,13 @@ class EpisodeRecord:
     house_id: str
     object_category: str
     agent: str
-    geodesic_distance: float
-    path_length: float
-    distance_to_goal: float
+    geodesic_distance: float = field(metadata=DISTANCE)
+    path_length: float = field(metadata=DISTANCE)
+    distance_to_goal: float = field(metadata=DISTANCE)
     success: bool
     stopped: bool
-    steps: int
-    collisions: int
+    steps: int = field(metadata=COUNT)
+    collisions: int = field(metadata=COUNT)
     extra: Mapping[str, Any] | None = None
 
     def to_json(self) -> dict[str, Any]:
@@ -59,13 +145,13 @@ class EpisodeRecord:
 
     @staticmethod
     def from_json(d: Mapping[str, Any]) -> EpisodeRecord:
-        """Inverse of :meth:`to_json` (derived keys ignored)."""
-        names = {f.name for f in fields(EpisodeRecord)}
-        kw = {k: v for k, v in d.items() if k in names}
-        for k in ("geodesic_distance", "path_length", "distance_to_goal"):
-            if kw.get(k) is None:
-                kw[k] = math.inf
-        return EpisodeRecord(**kw)
+        """Inverse of :meth:`to_json`, every field checked (:func:`fields_from_json`); the derived keys
+        (``spl``, ``soft_spl``) are ignored: they are recomputed from the fields.
+
+        Raises:
+            RecordFieldError: a missing field or a value of the wrong type or range (one line).
+        """
+        return EpisodeRecord(**fields_from_json(EpisodeRecord, d))
 
 
 class EpisodeLike(Protocol):
@@ -186,10 +272,14 @@ def summarize(records: Iterable[EpisodeRecord]) -> dict[str, Any]:
 
 
 __all__ = [
+    "COUNT",
+    "DISTANCE",
     "EpisodeLike",
     "EpisodeRecord",
+    "RecordFieldError",
     "collisions",
     "distance_to_goal",
+    "fields_from_json",
     "path_length",
     "record_of",
     "soft_spl",

@@ -2,10 +2,11 @@
 
 The properties are those of :mod:`semnav.eval.records`' documented protocol:
 
-* loading raises nothing but :class:`~semnav.errors.SemNavError`, and only for a bad line that is not the last;
+* loading raises nothing but :class:`~semnav.errors.SemNavError`, and only for a bad line that a kill
+  cannot leave: one that is not the last, or a last line that is whole JSON with its newline but not a record;
 * every complete valid record is read exactly once (the first line of a repeated key), in file order;
-* a torn or bad last line is dropped with a warning and ``repair`` truncates the file to the good prefix,
-  after which appends load normally.
+* a torn last line (no newline, or not JSON) is dropped with a warning and ``repair`` truncates the file
+  to the good prefix, after which appends load normally.
 """
 
 from __future__ import annotations
@@ -67,7 +68,11 @@ def _prefix(draw: st.DrawFn) -> bytes:
     return whole[: draw(st.integers(1, len(whole) - 1))]
 
 
-GARBAGE_KINDS = ("text", "json_value", "no_key", "missing_field", "bad_extra", "utf8", "deep", "prefix")
+BAD_VALUES = (("success", "false"), ("stopped", 1), ("agent", ["a"]), ("episode_id", 3), ("steps", -5), ("steps", 2.5),
+              ("collisions", True), ("distance_to_goal", "abc"), ("path_length", -1.0), ("geodesic_distance", [4.0]))
+"""A field and a value it cannot hold (each of the record's types and ranges)."""
+
+GARBAGE_KINDS = ("text", "json_value", "no_key", "missing_field", "bad_extra", "bad_value", "utf8", "deep", "prefix")
 
 
 @st.composite
@@ -86,6 +91,10 @@ def garbage(draw: st.DrawFn) -> bytes:
         return _missing_field(draw)
     if kind == "bad_extra":
         return json.dumps(dict(episode_row("a", 1, 2), extra=[1, 2])).encode()
+    if kind == "bad_value":
+        name, value = draw(st.sampled_from(BAD_VALUES))
+        base = episode_row("a", 1, 2) if name not in ("agent", "episode_id") or draw(st.booleans()) else error_row("a", 1, 2)
+        return json.dumps(dict(base, **{name: value})).encode()
     if kind == "utf8":
         return b'{"agent":"a","episode_id":"\xff\xfe"}'
     if kind == "deep":
@@ -168,6 +177,15 @@ def expected(ps: list[Part]) -> tuple[list[dict], list[tuple[str, str]]]:
     return rows, dups
 
 
+def is_json(line: bytes) -> bool:
+    """Whether a line (its newline included or not) parses as JSON: then it was written whole, not torn."""
+    try:
+        json.loads(line.decode("utf-8"))
+    except (ValueError, RecursionError):
+        return False
+    return True
+
+
 def canon(rows: list[dict]) -> list[str]:
     return [json.dumps(r, sort_keys=True) for r in rows]
 
@@ -179,7 +197,7 @@ def test_loading_reads_every_complete_record_once_and_drops_only_a_torn_tail(ps:
     data = body + tail
     # The last line (the one ending at EOF, or at the file's final newline) may be torn; a bad line elsewhere
     # is corruption.
-    last_is_bad_line = not tail and bool(ps) and ps[-1].kind == "garbage"
+    last_is_bad_line = not tail and bool(ps) and ps[-1].kind == "garbage" and not is_json(ps[-1].data)
     bad_inside = [p for p in (ps[:-1] if last_is_bad_line else ps) if p.kind == "garbage"]
     good = ps[:-1] if last_is_bad_line else ps
     with tempfile.TemporaryDirectory() as d:

@@ -122,3 +122,46 @@ def test_write_report_regenerates_identical_files(tmp_path: Path) -> None:
     assert strip_timing(s1) == strip_timing(s2) and "timing" not in strip_timing(s1)
     with pytest.raises(SemNavError, match="no episodes.jsonl"):
         write_report(tmp_path / "nothing")
+
+
+# ----------------------------------------------------------------------------- issue 26, item 4: membership
+def run_folder(tmp_path: Path, extra_rows: list[dict], drop: tuple[tuple[str, str], ...] = ()) -> Path:
+    """A folder of a run of agents a, b on episodes e0..e3 (house h; e0, e1 bed, e2, e3 chair): the records of
+    :func:`rows` of those episodes but the (agent, episode) pairs of ``drop``, then ``extra_rows``."""
+    from semnav.sim.episodes import EpisodeSpec, save_episodes
+
+    save_episodes([EpisodeSpec(f"e{i}", "h", (1.0, 1.0), 0.0, "bed" if i < 2 else "chair", 4.0) for i in range(4)],
+                  tmp_path / "episodes.json.gz")
+    (tmp_path / "config.json").write_text(json.dumps({"agents": ["a", "b"]}))
+    rf = RecordFile(tmp_path / "episodes.jsonl")
+    for d in [x for x in rows() if x["episode_id"] != "e4" and (x["agent"], x["episode_id"]) not in drop] + extra_rows:
+        rf.append(d)
+    return tmp_path
+
+
+def test_records_of_other_agents_or_episodes_are_set_aside_with_a_warning(tmp_path: Path, caplog) -> None:
+    ghosts = [r(0, "ghost", True), r(9, "a", True), r(4, "b", True), dict(r(3, "b", True, "chair"), house_id="elsewhere"),
+              {"episode_id": "e7", "agent": "a", "error": "RuntimeError: x"}]
+    out = run_folder(tmp_path, ghosts, drop=(("b", "e3"),))
+    with caplog.at_level("WARNING"):
+        s = write_report(out, plots=False)
+    assert list(s["agents"]) == ["a", "b"] and not any(c["other"] == "ghost" for c in s["comparisons"])
+    assert (s["agents"]["a"]["episodes"], s["agents"]["a"]["errors"]) == (4, 0)  # not 5 episodes, not an error
+    assert s["agents"]["b"]["episodes"] == 3  # e4 is not an episode of the run; e3 in another house is not its e3
+    clean = build_summary([x for x in rows() if x["episode_id"] != "e4" and (x["agent"], x["episode_id"]) != ("b", "e3")],
+                          ["a", "b"])
+    assert strip_timing({**s, "set_aside": None}) == strip_timing({**clean, "set_aside": None})
+    aside = {(d["agent"], d["episode_id"], d["why"]) for d in s["set_aside"]["records"]}
+    assert aside == {("ghost", "e0", "agent"), ("a", "e9", "episode"), ("b", "e4", "episode"), ("a", "e7", "episode"),
+                     ("b", "e3", "mismatch")}
+    warned = [m for m in caplog.messages if "left out of the summary" in m]
+    assert len(warned) == 3 and all("\n" not in m and "delete their lines" in m for m in warned)
+    assert any("--agent ghost" in m for m in warned)
+    md = (out / "summary.md").read_text()
+    assert "**Warning: records set aside.**" in md and md.index("records set aside") < md.index("| agent |")
+
+
+def test_a_run_without_strangers_has_nothing_set_aside(tmp_path: Path) -> None:
+    s = write_report(run_folder(tmp_path, []), plots=False)
+    assert s["set_aside"] == {"records": [], "warnings": []}
+    assert "set aside" not in (tmp_path / "summary.md").read_text()

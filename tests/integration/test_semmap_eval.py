@@ -50,13 +50,18 @@ def test_frontier_run_with_workers_writes_import_json_and_records_and_resumes(tm
     imported = json.loads((out / "import.json").read_text())
     assert imported["imported"] == 40 and imported["run"] == 3
     rows = lines(out)
-    assert sorted(d["episode_id"] for d in rows) == ["Sampleton-0000", "Sampleton-0001", "Sampleton-0002"]
+    # drawn with --seed 0 and spread over the scenes (issue 26): not the first three of Sampleton's file
+    assert {d["house_id"].split("#")[0] for d in rows} == {"Sampleton", "Twofloor"}
+    assert sum(imported["draw"]["per_house"].values()) == 3 and imported["draw"]["seed"] == 0
+    first = sorted(d["episode_id"] for d in rows)
     assert all("error" not in d for d in rows)
+    assert "Episodes: 3 of the 40 imported episodes, drawn with seed 0" in (out / "summary.md").read_text()
     capsys.readouterr()
     assert main(cmd) == 0  # the same command again: nothing left to run
     assert len(lines(out)) == 3
     assert main([*cmd[:6], "5", *cmd[7:]]) == 0  # two more episodes: the first three are kept
-    assert sorted(d["episode_id"] for d in lines(out))[3:] == ["Sampleton-0003", "Sampleton-0004"]
+    assert len(lines(out)) == 5 and sorted(d["episode_id"] for d in lines(out)[:3]) == first
+    assert json.loads((out / "summary.json").read_text())["agents"]["frontier"]["episodes"] == 5
     assert main(["report", str(out), "--topdown", "1"]) == 0
     assert list((out / "topdown" / "frontier").glob("*.png"))
     # a different wall placement (sim.agent_radius) is another run: refused in one line

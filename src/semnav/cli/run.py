@@ -35,6 +35,7 @@ def cmd_eval(args: argparse.Namespace) -> int:
     check_run_options(args)
     env_factory = None
     extra: dict[str, Any] = {}
+    draw = ""
     if args.env == "habitat":
         cfg, agents, houses, ident, episodes, env_factory = _habitat_plan(args)
     else:
@@ -44,10 +45,11 @@ def cmd_eval(args: argparse.Namespace) -> int:
         if args.semmap:
             houses, ident, episodes, imported = _semmap_plan(args, cfg)
             extra[SEMMAP_IMPORT_JSON] = imported
+            draw = imported["draw"]["describe"]
         else:
             houses, ident, episodes = sampled(args, cfg, args.episodes or 10)
     plan = eval_plan(args, agents, episodes, cfg, houses, ident, env_factory=env_factory, extra_files=extra,
-                     view=_view_target(args))
+                     view=_view_target(args), episode_draw=draw)
     summary = run_eval(plan)
     return finish(summary, agents, out / SUMMARY_MD, f"results in {out.resolve()}")
 
@@ -88,20 +90,22 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 SEMMAP_IMPORT_JSON = "import.json"
 """What ``eval --semmap`` writes beside ``config.json``: ``total``, ``imported``, ``skipped`` (each with its
-scene, floor, episode id and reason) and ``run`` (the episodes this invocation runs)."""
+scene, floor, episode id and reason), ``run`` (how many episodes this invocation runs) and ``draw`` (how they
+were chosen: :meth:`~semnav.datasets.semmap.episodes.EpisodeDraw.to_json`)."""
 
 
 def _semmap_plan(args: argparse.Namespace, cfg: RunConfig) -> tuple[Any, dict[str, Any], list[Any], dict[str, Any]]:
     """Houses, source identity, episodes and ``import.json`` of ``eval --semmap PATH`` (:mod:`semnav.datasets.semmap`).
 
     The walls are placed for the run's ``sim.agent_radius``; every episode of the split's files is imported
-    (the skipped ones with their reason) and the first ``--episodes N`` of them run.
+    (the skipped ones with their reason); all of them run, or ``--episodes N`` of them drawn with ``--seed`` and
+    spread over scenes and floors (:func:`~semnav.datasets.semmap.episodes.draw_episodes`).
     """
     if args.houses is not None or args.asset_sizes:
         raise SemNavError("--semmap and --houses are two house sources: give one of them")
     if sets_section(args.set, "sampler"):
         raise SemNavError("with --semmap the episodes come from the split's episode files: sampler.* settings do not apply")
-    from semnav.datasets.semmap.episodes import import_episodes
+    from semnav.datasets.semmap.episodes import draw_episodes, import_episodes
     from semnav.datasets.semmap.source import semmap_source
 
     sim = cfg.sim
@@ -110,10 +114,12 @@ def _semmap_plan(args: argparse.Namespace, cfg: RunConfig) -> tuple[Any, dict[st
     if not result.episodes:
         first = f" (first: {result.skipped[0].reason})" if result.skipped else ""
         raise SemNavError(f"--semmap {args.semmap}: none of its {result.total} episodes could be imported{first}")
-    episodes = list(result.episodes[: args.episodes] if args.episodes else result.episodes)
-    report = {"semmap": ident["semmap"], "episodes_dir": ident["semmap_episodes"], **result.to_json(), "run": len(episodes)}
+    draw = draw_episodes(result.episodes, args.episodes, args.seed, {h: m.scene for h, m in houses.maps().items()})
+    episodes = list(draw.episodes)
+    report = {"semmap": ident["semmap"], "episodes_dir": ident["semmap_episodes"], **result.to_json(), "run": len(episodes),
+              "draw": draw.to_json()}
     print(f"semmap: imported {len(result.episodes)} of {result.total} episodes ({len(result.skipped)} skipped, reasons "
-          f"in {SEMMAP_IMPORT_JSON}); running {len(episodes)}", file=sys.stderr)
+          f"in {SEMMAP_IMPORT_JSON}); running {draw.describe()}", file=sys.stderr)
     return houses, ident, episodes, report
 
 

@@ -107,6 +107,8 @@ class EvalPlan:
         ray: how the ``"ray"`` backend uses the cluster (address, actors, resources per episode, retries).
         view: stream every step to Rerun (``--view`` / ``--view-save``, :mod:`semnav.viz.live_view`), or None;
             results do not depend on it (one worker, the process backend).
+        episode_draw: how the episodes were chosen, one line (``eval --semmap``: how many of the split, with
+            which seed, over which floors); kept in ``config.json`` and said in ``summary.md``.
     """
 
     agents: tuple[str, ...]
@@ -129,6 +131,7 @@ class EvalPlan:
     backend: str = "process"
     ray: RayOptions = field(default_factory=RayOptions)
     view: ViewTarget | None = None
+    episode_draw: str = ""
 
     def __post_init__(self) -> None:
         if not self.agents:
@@ -328,6 +331,8 @@ def _check_folder(plan: EvalPlan) -> _Prepared:
         "save_videos": plan.save_videos,
         "updated": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
     }
+    if plan.episode_draw:
+        data["episode_draw"] = plan.episode_draw
     if previous:
         data["previous"] = previous
     try:

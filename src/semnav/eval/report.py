@@ -362,6 +362,8 @@ def summary_markdown(summary: Mapping[str, Any]) -> str:
     lines = ["# Evaluation summary", "",
              f"Means with {100 * b['confidence']:.0f}% percentile bootstrap intervals ({b['resamples']} resamples, "
              f"seed {b['seed']}). Error records are excluded from the metrics.", ""]
+    if summary.get("episode_draw"):
+        lines += [f"Episodes: {summary['episode_draw']}.", ""]
     lines += _warnings(summary)
     lines += _table(["agent", "episodes", "errors"] + [lab for _, lab in _METRICS],
                     [[a, s["episodes"], s["errors"]] + [_fmt(s[k], 2 if k == "distance_to_goal" else 3) for k, _ in _METRICS]
@@ -568,8 +570,13 @@ def write_report(run_dir: Path, agents: Sequence[str] | None = None, plots: bool
 
 
 def summary_of(run_dir: Path, recs: RunRecords) -> dict[str, Any]:
-    """The summary of a run folder's own records (:func:`run_records`), priced with its ``prices.json``."""
-    return build_summary(recs.rows, recs.agents, prices=run_prices(run_dir), set_aside=recs.set_aside)
+    """The summary of a run folder's own records (:func:`run_records`), priced with its ``prices.json``, with
+    ``episode_draw`` (how the episodes were chosen) when ``config.json`` says."""
+    summary = build_summary(recs.rows, recs.agents, prices=run_prices(run_dir), set_aside=recs.set_aside)
+    draw = _config_value(run_dir, "episode_draw")
+    if isinstance(draw, str) and draw:
+        summary["episode_draw"] = draw
+    return summary
 
 
 def strip_timing(summary: Mapping[str, Any]) -> dict[str, Any]:

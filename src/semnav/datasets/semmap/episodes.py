@@ -1,4 +1,5 @@
-"""SemExp's episode files (``content/<scene>_episodes.json.gz``) as our episodes on the built floors."""
+"""SemExp's episode files (``content/<scene>_episodes.json.gz``) as our episodes on the built floors, and the
+seeded draw of ``--episodes N`` of them spread over scenes and floors (:func:`draw_episodes`)."""
 
 from __future__ import annotations
 
@@ -7,7 +8,8 @@ import gzip
 import json
 import logging
 import math
-from collections.abc import Callable, Mapping
+from collections import deque
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -352,3 +354,89 @@ def floor_starts(content_dir: str | Path, fm: FloorMap) -> list[tuple[float, flo
     return out
 
 
+
+
+@dataclass(frozen=True)
+class EpisodeDraw:
+    """The episodes a ``--semmap`` run runs, and how they were chosen (:func:`draw_episodes`).
+
+    Attributes:
+        episodes: the episodes, in run order.
+        imported: how many episodes the split's files gave (the pool drawn from).
+        seed: the draw's seed, or None when every imported episode runs in file order.
+        asked: the count asked for (``--episodes``), or None.
+    """
+
+    episodes: tuple[EpisodeSpec, ...]
+    imported: int
+    seed: int | None
+    asked: int | None = None
+
+    def per_house(self) -> dict[str, int]:
+        """House (floor) id -> how many of the episodes are on it, by id."""
+        out: dict[str, int] = {}
+        for e in self.episodes:
+            out[e.house_id] = out.get(e.house_id, 0) + 1
+        return dict(sorted(out.items()))
+
+    def describe(self) -> str:
+        """One line: how many, from how many, how they were chosen and where they are."""
+        if self.seed is None:
+            return f"all {self.imported} imported episodes, in file order"
+        where = ", ".join(f"{h} {n}" for h, n in self.per_house().items())
+        more = (f" (--episodes {self.asked} asks for more than the split has)"
+                if self.asked is not None and self.asked > self.imported else "")
+        return (f"{len(self.episodes)} of the {self.imported} imported episodes{more}, drawn with seed {self.seed} and "
+                f"spread over scenes and floors: {where}")
+
+    def to_json(self) -> dict[str, Any]:
+        """``{"seed", "asked", "per_house", "describe"}`` (for ``import.json``)."""
+        return {"seed": self.seed, "asked": self.asked, "per_house": self.per_house(), "describe": self.describe()}
+
+
+def draw_episodes(imported: Sequence[EpisodeSpec], count: int | None, seed: int,
+                  scene_of: Mapping[str, str]) -> EpisodeDraw:
+    """``count`` of the imported episodes, drawn with ``seed`` and spread over scenes and floors.
+
+    Scenes take turns in a seeded order; each scene's turn takes the next episode of its next floor (its
+    floors, too, take turns in a seeded order), each floor's episodes in a seeded order; a scene or floor
+    with none left drops out. So ``--episodes N`` of a five-scene split runs about N / 5 episodes of each
+    scene (fewer of a scene that has fewer), not the first N of the first scene's file, and the draw for
+    N is the first N of the draw for any larger count (a resume with more episodes keeps the earlier ones).
+
+    Args:
+        imported: the imported episodes (:attr:`ImportResult.episodes`, file order).
+        count: how many (``--episodes``); None: all of them, in file order.
+        seed: the run's seed (``--seed``).
+        scene_of: house (floor) id -> its scene (``SemMapHouses.maps()``'s floor maps); a house not in it
+            is a scene of its own.
+
+    Returns:
+        The :class:`EpisodeDraw`.
+    """
+    if count is None:
+        return EpisodeDraw(tuple(imported), len(imported), None)
+    rng = np.random.default_rng(seed)
+    floors: dict[str, dict[str, list[EpisodeSpec]]] = {}
+    for e in imported:
+        floors.setdefault(scene_of.get(e.house_id, e.house_id), {}).setdefault(e.house_id, []).append(e)
+    scenes = sorted(floors)
+    turns: dict[str, deque[deque[EpisodeSpec]]] = {}
+    for scene in scenes:  # scenes, floors and episodes by name: the draw does not depend on the files' order
+        hids = sorted(floors[scene])
+        turns[scene] = deque()
+        for h in (hids[j] for j in rng.permutation(len(hids))):
+            pool = sorted(floors[scene][h], key=lambda e: e.episode_id)
+            turns[scene].append(deque(pool[i] for i in rng.permutation(len(pool))))
+    order = [scenes[i] for i in rng.permutation(len(scenes))]
+    out: list[EpisodeSpec] = []
+    while len(out) < count and order:
+        for scene in order:
+            floor = turns[scene].popleft()
+            out.append(floor.popleft())
+            if floor:
+                turns[scene].append(floor)
+            if len(out) == count:
+                break
+        order = [s for s in order if turns[s]]
+    return EpisodeDraw(tuple(out), len(imported), seed, count)

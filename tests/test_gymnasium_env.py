@@ -388,6 +388,20 @@ def test_close_twice_and_reset_after_close(env) -> None:
     e.close()
 
 
+@pytest.mark.egl
+def test_step_after_close_is_a_clear_error_and_reset_recovers(env) -> None:
+    """Issue 26: ``step()`` after ``close()`` was an AttributeError (or AssertionError) from inside the renderer."""
+    e = ObjectNavGymEnv(houses=houses(), sim=SIM)
+    e.reset(seed=2)
+    e.step(1)
+    e.close()
+    with pytest.raises(RuntimeError, match=r"step\(\) after close\(\): the env is closed; call reset\(\)"):
+        e.step(1)
+    e.reset(seed=2)  # as the message says
+    assert e.step(1)[4]["steps"] == 1
+    e.close()
+
+
 # ------------------------------------------------------------------ ProcTHOR houses
 @pytest.mark.parametrize("where", ["procthor-gen-hallway10.jsonl.gz", "."])
 def test_procthor_houses_through_the_houses_path(env, where, monkeypatch: pytest.MonkeyPatch) -> None:

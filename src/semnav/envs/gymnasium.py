@@ -286,7 +286,7 @@ class ObjectNavGymEnv(gymnasium.Env[dict[str, Any], np.int64]):
         Raises:
             ValueError: an action outside Discrete(4).
             TypeError: an action that is not an integer.
-            RuntimeError: ``step`` before ``reset`` or after the episode ended.
+            RuntimeError: ``step`` before ``reset``, after the episode ended, or after ``close`` (one line).
         """
         a = _action(action)
         obs, _, terminated, truncated, info = self.sim.step(a)

@@ -195,6 +195,7 @@ class ObjectNavEnv:
         self._stopped = False
         self._done = False
         self._started = False
+        self._closed = False
 
     # ------------------------------------------------------------------ setup
     def house_task(self, house_id: str) -> HouseTask:
@@ -218,7 +219,7 @@ class ObjectNavEnv:
         truth = self.house_task(spec.house_id)
         goal = truth.goal(spec.object_category)  # fail early if the target has no view point
         start = Pose2D(spec.start_position[0], spec.start_position[1], wrap_angle(spec.start_yaw))
-        self._steps, self._stopped, self._done, self._started = 0, False, False, True
+        self._steps, self._stopped, self._done, self._started, self._closed = 0, False, False, True, False
         self.world.place(truth, start)
         obs, facts = self._sense(None, False, 0.0)
         self.task.reset(spec, goal, facts)
@@ -226,7 +227,14 @@ class ObjectNavEnv:
         return obs, self._info(facts)
 
     def step(self, action: Action | int) -> tuple[dict[str, Any], float, bool, bool, dict[str, Any]]:
-        """Apply one action. Returns (observation, reward, terminated, truncated, info)."""
+        """Apply one action. Returns (observation, reward, terminated, truncated, info).
+
+        Raises:
+            RuntimeError: before :meth:`reset`, after the episode ended, or after :meth:`close`.
+        """
+        if self._closed:
+            raise RuntimeError("step() after close(): the env is closed; call reset() to start a new episode "
+                               "(it makes a new renderer)")
         if not self._started:
             raise RuntimeError("call reset() before step()")
         if self._done:
@@ -243,8 +251,9 @@ class ObjectNavEnv:
         return obs, 0.0, self._stopped, truncated, self._info(facts)
 
     def close(self) -> None:
-        """Release the renderer's GL context."""
+        """Release the renderer's GL context (a later :meth:`reset` makes a new one; :meth:`step` before it is refused)."""
         self.world.close()
+        self._closed = True
 
     def __enter__(self) -> ObjectNavEnv:
         return self

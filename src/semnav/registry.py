@@ -211,6 +211,29 @@ def build(kind: Kind, choice: Choice, *context: Any) -> Any:
     return lookup(kind, choice.name).from_config(choice.config, *context)
 
 
+def label_free_overrides(agent: Any) -> dict[str, dict[str, str]]:
+    """The ``agent.*`` overrides that swap each part of ``agent`` reading simulator labels for one that does not.
+
+    For every kind of :data:`PART_TABLES` whose part on ``agent`` (its attribute of that name: ``scorer``,
+    ``detector``, ``verifier``, ...) declares ``needs_labels``, the first part registered for that kind
+    whose class does not: derived from the tables, so a suggestion built from it never names a part that is
+    not registered. Empty when no part of ``agent`` reads labels (an agent such as the oracle, which reads
+    simulator truth itself, has none to swap).
+
+    >>> class A: pass
+    >>> label_free_overrides(A())
+    {}
+    """
+    out: dict[str, dict[str, str]] = {}
+    for kind, tab in PART_TABLES.items():
+        if not getattr(getattr(agent, kind, None), "needs_labels", False):
+            continue
+        free = [name for name in tab if not getattr(lookup(kind, name), "needs_labels", False)]
+        if free:
+            out[kind] = {"name": free[0]}
+    return out
+
+
 def make(kind: Kind, name: str, mapping: Mapping[str, Any] | None = None, *context: Any) -> Any:
     """:func:`build` of :func:`choose`: the part ``name`` of ``kind`` with its config from a plain mapping.
 
@@ -221,4 +244,5 @@ def make(kind: Kind, name: str, mapping: Mapping[str, Any] | None = None, *conte
 
 
 __all__ = ["CONTROLLERS", "DETECTORS", "GOAL_POINTS", "Kind", "PLANNERS", "PartClass", "SCORERS", "VERIFIERS",
-           "build", "check_name", "choice_field", "choose", "load_attr", "lookup", "make", "names", "table"]
+           "build", "check_name", "choice_field", "choose", "label_free_overrides", "load_attr", "lookup", "make", "names",
+           "table"]

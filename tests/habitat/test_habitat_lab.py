@@ -286,6 +286,25 @@ def test_habitat_agent_maps_mp3d_goals_and_refuses_truth_it_cannot_get() -> None
     assert agent.agent.target == "fireplace"
 
 
+def test_the_truth_refusal_suggests_only_registered_parts_that_read_no_labels() -> None:
+    """Issue 26: the refusal suggested a detector 'yolo', which is not registered (it is 'ultralytics')."""
+    import ast
+
+    from semnav.envs.habitat.agent import HabitatAgent
+    from semnav.errors import ConfigError
+    from semnav.registry import lookup, names
+
+    with pytest.raises(ConfigError) as e:
+        HabitatAgent("semnav")
+    msg = str(e.value)
+    swap = ast.literal_eval(msg[msg.index("overrides ") + len("overrides "):msg.rindex(")")])
+    assert swap and "yolo" not in msg
+    for kind, choice in swap.items():
+        assert choice["name"] in names(kind) and not lookup(kind, choice["name"]).needs_labels
+    with pytest.raises(ConfigError, match="reads simulator truth itself"):
+        HabitatAgent("oracle")
+
+
 @pytest.mark.egl
 def test_habitat_benchmark_evaluates_a_habitat_agent(procedural_set: Path) -> None:
     """habitat's own evaluation loop (``Benchmark.evaluate``) drives HabitatAgent on Semnav-v0."""

@@ -33,6 +33,7 @@ from semnav.categories import GOAL_ID  # noqa: E402
 from semnav.datatypes import Action, Embodiment, Observation, Privileged, StepRecord  # noqa: E402
 from semnav.envs.habitat.embodiment import action_names, sim_config_from_habitat  # noqa: E402
 from semnav.errors import ConfigError, SemNavError  # noqa: E402
+from semnav.registry import label_free_overrides  # noqa: E402
 
 log = logging.getLogger(__name__)
 
@@ -58,6 +59,16 @@ def goal_names(categories: Any) -> dict[int, str]:
             raise ConfigError(f"category_to_task_category_id maps both {out[int(gid)]!r} and {name!r} to {gid}")
         out[int(gid)] = str(name)
     return out
+
+
+def truth_refusal(name: str, wants: frozenset[str], agent: Any) -> str:
+    """The one line refusing an agent that needs simulator truth without a source, with the ``overrides`` that
+    would run it on images alone (:func:`semnav.registry.label_free_overrides`: only registered parts)."""
+    swap = label_free_overrides(agent)
+    how = (f"pick parts that see images only (overrides {swap})" if swap
+           else "pick an agent whose parts see images only (this one reads simulator truth itself)")
+    return (f"agent {name!r} needs simulator truth {sorted(wants)} that habitat-sim does not give: run it on Semnav-v0 "
+            f"with privileged=lambda: env.sim.semnav_info, or {how}")
 
 
 class HabitatAgent(habitat.Agent):  # type: ignore[name-defined]
@@ -101,10 +112,7 @@ class HabitatAgent(habitat.Agent):  # type: ignore[name-defined]
             self.agent = agent
         self.wants: frozenset[str] = frozenset(self.agent.privileged)
         if self.wants and privileged is None:
-            raise ConfigError(
-                f"agent {self.name!r} needs simulator truth {sorted(self.wants)} that habitat-sim does not give: run it "
-                "on Semnav-v0 with privileged=lambda: env.sim.semnav_info, or pick parts that see images only "
-                "(e.g. overrides {'detector': {'name': 'yolo'}, 'scorer': {'name': 'openai'}})")
+            raise ConfigError(truth_refusal(self.name, self.wants, self.agent))
         self.privileged_source = privileged
         self.goals = goal_names(categories)
         self.target: str | None = None

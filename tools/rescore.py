@@ -7,7 +7,7 @@ record re-scored here is what the run would have measured with today's regions: 
 today's region at the last position of the recorded trajectory; ``distance_to_goal`` and
 ``geodesic_distance`` are recomputed. The episodes are sampled again from the run's own ``config.json``
 (seed, count, sampler); records whose episode is no longer drawn the same way are dropped with a warning.
-The records are read as ``semnav report`` reads them (:func:`semnav.eval.report.run_records`): a bad line
+The records are read as ``semnav report`` reads them (:func:`semnav.eval.folder.run_records`): a bad line
 is refused in one line (exit 2), and records that are not of the run are set aside with a warning.
 Not for the oracle, whose actions do aim at the regions of its day. Used for the paired comparisons in
 docs/results.md.
@@ -25,8 +25,8 @@ import numpy as np
 
 from semnav.datasets.sources import house_source
 from semnav.errors import SemNavError
+from semnav.eval.folder import run_records
 from semnav.eval.records import is_error
-from semnav.eval.report import run_records
 from semnav.sim.env import ObjectNavEnv, SimConfig
 from semnav.sim.episodes import SamplerConfig, sample_episodes
 

@@ -66,7 +66,8 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 def _report_running(run_dir: Path) -> int:
     """``semnav report`` on a folder an evaluation is writing: print the summary so far, write nothing."""
-    from semnav.eval.report import run_records, summary_markdown, summary_of
+    from semnav.eval.folder import run_records
+    from semnav.eval.report import summary_markdown, summary_of
 
     recs = run_records(run_dir)
     recs.warn(run_dir)

@@ -6,7 +6,7 @@ A run folder holds:
   episode count; a resume compares the run config and the source and refuses a different one
   (unless ``force``: then the run goes on and the old identity is kept under ``previous``);
 * ``episodes.json.gz``: the episode set of the latest invocation: the run's episodes (a record of
-  another episode is set aside from the summary with a warning, :func:`semnav.eval.report.run_records`);
+  another episode is set aside from the summary with a warning, :func:`semnav.eval.folder.run_records`);
 * ``episodes.jsonl``: one record per finished (agent, episode), all agents in one file, each with
   its ``"agent"`` field (see :mod:`semnav.eval.records`);
 * ``summary.json``, ``summary.md``, ``plots/``: rebuilt from ``episodes.jsonl`` at the end

@@ -21,8 +21,8 @@ from typing import Any
 
 from semnav.config import from_mapping
 from semnav.errors import SemNavError
+from semnav.eval.folder import CONFIG_JSON, run_records
 from semnav.eval.records import is_error
-from semnav.eval.report import CONFIG_JSON, run_records
 from semnav.outcomes.agent_map import AGENT_MAP_KEY
 from semnav.outcomes.failures import classify_row
 from semnav.outcomes.metrics import EpisodeRecord

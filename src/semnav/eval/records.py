@@ -22,8 +22,8 @@ by ``(agent, episode_id)``; a repeated key (possible only if the file was writte
 unlocked processes) keeps the first and warns.
 
 Whether a valid record belongs to a run (its agent one of the run's, its episode one of the run's
-episode set, with the same house and target) is :func:`split_members`; the run folder's readers set
-the others aside with a warning (:func:`set_aside_lines`) and leave them out of every figure.
+episode set, with the same house and target) is :func:`split_members`; the run folder's readers
+(:func:`semnav.eval.folder.run_records`) set the others aside with a warning (:func:`set_aside_lines`) and leave them out of every figure.
 
 The only error :meth:`RecordFile.load` raises on bad content is :class:`~semnav.errors.SemNavError`
 (plus the ``OSError`` of an unreadable file).

@@ -19,7 +19,7 @@ rule wanted scored (asked, or skipped because ``max_in_flight`` calls were out),
 also gets a ``scoring_shortfall`` entry, is listed in the top-level ``scoring_shortfall`` and is named in
 a warning above the tables (:func:`shortfall_line`): its metrics rest mostly on the value map's prior.
 
-Only the run's own records count (:func:`run_records`): a valid record of an agent that is not in
+Only the run's own records count (:func:`~semnav.eval.folder.run_records`): a valid record of an agent that is not in
 ``config.json``'s ``agents``, or of an episode that is not in ``episodes.json.gz`` (or whose house or
 target is not that episode's), is set aside: listed under ``set_aside`` in ``summary.json``, in a
 warning above the tables of ``summary.md`` and in a warning line on stderr, each saying how to repair
@@ -39,7 +39,6 @@ import logging
 import math
 import os
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
 from itertools import combinations
 from pathlib import Path
 from typing import Any
@@ -47,9 +46,16 @@ from typing import Any
 import numpy as np
 
 from semnav._compat import strict_zip
-from semnav.errors import SemNavError
 from semnav.eval.cost import ANY_MODEL, PRICES_JSON, PriceTable, run_prices
-from semnav.eval.records import RECORDS_FILENAME, RecordFile, is_error, set_aside_lines, split_members
+from semnav.eval.folder import (
+    CONFIG_JSON,
+    EPISODES_FILENAME,
+    RunRecords,
+    config_value,
+    run_agents,
+    run_records,
+)
+from semnav.eval.records import RECORDS_FILENAME, is_error, set_aside_lines
 from semnav.eval.stats import CONFIDENCE, RESAMPLES, SEED, bootstrap_ci, paired_difference_ci
 from semnav.outcomes.failures import (
     FAILURE_MODES,
@@ -67,9 +73,6 @@ log = logging.getLogger(__name__)
 
 SUMMARY_JSON = "summary.json"
 SUMMARY_MD = "summary.md"
-CONFIG_JSON = "config.json"
-EPISODES_FILENAME = "episodes.json.gz"
-"""The run folder's episode set (of the latest invocation): which episodes are the run's."""
 PLOTS_DIR = "plots"
 FORMAT_VERSION = 1
 MAX_FAILURE_ROWS = 100
@@ -286,11 +289,11 @@ def build_summary(rows: Sequence[Mapping[str, Any]], agents: Sequence[str] | Non
     """The summary of a run's record dicts (episode and error records, any order).
 
     Args:
-        rows: record dicts as read from ``episodes.jsonl``, the run's own (:func:`run_records`).
+        rows: record dicts as read from ``episodes.jsonl``, the run's own (:func:`~semnav.eval.folder.run_records`).
         agents: agent order for tables and comparisons (agents without records are skipped; agents
             not listed follow in name order). Default: name order.
         prices: a price table (:mod:`semnav.eval.cost`): each agent's ``vlm_usage`` gets a ``cost``.
-        set_aside: the records left out as not of the run (:attr:`RunRecords.set_aside`), kept under
+        set_aside: the records left out as not of the run (:attr:`~semnav.eval.folder.RunRecords.set_aside`), kept under
             ``set_aside`` with the lines that say how to repair them.
     """
     by_agent: dict[str, list[Mapping[str, Any]]] = {}
@@ -462,82 +465,6 @@ def write_text(path: Path, text: str) -> None:
     os.replace(tmp, path)
 
 
-def _config_value(run_dir: Path, key: str) -> Any:
-    """``config.json``'s value of ``key`` (None if there is no readable config or no such key)."""
-    p = Path(run_dir) / CONFIG_JSON
-    if not p.is_file():
-        return None
-    try:
-        data = json.loads(p.read_text(encoding="utf-8"))
-    except ValueError:
-        return None
-    return data.get(key) if isinstance(data, dict) else None
-
-
-def run_agents(run_dir: Path) -> list[str] | None:
-    """The agent order recorded in ``config.json`` (None if there is none)."""
-    agents = _config_value(run_dir, "agents")
-    return [str(a) for a in agents] if isinstance(agents, list) else None
-
-
-@dataclass(frozen=True)
-class RunRecords:
-    """The records of a run folder that are the run's own, and those set aside (:func:`run_records`).
-
-    Attributes:
-        rows: the run's records (episode and error records), in file order.
-        set_aside: the valid records that are not the run's (:func:`~semnav.eval.records.split_members`).
-        agents: the run's agents in order (``config.json``), or None when the folder does not say.
-    """
-
-    rows: list[dict[str, Any]]
-    set_aside: list[dict[str, Any]]
-    agents: list[str] | None
-
-    def warn(self, run_dir: Path) -> None:
-        """Log one warning line per kind of set-aside record (how many, which, how to repair it)."""
-        for line in set_aside_lines(self.set_aside):
-            log.warning("%s: %s", run_dir / RECORDS_FILENAME, line)
-
-
-def run_episodes(run_dir: Path) -> dict[str, Any] | None:
-    """The run's episodes by id (``episodes.json.gz``), or None when the folder has no episode set.
-
-    Raises:
-        SemNavError: the episode set cannot be read.
-    """
-    from semnav.sim.episodes import load_episodes
-
-    path = Path(run_dir) / EPISODES_FILENAME
-    if not path.is_file():
-        return None
-    try:
-        return {e.episode_id: e for e in load_episodes(path)}
-    except (OSError, EOFError, ValueError, KeyError, TypeError) as e:
-        raise SemNavError(f"{path}: cannot read the run's episode set ({type(e).__name__}: {e}); "
-                          "rerun the eval command to write it again") from None
-
-
-def run_records(run_dir: Path, agents: Sequence[str] | None = None) -> RunRecords:
-    """Read ``episodes.jsonl`` (without repairing it) and keep the records that are the run's own.
-
-    A record is the run's when its agent is one of ``agents`` (default: ``config.json``'s) and its
-    episode one of ``episodes.json.gz``'s, with that episode's house and target; a folder without
-    one of these files does not limit that side.
-
-    Raises:
-        SemNavError: no record file, a bad line in it, or an unreadable episode set.
-    """
-    run_dir = Path(run_dir)
-    path = run_dir / RECORDS_FILENAME
-    if not path.is_file():
-        raise SemNavError(f"{run_dir}: no {RECORDS_FILENAME} (not a run folder?)")
-    loaded = RecordFile(path).load(repair=False)
-    order = list(agents) if agents is not None else run_agents(run_dir)
-    rows, aside = split_members(loaded.rows, order, run_episodes(run_dir))
-    return RunRecords(rows, aside, order)
-
-
 def write_report(run_dir: Path, agents: Sequence[str] | None = None, plots: bool = True) -> dict[str, Any]:
     """Rebuild ``summary.json``, ``summary.md`` and (optionally) ``plots/*.png`` from ``episodes.jsonl``.
 
@@ -570,10 +497,10 @@ def write_report(run_dir: Path, agents: Sequence[str] | None = None, plots: bool
 
 
 def summary_of(run_dir: Path, recs: RunRecords) -> dict[str, Any]:
-    """The summary of a run folder's own records (:func:`run_records`), priced with its ``prices.json``, with
+    """The summary of a run folder's own records (:func:`~semnav.eval.folder.run_records`), priced with its ``prices.json``, with
     ``episode_draw`` (how the episodes were chosen) when ``config.json`` says."""
     summary = build_summary(recs.rows, recs.agents, prices=run_prices(run_dir), set_aside=recs.set_aside)
-    draw = _config_value(run_dir, "episode_draw")
+    draw = config_value(run_dir, "episode_draw")
     if isinstance(draw, str) and draw:
         summary["episode_draw"] = draw
     return summary
@@ -584,6 +511,6 @@ def strip_timing(summary: Mapping[str, Any]) -> dict[str, Any]:
     return {k: v for k, v in summary.items() if k != "timing"}
 
 
-__all__ = ["CONFIG_JSON", "EPISODES_FILENAME", "PLOTS_DIR", "SCORING_KEYS", "SUMMARY_JSON", "SUMMARY_MD", "RunRecords",
-           "build_summary", "fallback_line", "run_agents", "run_episodes", "run_records", "scoring_summary",
-           "shortfall_line", "strip_timing", "summary_markdown", "summary_of", "write_json", "write_report", "write_text"]
+__all__ = ["CONFIG_JSON", "EPISODES_FILENAME", "PLOTS_DIR", "SCORING_KEYS", "SUMMARY_JSON", "SUMMARY_MD", "build_summary",
+           "fallback_line", "run_agents", "scoring_summary", "shortfall_line", "strip_timing", "summary_markdown",
+           "summary_of", "write_json", "write_report", "write_text"]

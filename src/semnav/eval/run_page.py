@@ -30,9 +30,10 @@ from urllib.parse import quote
 
 from semnav._compat import strict_zip
 from semnav.errors import SemNavError
+from semnav.eval.folder import CONFIG_JSON, run_records
 from semnav.eval.html_assets import SCRIPT, STYLE
 from semnav.eval.records import is_error
-from semnav.eval.report import CONFIG_JSON, PLOTS_DIR, run_records, write_text
+from semnav.eval.report import PLOTS_DIR, write_text
 from semnav.outcomes.failures import FAILURE_MODES, classify_row, stop_cause
 from semnav.outcomes.metrics import EpisodeRecord, spl
 

@@ -507,7 +507,8 @@ def write_sweep_report(out_dir: Path, summary: Mapping[str, Any] | None = None) 
     Raises:
         SemNavError: no ``sweep.json`` (not a sweep folder) or no records.
     """
-    from semnav.eval.report import run_records, summary_of, write_text
+    from semnav.eval.folder import run_records
+    from semnav.eval.report import summary_of, write_text
 
     out = Path(out_dir)
     definition = read_definition(out)

@@ -29,6 +29,19 @@ class ConfigError(SemNavError, ValueError):
     """A configuration value or key is invalid (unknown key, wrong type, out of range)."""
 
 
+class UnknownCategory(SemNavError, ValueError):
+    """A target name that no category of the worlds matches (:func:`semnav.categories.resolve`).
+
+    The message is one line: the name, the closest names the vocabulary knows, and how to pass any name
+    through (``--no-strict``). ``suggestions`` holds the close category names.
+    """
+
+    def __init__(self, message: str, name: str, suggestions: tuple[str, ...] = ()) -> None:
+        super().__init__(message)
+        self.name = name
+        self.suggestions = suggestions
+
+
 class HouseValidationError(SemNavError, ValueError):
     """A house layout is malformed. The message names the house and the offending field."""
 

@@ -41,7 +41,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from semnav.categories import NATURAL_NAMES, SEMANTIC_ID, STRUCTURE_CATEGORIES
+from semnav.categories import SEMANTIC_ID, STRUCTURE_CATEGORIES, lookup
 from semnav.config import suggest
 from semnav.datatypes import Detection, LabelFrames
 from semnav.interfaces import DetectorBase
@@ -118,9 +118,9 @@ def parse_confusions(value: str | Mapping[str, Any] | None) -> tuple[tuple[str, 
 def _nearest(name: str) -> str:
     """``"; did you mean 'x'?"`` naming the nearest object category (:func:`semnav.config.suggest`,
     and the closest name at all where it finds none close enough)."""
-    natural = {v: k for k, v in NATURAL_NAMES.items() if v != k}  # "couch" -> "sofa", "tv" -> "tv_monitor"
-    if name in natural:
-        return f"; did you mean {natural[name]!r}?"
+    named = lookup(name)  # "couch" -> "sofa", "tv" -> "tv_monitor" (the vocabulary)
+    if named is not None and named != name:
+        return f"; did you mean {named!r}?"
     if name in STRUCTURE_CATEGORIES:
         return f" ({name!r} is structure, not an object)"
     hint = suggest(name, list(_OBJECT_NAMES))
@@ -238,16 +238,21 @@ class GroundTruthDetector(DetectorBase):
         return frozenset(self._reported)
 
     def detect(self, rgb: NDArray[np.uint8], target: str, labels: LabelFrames | None = None) -> list[Detection]:
-        """Detections of ``target`` in this frame; ``labels`` are required (simulator only)."""
+        """Detections of ``target`` in this frame; ``labels`` are required (simulator only).
+
+        ``target`` is a name as typed: the vocabulary gives its category (:func:`semnav.categories.lookup`:
+        "couch" is a sofa, "Television" a tv_monitor); detections carry ``target`` as given.
+        """
         if labels is None:
             raise ValueError("GroundTruthDetector needs the simulator's label frames (info['labels'])")
-        if target not in SEMANTIC_ID:  # a category our worlds never hold: nothing to see
+        category = lookup(target)
+        if category is None:  # a name no category of our worlds has: nothing to see
             return []
         cfg = self.config
         sem, inst = labels.semantic, labels.instance
         min_px = cfg.min_area_frac * sem.size
         out: list[Detection] = []
-        tid = SEMANTIC_ID[target]
+        tid = SEMANTIC_ID[category]
         ids = np.unique(inst[(sem == tid) & (inst > 0)])
         for i in ids:
             mask = (inst == i) & (sem == tid)
@@ -256,7 +261,7 @@ class GroundTruthDetector(DetectorBase):
             if cfg.miss_rate > 0 and self._rng.random() < cfg.miss_rate:
                 continue
             out.append(Detection(target, 1.0, mask, _box(mask)))
-        confused = self._confusions(target, labels, min_px) if target in self._table else []
+        confused = self._confusions(target, category, labels, min_px) if category in self._table else []
         out.extend(confused)
         if cfg.false_positive_rate > 0 and self._rng.random() < cfg.false_positive_rate:
             others = (inst > 0) & (sem != tid) & ~np.isin(sem, list(_NON_OBJECT))
@@ -270,8 +275,8 @@ class GroundTruthDetector(DetectorBase):
                     out.append(Detection(target, 0.6, mask, _box(mask)))
         return out
 
-    def _confusions(self, target: str, labels: LabelFrames, min_px: float) -> list[Detection]:
-        """Detections of the confused distractor instances of ``target`` in this frame."""
+    def _confusions(self, target: str, category: str, labels: LabelFrames, min_px: float) -> list[Detection]:
+        """Detections of the confused distractor instances of ``category`` in this frame (named ``target``)."""
         sem, inst = labels.semantic, labels.instance
         if self._episode is None:
             h = hashlib.blake2b(digest_size=8, person=b"semnav-episode")
@@ -281,7 +286,7 @@ class GroundTruthDetector(DetectorBase):
             self._episode = f"v:{h.hexdigest()}"
         cfg = self.config
         out: list[Detection] = []
-        for name in self._table[target]:
+        for name in self._table[category]:
             did = SEMANTIC_ID[name]
             of_cat = (sem == did) & (inst > 0)
             if not of_cat.any():

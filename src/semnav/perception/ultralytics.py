@@ -55,21 +55,14 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
-from semnav.categories import NATURAL_NAMES, TARGET_CATEGORIES
+from semnav.categories import COCO_CLASSES, NATURAL_NAMES, TARGET_CATEGORIES, lookup, names_of, natural_name
 from semnav.datatypes import Detection, LabelFrames
 from semnav.errors import ConfigError, DependencyNotInstalled
 from semnav.interfaces import DetectorBase
 
 log = logging.getLogger(__name__)
 
-COCO80_CLASS_ID: dict[str, int] = {
-    "chair": 56,
-    "couch": 57,
-    "potted plant": 58,
-    "bed": 59,
-    "toilet": 61,
-    "tv": 62,
-}
+COCO80_CLASS_ID: dict[str, int] = {NATURAL_NAMES[t]: COCO_CLASSES.index(NATURAL_NAMES[t]) for t in TARGET_CATEGORIES}
 """Index of the COCO names of :data:`~semnav.categories.NATURAL_NAMES` in the standard 80-class COCO
 order (used when a model has no names)."""
 
@@ -416,10 +409,12 @@ class UltralyticsDetector(DetectorBase):
     def class_id(self, target: str) -> int | None:
         """The YOLO class id of ``target``, cached; None when the model cannot detect it.
 
-        The six ObjectNav targets go through :func:`coco_class_id`. Any other category (MP3D's
-        ``sink``, ``tv_monitor``'s cousins, ...) is looked up by its natural name
-        (:func:`~semnav.vlm.prompt.natural_name`) among the model's class names; a category the
-        model has no class for is never detected (the agent finds it by the VLM's scores alone).
+        ``target`` is a name as typed ("couch", "Trash can"): the vocabulary gives its category
+        (:func:`semnav.categories.lookup`). The six ObjectNav targets go through :func:`coco_class_id`.
+        Any other category (MP3D's ``sink``, ProcTHOR's ``garbage_can``, ...) is looked up by each of its
+        names (:func:`semnav.categories.names_of`: natural name first, then synonyms) among the model's
+        class names (COCO-80's when the model has none); a name that is no category, by itself. A target
+        the model has no class for is never detected (the agent finds it by the VLM's scores alone).
 
         With ``open_vocabulary``, the model's vocabulary becomes the target's natural name alone
         (``set_classes``, when the target changes) and the id is 0.
@@ -430,24 +425,19 @@ class UltralyticsDetector(DetectorBase):
         if self.config.open_vocabulary:
             return self._vocabulary_id(target)
         if target not in self._class_ids:
-            if target in NATURAL_NAMES:
-                self._class_ids[target] = coco_class_id(target, self.yolo.names)
+            category = lookup(target)
+            if category in NATURAL_NAMES:
+                self._class_ids[target] = coco_class_id(category, self.yolo.names)
             else:
-                from semnav.vlm.prompt import natural_name
-
-                table = class_table(self.yolo.names)
-                if not table:
-                    table = {v: k for k, v in COCO80_CLASS_ID.items()}
-                want = {natural_name(target), target, target.replace("_", " ")}
-                found = [cid for cid in sorted(table) if table[cid] in want]
+                table = class_table(self.yolo.names) or dict(enumerate(COCO_CLASSES))
+                want = names_of(category) if category is not None else (target, target.replace("_", " "))
+                found = [cid for name in want for cid in sorted(table) if table[cid] == name]
                 self._class_ids[target] = found[0] if found else None
                 if not found:
                     log.warning("the YOLO model has no class for %r: it will not be detected", target)
         return self._class_ids[target]
 
     def _vocabulary_id(self, target: str) -> int:
-        from semnav.vlm.prompt import natural_name
-
         name = natural_name(target)
         if self._vocabulary != name:
             set_classes = getattr(self.yolo, "set_classes", None)

@@ -30,7 +30,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from semnav.categories import SEMANTIC_ID
+from semnav.categories import SEMANTIC_ID, lookup
 from semnav.datatypes import LabelFrames
 from semnav.interfaces import VerifierBase
 from semnav.vlm.prompt import natural_name
@@ -128,10 +128,12 @@ class SimVerifier(VerifierBase):
 
     def verify(self, rgb: NDArray[np.uint8], box: tuple[int, int, int, int], target: str,
                labels: LabelFrames | None = None) -> bool | None:
-        """Whether the crop of ``box`` shows ``target``; None without labels or for an unknown category."""
+        """Whether the crop of ``box`` shows ``target`` (a name as typed: the vocabulary gives its category);
+        None without labels or for a name that is no category."""
         self._usage.add(calls=1)
-        sid = SEMANTIC_ID.get(target)
-        if labels is None or sid is None:
+        category = lookup(target)
+        sid = None if category is None else SEMANTIC_ID[category]
+        if labels is None or sid is None or category is None:
             self._usage.add(failures=1)
             return None
         c = self.config
@@ -141,7 +143,7 @@ class SimVerifier(VerifierBase):
             return None
         truth = float(np.mean(sem == sid)) >= c.min_fraction
         h = hashlib.blake2b(digest_size=8)
-        h.update(f"{c.seed}|{target}|".encode())
+        h.update(f"{c.seed}|{category}|".encode())
         h.update(np.ascontiguousarray(labels.instance[y0:y1, x0:x1]).tobytes())
         flip = int.from_bytes(h.digest(), "big") / 2.0**64 < c.error_rate
         return truth != flip

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from semnav.categories import NATURAL_NAMES
+from semnav import categories
 from semnav.errors import ConfigError
 
 DEFAULT_PROMPT_TEMPLATE = "Output only a floating point value denoting the likelihood of finding a {target} if I move in this direction."
@@ -12,12 +12,15 @@ TARGET_PLACEHOLDER = "{target}"
 
 
 def natural_name(target: str) -> str:
-    """The name a VLM is asked about: :data:`~semnav.categories.NATURAL_NAMES`, else spaces for ``_``.
+    """The name a VLM is asked about: the category's natural name (:func:`semnav.categories.natural_name`);
+    a name that is no category (a synonym the user typed, a robot's "red mug") is asked about as given.
 
     >>> natural_name("tv_monitor"), natural_name("sofa"), natural_name("plant"), natural_name("coffee_table")
     ('tv', 'couch', 'potted plant', 'coffee table')
+    >>> natural_name("television"), natural_name("my red mug")
+    ('television', 'my red mug')
     """
-    return NATURAL_NAMES.get(target, target.replace("_", " "))
+    return categories.natural_name(target)
 
 
 def check_template(template: str) -> None:

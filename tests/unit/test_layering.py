@@ -39,7 +39,8 @@ SRC = Path(__file__).resolve().parents[2] / "src"
 PKG = SRC / "semnav"
 
 LAYERS: dict[str, tuple[str, ...]] = {
-    "core": ("semnav", "_compat", "errors", "pose", "camera", "datatypes", "categories", "spaces", "plans", "interfaces"),
+    "core": ("semnav", "_compat", "errors", "pose", "camera", "datatypes", "categories", "house_stats", "spaces", "plans",
+             "interfaces"),
     "geometry": ("geometry",),
     "vlm": ("vlm",),
     "outcomes": ("outcomes",),

@@ -15,15 +15,18 @@ this way, combined by a noisy-OR::
     raw = 1 - (1 - base) * (1 - e_target) * prod_rooms (1 - e_room) * prod_objects (1 - e_obj) * (1 - e_open)
 
 * ``e_target = target_visible * g(f(target pixels); target_scale)``: the target itself in view.
-* ``e_room = ROOM_PRIOR[target][type] * g(f(pixels of that room); room_scale)`` for every room
+* ``e_room = room_prior[target][type] * g(f(pixels of that room); room_scale)`` for every room
   index visible (floor, walls, furniture; a room seen through a doorway counts by its pixels).
-* ``e_obj = OBJECT_PRIOR[target][c] * g(f(pixels of category c); object_scale)`` for every other
+* ``e_obj = object_prior[target][c] * g(f(pixels of category c); object_scale)`` for every other
   visible category (a nightstand suggests a bed).
 * ``e_open = beyond_weight * generic_room_prior(target) * O``, the chance that rooms not yet seen
   hold the target, scaled by how much the view leads on:
   ``O = 1 - (1 - g(f(door_frame); door_scale)) (1 - g(f(hallway rooms); hall_scale)) (1 - g(f(depth >= far_depth_m)); far_scale))``.
 
-The priors are the tables of :mod:`semnav.scoring.priors`.
+The priors are the tables of :mod:`semnav.scoring.priors` (``priors``: ``hand``, the hand-written tables
+for the six ObjectNav targets and the ones derived from house data for every other category, or
+``derived`` for all). ``target`` is a name as typed: the vocabulary gives its category
+(:func:`semnav.categories.lookup`: "couch" is scored as a sofa), so every object category has priors.
 
 Imperfect-VLM knobs (applied in this order to ``raw``)
 ------------------------------------------------------
@@ -35,7 +38,7 @@ drawn from a hash of (seed, target, label frames), so the same view always gets 
 regardless of call order (like a temperature-0 VLM behind a cache); otherwise one seeded stream
 per scorer instance is used, in call order.
 
-With ``labels=None`` (or an unknown target) the scorer returns ``neutral`` and counts a failure.
+With ``labels=None`` (or a name that is no category) the scorer returns ``neutral`` and counts a failure.
 """
 
 from __future__ import annotations
@@ -48,12 +51,12 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from semnav.categories import ALL_CATEGORIES, SEMANTIC_ID
+from semnav.categories import ALL_CATEGORIES, SEMANTIC_ID, lookup
 from semnav.datatypes import Fallback, LabelFrames
 from semnav.errors import ConfigError
 from semnav.interfaces import ScorerBase
 from semnav.scoring.priors import (
-    ROOM_PRIOR,
+    PRIOR_SOURCES,
     generic_room_prior,
     normalize_room_type,
     object_prior_vector,
@@ -91,6 +94,9 @@ class SimSemanticConfig:
         noise_sigma: std of Gaussian noise added to the likelihood (probability units).
         noise_per_view: draw noise/flips from a hash of the view (True) or one stream (False).
         seed: seed of the noise and flips.
+        priors: where the co-occurrence priors come from: ``hand`` (the hand-written tables for the six
+            ObjectNav targets, derived ones for every other category) or ``derived`` (derived for all);
+            see :mod:`semnav.scoring.priors`.
     """
 
     neutral: float = 0.5
@@ -111,8 +117,11 @@ class SimSemanticConfig:
     noise_sigma: float = 0.0
     noise_per_view: bool = True
     seed: int = 0
+    priors: str = "hand"
 
     def __post_init__(self) -> None:
+        if self.priors not in PRIOR_SOURCES:
+            raise ConfigError(f"priors must be one of {', '.join(PRIOR_SOURCES)}, got {self.priors!r}")
         shares = {"neutral": self.neutral, "base": self.base, "target_visible": self.target_visible,
                   "beyond_weight": self.beyond_weight, "flip_prob": self.flip_prob}
         for name, v in shares.items():
@@ -160,16 +169,18 @@ def estimate(labels: LabelFrames, target: str, config: SimSemanticConfig) -> Sim
     Args:
         labels: the view's label frames; semantic/room/instance (H, W) int32, depth_m (H, W)
             metres or None (then no far-depth cue).
-        target: a target category of :data:`~semnav.scoring.priors.ROOM_PRIOR`.
+        target: an object category, or a name of one (:func:`semnav.categories.lookup`).
         config: coefficients.
 
     Raises:
-        KeyError: for a target without priors.
+        KeyError: for a name that is no object category.
         ValueError: for label frames of mismatched shapes or out-of-range room indices.
     """
     c = config
-    if target not in ROOM_PRIOR:
+    category = lookup(target)
+    if category is None:
         raise KeyError(target)
+    target = category
     sem = np.asarray(labels.semantic)
     room = np.asarray(labels.room)
     if sem.ndim != 2 or room.shape != sem.shape:
@@ -189,10 +200,10 @@ def estimate(labels: LabelFrames, target: str, config: SimSemanticConfig) -> Sim
     f_target = float(sem_frac[SEMANTIC_ID[target]])
     e_target = c.target_visible * float(_g(f_target, c.target_scale))
 
-    room_p = room_prior_vector(target, tuple(labels.room_types))
+    room_p = room_prior_vector(target, tuple(labels.room_types), c.priors)
     e_rooms = room_p * _g(room_frac, c.room_scale)
 
-    obj_p = object_prior_vector(target)
+    obj_p = object_prior_vector(target, c.priors)
     e_objs = obj_p * _g(sem_frac, c.object_scale)
 
     hall = np.array([normalize_room_type(t) == "hallway" for t in labels.room_types], dtype=bool)
@@ -207,7 +218,7 @@ def estimate(labels: LabelFrames, target: str, config: SimSemanticConfig) -> Sim
     openness = 1.0 - float(
         (1.0 - _g(f_door, c.door_scale)) * (1.0 - _g(f_hall, c.hall_scale)) * (1.0 - _g(f_far, c.far_scale))
     )
-    e_open = c.beyond_weight * generic_room_prior(target) * openness
+    e_open = c.beyond_weight * generic_room_prior(target, c.priors) * openness
 
     miss = (1.0 - c.base) * (1.0 - e_target) * float(np.prod(1.0 - e_rooms)) * float(np.prod(1.0 - e_objs))
     miss *= 1.0 - e_open
@@ -293,7 +304,8 @@ class SimSemanticScorer(ScorerBase):
             raise ValueError(
                 f"labels are {np.shape(labels.semantic)}, rgb is {rgb.shape[:2]}; they must align"
             )
-        if target not in ROOM_PRIOR:
+        category = lookup(target)
+        if category is None:
             self._usage.add(failures=1)
             if target not in self._warned:
                 self._warned.add(target)
@@ -301,9 +313,9 @@ class SimSemanticScorer(ScorerBase):
                     "SimSemanticScorer has no prior for %r; returning neutral %.3f", target, c.neutral
                 )
             return Fallback(c.neutral)
-        p = miscalibrate(estimate(labels, target, c).raw, c)
+        p = miscalibrate(estimate(labels, category, c).raw, c)
         if c.flip_prob > 0.0 or c.noise_sigma > 0.0:
-            rng = self._view_rng(labels, target) if c.noise_per_view else self._rng
+            rng = self._view_rng(labels, category) if c.noise_per_view else self._rng
             if c.flip_prob > 0.0 and rng.random() < c.flip_prob:
                 p = 1.0 - p
             if c.noise_sigma > 0.0:

@@ -173,7 +173,7 @@ def test_without_labels_neutral_and_counted() -> None:
     scorer = SimSemanticScorer(SimSemanticConfig(neutral=0.4))
     assert isinstance(scorer, FrontierScorer)
     assert scorer.score(RGB, "toilet") == 0.4
-    assert scorer.score(RGB, "toaster", single_room("kitchen")) == 0.4  # no prior for it
+    assert scorer.score(RGB, "fireplace", single_room("kitchen")) == 0.4  # no category of that name: no prior
     scorer.score(RGB, "bed", single_room("bedroom"))
     u = scorer.usage()
     assert (u.calls, u.failures, u.requests, u.cache_hits) == (3, 2, 0, 0)

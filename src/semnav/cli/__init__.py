@@ -31,6 +31,7 @@ from semnav.agents import DEFAULT_AGENT
 from semnav.cli.common import (
     EXIT_USAGE,
     Parser,
+    add_target_options,
     log,
     one_line,
     termination_as_interrupt,
@@ -115,9 +116,14 @@ def _add_tools(sub: Any) -> None:
     x.add_argument("--seed", type=int, default=0, help="episode sampling seed (default 0)")
     x.add_argument("--houses", default="procedural", help="'procedural' or a ProcTHOR .jsonl.gz / .json file or folder")
     x.add_argument("--asset-sizes", default=None, help="ProcTHOR asset sizes JSON (with --houses PATH)")
-    x.add_argument("--split", default="val", help="split name (default val)")
+    x.add_argument("--dataset-split", default=None, metavar="NAME",
+                   help="the dataset's split name (habitat's {split}; default: --split's name, else val)")
+    x.add_argument("--format", choices=["objectnav", "ovon"], default="objectnav",
+                   help="objectnav: habitat's ObjectNav-v1 (default); ovon: HM3D-OVON's OVON-v1 (goals are category "
+                        "strings; read back with --env habitat)")
     x.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="sim.* / sampler.* override, e.g. sim.width=160 (the config written carries them)")
+    add_target_options(x)
     x.set_defaults(func=cmd_export_habitat)
 
     s = sub.add_parser("show-house", help="top-down PNGs of houses to check a conversion by eye: each floor of "

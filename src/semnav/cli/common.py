@@ -214,18 +214,41 @@ def error_status(summary: Mapping[str, Any], agents: list[str]) -> tuple[int, li
     return status, lines + fatal
 
 
-def sampled(args: argparse.Namespace, cfg: RunConfig, count: int) -> tuple[HouseSource, dict[str, Any], list[EpisodeSpec]]:
+def sampled(args: argparse.Namespace, cfg: RunConfig,
+            count: int) -> tuple[HouseSource, dict[str, Any], list[EpisodeSpec], dict[str, Any]]:
     """The houses of ``--houses`` / ``--asset-sizes`` (procedural ones generated with ``cfg.procedural``), their
-    identity, and ``count`` episodes sampled from ``--seed`` with the run's sampler and simulator settings (the
-    view points of ``sim.success_distance``, which they are scored against)."""
+    identity, ``count`` episodes sampled from ``--seed`` with the run's sampler and simulator settings (the
+    view points of ``sim.success_distance``, which they are scored against) for ``--targets`` / ``--split``,
+    and the files to write beside them (``targets.json`` for a selection other than ``hm3d``)."""
+    from semnav.datasets.ovon import TARGETS_JSON, census_line, sample_selection, target_selection
     from semnav.datasets.sources import house_source
-    from semnav.sim.episodes import sample_episodes
 
+    selection = target_selection(getattr(args, "targets", None), getattr(args, "split", None),
+                                 getattr(args, "strict", True))
     houses, ident = house_source(args.houses or "procedural", args.asset_sizes, cfg.procedural, cfg.procthor)
     sim = cfg.sim
-    episodes = sample_episodes(houses, count, args.seed, cfg.sampler, sim.occupancy, sim.camera_height,
-                               sim.success_distance, sim.visibility)
-    return houses, ident, episodes
+    episodes, census = sample_selection(selection, houses, count, args.seed, cfg.sampler, sim.occupancy,
+                                        sim.camera_height, sim.success_distance, sim.visibility)
+    files: dict[str, Any] = {}
+    if census is not None:
+        files[TARGETS_JSON] = census.to_json(selection)
+        print(f"semnav: {census_line(files[TARGETS_JSON])}", file=sys.stderr)
+    return houses, {**ident, **selection.identity()}, episodes, files
+
+
+def add_target_options(p: argparse.ArgumentParser) -> None:
+    """``--targets``, ``--split`` and ``--strict`` / ``--no-strict``: what the sampled episodes ask for."""
+    p.add_argument("--targets", default=None, metavar="hm3d|all|LIST",
+                   help="target categories of the sampled episodes: hm3d (default: the six ObjectNav targets, "
+                        "today's episodes), all (every object category of the houses), or names separated by commas "
+                        "as people type them (\"couch,TV,potted plants\" is sofa, tv_monitor, plant); see "
+                        "docs/open-vocabulary.md")
+    p.add_argument("--split", default=None, choices=["ovon-val-seen", "ovon-val-synonym", "ovon-val-unseen"],
+                   help="an OVON-style split's categories instead of --targets (seen: most homes hold them; "
+                        "synonym: the same named by another word; unseen: rare ones)")
+    p.add_argument("--strict", action=argparse.BooleanOptionalAction, default=True,
+                   help="refuse a target name no category of the worlds matches (default); --no-strict passes any "
+                        "name through (VLM-only runs on robots or habitat datasets of free-text goals)")
 
 
 def sets_section(sets: list[str], section: str) -> bool:

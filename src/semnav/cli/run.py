@@ -11,6 +11,7 @@ from typing import Any
 
 from semnav.agents import DEFAULT_AGENT
 from semnav.cli.common import (
+    add_target_options,
     check_counts,
     check_run_options,
     config_errors,
@@ -47,7 +48,8 @@ def cmd_eval(args: argparse.Namespace) -> int:
             extra[SEMMAP_IMPORT_JSON] = imported
             draw = imported["draw"]["describe"]
         else:
-            houses, ident, episodes = sampled(args, cfg, args.episodes or 10)
+            houses, ident, episodes, files = sampled(args, cfg, args.episodes or 10)
+            extra.update(files)
     plan = eval_plan(args, agents, episodes, cfg, houses, ident, env_factory=env_factory, extra_files=extra,
                      view=_view_target(args), episode_draw=draw)
     summary = run_eval(plan)
@@ -82,8 +84,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     with config_errors():
         cfg, sweep = expand(cfg, agents, axes)
     labels = list(sweep.labels)
-    houses, ident, episodes = sampled(args, cfg, args.episodes or 10)
-    summary = run_sweep(eval_plan(args, labels, episodes, cfg, houses, ident, command="sweep"), sweep)
+    houses, ident, episodes, files = sampled(args, cfg, args.episodes or 10)
+    summary = run_sweep(eval_plan(args, labels, episodes, cfg, houses, ident, command="sweep", extra_files=files), sweep)
     return finish(summary, labels, out / SWEEP_MD,
                    f"results in {out.resolve()} (sweep.md, sweep.png; summary.md has every label's details)")
 
@@ -134,6 +136,9 @@ def _habitat_plan(args: argparse.Namespace) -> tuple[Any, list[str], Any, dict[s
                           "--habitat-set habitat.simulator...=VALUE, not --set sim.*")
     if args.houses not in (None, "procedural") or args.asset_sizes or args.semmap:
         raise SemNavError("with --env habitat the scenes come from the habitat dataset, not --houses or --semmap")
+    if args.targets is not None or args.split is not None:
+        raise SemNavError("with --env habitat the episodes (and their targets) come from the habitat dataset, not "
+                          "--targets or --split")
     from semnav.envs.habitat.embodiment import sim_config_from_habitat
     from semnav.envs.habitat.env import HabitatEnvFactory, habitat_config, load_episodes
 
@@ -158,8 +163,9 @@ def cmd_export_habitat(args: argparse.Namespace) -> int:
     cfg = run_config(args.set)
     if cfg.agent:
         raise SemNavError("export-habitat-dataset takes sim.* and sampler.* settings, not agent.*")
-    houses, ident, episodes = sampled(args, cfg, args.episodes)
-    path = export_dataset(houses, ident, episodes, args.out, cfg.sim, args.split)
+    houses, ident, episodes, _ = sampled(args, cfg, args.episodes)
+    path = export_dataset(houses, ident, episodes, args.out, cfg.sim, args.dataset_split or args.split or "val",
+                          args.format)
     print(path)
     print(f"{len(episodes)} episodes; run them with: semnav eval --env habitat --habitat-config {path} --out DIR",
           file=sys.stderr)
@@ -297,6 +303,7 @@ def add_run_options(p: argparse.ArgumentParser, command: str) -> None:
                    help="price table (JSON or YAML: model -> prompt_per_mtok, completion_per_mtok, per_call) for "
                         "the summary's cost estimate; kept in the folder as prices.json (default: tokens only)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_target_options(p)
 
 
 def add_view_options(p: argparse.ArgumentParser) -> None:

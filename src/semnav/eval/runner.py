@@ -31,7 +31,8 @@ Besides the metrics, the record's ``extra`` keeps what failure analysis and pict
 * what the env adds at the end (:meth:`~semnav.interfaces.Env.record_extra`): ``habitat``,
   habitat-lab's own measures (``success``, ``spl``, ``soft_spl``, ``distance_to_goal``, ...) when the
   env runs habitat's task (:mod:`semnav.envs.habitat.env`);
-* ``seed`` (when given), ``agent_ms_per_step`` and ``wall_s`` (timings).
+* ``seed`` (when given), ``target_name`` (the words the agent was given, when the episode names its
+  category otherwise: the ``ovon-val-synonym`` split), ``agent_ms_per_step`` and ``wall_s`` (timings).
 
 The agent sees a typed :class:`~semnav.datatypes.Observation` and, only for the fields it declares
 in ``agent.privileged``, a :class:`~semnav.datatypes.Privileged` view of the env's info (the
@@ -152,7 +153,7 @@ def run_episode(env: Env, agent: Agent, spec: EpisodeSpec, agent_name: str,
         env, agent = recorder, recorder.watch(agent)
     penv = PrivilegedInfo(env, frozenset(agent.privileged))
     obs, info = penv.reset(options={"episode": spec})
-    agent.reset(spec.object_category)
+    agent.reset(spec.target)  # the category, or the words the episode names it by (target_name)
     measures = MeasureSet([*step_measures(env.camera.max_depth), RecordedUsage()])
     measures.reset(EpisodeStart(spec))
     measures.update(_facts(info))
@@ -174,6 +175,8 @@ def run_episode(env: Env, agent: Agent, spec: EpisodeSpec, agent_name: str,
         extra["scoring_min_answered"] = float(share)  # the summary's rule (semnav.eval.report)
     if seed is not None:
         extra["seed"] = seed
+    if spec.target_name:
+        extra["target_name"] = spec.target_name
     extra.update(env.record_extra())
     extra["trajectory"] = [[round(x, 3), round(y, 3), round(t, 4)] for x, y, t in env.trajectory]
     extra["agent_ms_per_step"] = round(1000.0 * agent_time / max(1, steps), 3)

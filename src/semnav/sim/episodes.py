@@ -24,7 +24,7 @@ import json
 import logging
 import math
 import zlib
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -55,8 +55,11 @@ class EpisodeSpec:
         house_id: the house (resolved by a :class:`~semnav.sim.houses.HouseSource`).
         start_position: (x, y) metres, world frame.
         start_yaw: heading in radians, world frame, CCW from +x.
-        object_category: target category name.
+        object_category: target category name (a world category: its instances are the goals).
         geodesic_distance: metres from the start to the nearest view point of the category.
+        target_name: the words the agent is given instead of the category's name ("couch" for a sofa,
+            the ``ovon-val-synonym`` split); empty: the category itself. The episode file carries it only
+            when set.
     """
 
     episode_id: str
@@ -65,19 +68,28 @@ class EpisodeSpec:
     start_yaw: float
     object_category: str
     geodesic_distance: float
+    target_name: str = ""
+
+    @property
+    def target(self) -> str:
+        """What the agent is asked to find: ``target_name``, else ``object_category``."""
+        return self.target_name or self.object_category
 
     def to_json(self) -> dict[str, Any]:
         """Habitat-flavoured JSON: 3D position (z up) and an (x, y, z, w) quaternion about +z."""
         x, y = self.start_position
-        return {
+        out: dict[str, Any] = {
             "episode_id": self.episode_id,
             "scene_id": self.house_id,
             "start_position": [x, y, 0.0],
             "start_rotation": [0.0, 0.0, math.sin(self.start_yaw / 2.0), math.cos(self.start_yaw / 2.0)],
             "start_yaw": self.start_yaw,
             "object_category": self.object_category,
-            "info": {"geodesic_distance": self.geodesic_distance},
         }
+        if self.target_name:
+            out["target_name"] = self.target_name
+        out["info"] = {"geodesic_distance": self.geodesic_distance}
+        return out
 
     @staticmethod
     def from_json(d: dict[str, Any]) -> EpisodeSpec:
@@ -93,6 +105,7 @@ class EpisodeSpec:
             start_yaw=float(yaw),
             object_category=str(d["object_category"]),
             geodesic_distance=float(d["info"]["geodesic_distance"]),
+            target_name=str(d.get("target_name") or ""),
         )
 
 
@@ -181,10 +194,11 @@ class HouseTask:
                 self._draws[category] = None
         return self._draws[category]
 
-    def instances_without_region(self) -> dict[str, tuple[int, ...]]:
-        """Target category -> ids of its instances with no view point (categories with none left out)."""
+    def instances_without_region(self, categories: tuple[str, ...] = TARGET_CATEGORIES) -> dict[str, tuple[int, ...]]:
+        """Category of ``categories`` (default: the six targets) -> ids of its instances with no view point
+        (categories with none left out)."""
         out: dict[str, tuple[int, ...]] = {}
-        for c in self.house.target_categories():
+        for c in self.house.target_categories(categories):
             missing = self.regions(c).missing_ids
             if missing:
                 out[c] = missing
@@ -208,27 +222,28 @@ class RegionGap:
     instances: int
 
 
-def house_region_gaps(task: HouseTask) -> list[RegionGap]:
-    """The :class:`RegionGap` of every target category of ``task``'s house that has one."""
+def house_region_gaps(task: HouseTask, categories: tuple[str, ...] = TARGET_CATEGORIES) -> list[RegionGap]:
+    """The :class:`RegionGap` of every category of ``categories`` (default: the six) in ``task``'s house that has one."""
     h = task.house
-    return [RegionGap(h.id, c, ids, len(h.targets(c))) for c, ids in task.instances_without_region().items()]
+    return [RegionGap(h.id, c, ids, len(h.targets(c))) for c, ids in task.instances_without_region(categories).items()]
 
 
 def region_census(houses: HouseSource, house_ids: Iterable[str], occupancy: OccupancyConfig = OccupancyConfig(),
                   camera_height: float = 0.88, success_distance: float = 1.0,
-                  visibility: VisibilityConfig = VisibilityConfig()) -> tuple[int, list[RegionGap]]:
-    """Count the target instances without a view point over some houses.
+                  visibility: VisibilityConfig = VisibilityConfig(),
+                  categories: tuple[str, ...] = TARGET_CATEGORIES) -> tuple[int, list[RegionGap]]:
+    """Count the instances of ``categories`` (default: the six targets) without a view point over some houses.
 
     Returns:
-        (number of target instances looked at, the gaps found), houses in the given order. Each
-        gap is also logged at INFO.
+        (number of instances looked at, the gaps found), houses in the given order. Each gap is also
+        logged at INFO.
     """
     total = 0
     gaps: list[RegionGap] = []
     for hid in dict.fromkeys(house_ids):
         task = HouseTask(houses.get(hid), occupancy, camera_height, success_distance, visibility)
-        total += sum(len(task.house.targets(c)) for c in task.house.target_categories())
-        found = house_region_gaps(task)
+        total += sum(len(task.house.targets(c)) for c in task.house.target_categories(categories))
+        found = house_region_gaps(task, categories)
         _log_gaps(found)
         gaps += found
     return total, gaps
@@ -260,13 +275,16 @@ def _valid_starts(g: GoalField, comp: NDArray[np.bool_], config: SamplerConfig) 
 
 
 def sample_in_house(task: HouseTask, rng: np.random.Generator, count: int, config: SamplerConfig,
-                    id_prefix: str) -> list[EpisodeSpec]:
+                    id_prefix: str, targets: tuple[str, ...] | None = None) -> list[EpisodeSpec]:
     """Sample up to ``count`` episodes in one house (fewer if the house allows fewer).
 
-    The draws (category, start cell, heading) use the footprint-rule fields, as before the 3D view
-    points; each start is measured against the 3D view points and, if they make it invalid,
-    replaced from a sub-stream of its own (see the module docstring).
+    ``targets`` None (the six ObjectNav targets, ``--targets hm3d``): the draws (category, start cell,
+    heading) use the footprint-rule fields, as before the 3D view points; each start is measured against
+    the 3D view points and, if they make it invalid, replaced from a sub-stream of its own (see the module
+    docstring). With ``targets`` (any categories): :func:`sample_open_vocabulary`.
     """
+    if targets is not None:
+        return sample_open_vocabulary(task, rng, count, config, id_prefix, targets)
     comp = task.grid.largest_component()
     cats: list[tuple[str, GoalField]] = []
     for c in task.house.target_categories():
@@ -309,6 +327,40 @@ def sample_in_house(task: HouseTask, rng: np.random.Generator, count: int, confi
     return out
 
 
+def sample_open_vocabulary(task: HouseTask, rng: np.random.Generator, count: int, config: SamplerConfig,
+                           id_prefix: str, targets: tuple[str, ...]) -> list[EpisodeSpec]:
+    """Up to ``count`` episodes of the categories ``targets`` in one house, drawn against the 3D view points.
+
+    The candidates are the categories of ``targets`` the house holds (in that order) whose view points
+    (:meth:`HouseTask.goal`, the success regions episodes are scored with) leave a valid start on the
+    house's largest navigable component: not on a view point, ``min_geodesic`` to ``max_geodesic``
+    metres away. A category without one is never drawn in this house (its instances without a view
+    point are counted by :func:`house_region_gaps`). Each episode draws a category uniformly among the
+    candidates, a start cell uniformly among its valid starts and a heading uniformly in [-pi, pi).
+    """
+    comp = task.grid.largest_component()
+    cats: list[tuple[str, GoalField, NDArray[np.int64]]] = []
+    for c in task.house.target_categories(targets):
+        try:
+            g = task.goal(c)
+        except EpisodeSamplingError:
+            continue
+        cells = np.argwhere(_valid_starts(g, comp, config))
+        if len(cells):
+            cats.append((c, g, cells))
+    out: list[EpisodeSpec] = []
+    if not cats:
+        return out
+    for k in range(count):
+        cat, g, cells = cats[int(rng.integers(len(cats)))]
+        cell = cells[int(rng.integers(len(cells)))]
+        yaw = float(rng.uniform(-math.pi, math.pi))
+        xy = task.grid.to_world(cell)
+        out.append(EpisodeSpec(f"{id_prefix}-{k}", task.house.id, (float(xy[0]), float(xy[1])), yaw, cat,
+                               float(g.distance[cell[0], cell[1]])))
+    return out
+
+
 def _measure_or_redraw(task: HouseTask, comp: NDArray[np.bool_], config: SamplerConfig, cat: str,
                        cell: NDArray[np.int64], key: str) -> tuple[str, NDArray[np.int64], float] | None:
     """(category, start cell, geodesic metres to the view points) for a drawn start.
@@ -343,7 +395,8 @@ def _measure_or_redraw(task: HouseTask, comp: NDArray[np.bool_], config: Sampler
 def sample_episodes(houses: HouseSource, count: int, seed: int, config: SamplerConfig = SamplerConfig(),
                     occupancy: OccupancyConfig = OccupancyConfig(), camera_height: float = 0.88,
                     success_distance: float = SUCCESS_DISTANCE_M,
-                    visibility: VisibilityConfig = VisibilityConfig()) -> list[EpisodeSpec]:
+                    visibility: VisibilityConfig = VisibilityConfig(), targets: tuple[str, ...] | None = None,
+                    on_house: Callable[[HouseTask], None] | None = None) -> list[EpisodeSpec]:
     """Sample ``count`` episodes deterministically from ``seed``.
 
     Args:
@@ -356,6 +409,10 @@ def sample_episodes(houses: HouseSource, count: int, seed: int, config: SamplerC
         success_distance: metres (``sim.success_distance``): the view points the starts are measured to
             are the ones the episodes are scored against.
         visibility: the view-point test (``sim.visibility``), the one the episodes are scored with.
+        targets: the categories to draw (``--targets``); None: the six ObjectNav targets with the
+            pre-3D draws that keep seeded sets as they were (see :func:`sample_in_house`).
+        on_house: called with each house's :class:`HouseTask` once its episodes are drawn (a census of
+            its success regions, for example).
 
     Houses are drawn from ``houses.sample_ids``; a house that yields no episode is skipped (logged).
 
@@ -377,10 +434,12 @@ def sample_episodes(houses: HouseSource, count: int, seed: int, config: SamplerC
         attempts += 1
         task = HouseTask(houses.get(hid), occupancy, camera_height, success_distance, visibility)
         n = min(per, count - len(out))
-        got = sample_in_house(task, rng, n, config, id_prefix=f"s{seed}-{len(out):05d}")
+        got = sample_in_house(task, rng, n, config, f"s{seed}-{len(out):05d}", targets)
         if hid not in gapped:
-            gapped[hid] = house_region_gaps(task)
+            gapped[hid] = house_region_gaps(task) if targets is None else house_region_gaps(task, targets)
             _log_gaps(gapped[hid])
+        if on_house is not None:
+            on_house(task)
         if not got:
             log.warning("house %s has no valid episode (no reachable target); skipped", hid)
         # renumber to stable, globally unique ids
@@ -388,8 +447,8 @@ def sample_episodes(houses: HouseSource, count: int, seed: int, config: SamplerC
             out.append(EpisodeSpec(f"s{seed}-{len(out):05d}", e.house_id, e.start_position, e.start_yaw,
                                    e.object_category, e.geodesic_distance))
     missing = sum(len(g.instance_ids) for gaps in gapped.values() for g in gaps)
-    log.info("sampled %d episodes from %d houses; %d target instances in them have no view point",
-             len(out), len(gapped), missing)
+    log.info("sampled %d episodes from %d houses; %d %s instances in them have no view point",
+             len(out), len(gapped), missing, "target" if targets is None else "candidate")
     if len(out) < count:
         raise EpisodeSamplingError(f"only {len(out)} of {count} episodes could be sampled from {attempts} houses")
     return out
@@ -399,8 +458,9 @@ def save_episodes(episodes: list[EpisodeSpec], path: str | Path) -> None:
     """Write an episode set as gzipped JSON ``{"version", "episodes": [...]}``."""
     p = Path(path)
     p.parent.mkdir(parents=True, exist_ok=True)
+    others = sorted({e.object_category for e in episodes} - set(TARGET_CATEGORIES))
     data = {"version": FORMAT_VERSION, "episodes": [e.to_json() for e in episodes],
-            "categories": list(TARGET_CATEGORIES)}
+            "categories": list(TARGET_CATEGORIES) + others}
     tmp = p.with_suffix(p.suffix + ".tmp")
     with gzip.open(tmp, "wt", encoding="utf-8") as f:
         json.dump(data, f)
@@ -418,5 +478,5 @@ def load_episodes(path: str | Path) -> list[EpisodeSpec]:
 
 __all__ = [
     "EpisodeSpec", "SamplerConfig", "HouseTask", "RegionGap", "format_region_gaps", "house_region_gaps", "region_census",
-    "sample_episodes", "sample_in_house", "save_episodes", "load_episodes",
+    "sample_episodes", "sample_in_house", "sample_open_vocabulary", "save_episodes", "load_episodes",
 ]

@@ -223,10 +223,11 @@ class House:
         """Objects of one category."""
         return tuple(o for o in self.objects if o.category == category)
 
-    def target_categories(self) -> tuple[str, ...]:
-        """Target categories with at least one instance, in goal-id order."""
+    def target_categories(self, among: tuple[str, ...] = TARGET_CATEGORIES) -> tuple[str, ...]:
+        """The categories of ``among`` (default: the six ObjectNav targets, in goal-id order) with at least
+        one instance in the house, in the order of ``among``."""
         present = {o.category for o in self.objects}
-        return tuple(c for c in TARGET_CATEGORIES if c in present)
+        return tuple(c for c in among if c in present)
 
     # -------------------------------------------------------------- validation
     def validate(self) -> House:

@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from semnav.categories import goal_id
+from semnav.categories import object_goal
 from semnav.datatypes import Action, GoalTruth
 from semnav.measures.base import EpisodeStart, Measure, MeasureSet, StepFacts
 from semnav.measures.navigation import SPL, Collisions, DistanceToGoal, PathLength, SoftSPL, Success
@@ -75,8 +75,9 @@ class ObjectNavTask:
         return action == Action.STOP
 
     def observation(self) -> dict[str, NDArray[np.int64]]:
-        """The task's sensor: ``objectgoal``, the (1,) int64 HM3D goal id of the target."""
-        return {"objectgoal": np.array([goal_id(self.episode.object_category)], dtype=np.int64)}
+        """The task's sensor: ``objectgoal``, the (1,) int64 HM3D goal id of the target (0 to 5), or for any
+        other category its semantic id (:func:`semnav.categories.object_goal`: open-vocabulary episodes)."""
+        return {"objectgoal": np.array([object_goal(self.episode.object_category)], dtype=np.int64)}
 
     def info(self) -> dict[str, Any]:
         """``collisions``, ``path_length`` (metres), ``distance_to_goal`` (metres) and ``success`` so far."""

@@ -41,7 +41,7 @@ from typing import Any
 
 import numpy as np
 
-from semnav.categories import GOAL_ID, SEMANTIC_ID
+from semnav.categories import GOAL_ID, SEMANTIC_ID, object_goal
 from semnav.datasets.habitat.frames import (
     float32_exact,
     habitat_position,
@@ -62,6 +62,8 @@ SCENE_VERSION = 1
 SCENE_SUFFIX = ".semnav.json"
 SCENES_DIR = "scenes"
 CONFIG_NAME = "objectnav_semnav.yaml"
+FORMATS: dict[str, str] = {"objectnav": "ObjectNav-v1", "ovon": "OVON-v1"}
+"""``export-habitat-dataset --format`` -> habitat's dataset type (OVON-v1 is registered by :mod:`semnav.envs.habitat`)."""
 SUCCESS_EPSILON_M = 0.01
 """habitat ``success_distance`` of exported configs, metres: under half a grid cell (see the module docstring)."""
 _SAFE = re.compile(r"[^A-Za-z0-9_.-]+")
@@ -126,8 +128,10 @@ def scene_filename(house_id: str) -> str:
     return _SAFE.sub("_", house_id) + SCENE_SUFFIX
 
 
-def _view_points(task: HouseTask, category: str) -> list[dict[str, Any]]:
-    """habitat ObjectGoal dicts of the instances of ``category`` that have view points."""
+def _view_points(task: HouseTask, category: str, fmt: str = "objectnav", name: str = "") -> list[dict[str, Any]]:
+    """habitat ObjectGoal dicts of the instances of ``category`` that have view points (``fmt`` ``ovon``: HM3D-OVON's
+    goals, ``object_id`` ``"<name>_<id>"``, ``object_category`` the episode's string ``name``, view points with a
+    ``radius``)."""
     goals = []
     grid = task.grid
     for ob in task.house.targets(category):
@@ -139,14 +143,15 @@ def _view_points(task: HouseTask, category: str) -> list[dict[str, Any]]:
         cx, cy = float(ob.center[0]), float(ob.center[1])
         vps = [{"agent_state": {"position": habitat_position(p).tolist(),
                                 "rotation": habitat_rotation(math.atan2(cy - p[1], cx - p[0]))},
-                "iou": None} for p in xy]
+                "iou": None, **({"radius": None} if fmt == "ovon" else {})} for p in xy]
+        label = name or category
         goals.append({
             "position": habitat_position((cx, cy), float(ob.center[2])).tolist(),
             "radius": None,
-            "object_id": str(ob.instance_id),
+            "object_id": f"{label.replace(' ', '_')}_{ob.instance_id}" if fmt == "ovon" else str(ob.instance_id),
             "object_name": ob.name or f"{category}_{ob.instance_id}",
             "object_name_id": None,
-            "object_category": category,
+            "object_category": label,
             "room_id": ob.room_id,
             "room_name": None,
             "view_points": vps,
@@ -155,7 +160,7 @@ def _view_points(task: HouseTask, category: str) -> list[dict[str, Any]]:
 
 
 def export_dataset(houses: HouseSource, identity: Mapping[str, Any], episodes: Sequence[EpisodeSpec], out: str | Path,
-                   sim: SimConfig = SimConfig(), split: str = "val") -> Path:
+                   sim: SimConfig = SimConfig(), split: str = "val", fmt: str = "objectnav") -> Path:
     """Write ``episodes`` of ``houses`` as a habitat ObjectNav-v1 dataset under ``out`` (see the module docstring).
 
     Args:
@@ -165,6 +170,9 @@ def export_dataset(houses: HouseSource, identity: Mapping[str, Any], episodes: S
         out: the dataset folder (created).
         sim: the simulator settings (grid, radius, camera, image size, steps) the dataset is made for.
         split: the split name (``{split}`` in habitat's ``data_path``).
+        fmt: ``objectnav`` (habitat's ObjectNav-v1) or ``ovon`` (HM3D-OVON's OVON-v1: each episode's
+            ``object_category`` is the words it asks for, ``target_name`` when set, with
+            ``children_object_categories``; the world category stays in ``info.semnav_category``).
 
     Returns:
         The path of the habitat config written (``out/objectnav_semnav.yaml``).
@@ -176,6 +184,8 @@ def export_dataset(houses: HouseSource, identity: Mapping[str, Any], episodes: S
         raise SemNavError("export-habitat-dataset: no episodes to export")
     if not re.fullmatch(r"[A-Za-z0-9_.-]+", split):
         raise SemNavError(f"split {split!r}: use letters, digits and _ . -")
+    if fmt not in FORMATS:
+        raise SemNavError(f"format {fmt!r}: expected one of {', '.join(FORMATS)}")
     out = Path(out).resolve()
     (out / SCENES_DIR).mkdir(parents=True, exist_ok=True)
     tasks: dict[str, HouseTask] = {}
@@ -195,34 +205,16 @@ def export_dataset(houses: HouseSource, identity: Mapping[str, Any], episodes: S
             _write_json(out / SCENES_DIR / scene_filename(spec.house_id), scene.to_json())
         task = tasks[spec.house_id]
         scene_id = scene_filename(spec.house_id)
-        key = f"{scene_id}_{spec.object_category}"
+        words = spec.target if fmt == "ovon" else spec.object_category
+        key = f"{scene_id}_{words}"
         if key not in goals_by_category:
-            g = _view_points(task, spec.object_category)
+            g = _view_points(task, spec.object_category, fmt, words)
             if not g:
                 raise SemNavError(f"episode {spec.episode_id}: no {spec.object_category} in house {spec.house_id} has a "
                                   "view point")
             goals_by_category[key] = g
-        start = float32_exact(habitat_position(spec.start_position))
-        rows.append({
-            "episode_id": spec.episode_id,
-            "scene_id": scene_id,
-            "scene_dataset_config": "default",
-            "start_position": start,
-            "start_rotation": habitat_rotation(spec.start_yaw),
-            "object_category": spec.object_category,
-            "goals": [],
-            "start_room": None,
-            "shortest_paths": None,
-            "info": {"geodesic_distance": spec.geodesic_distance, "semnav_episode_id": spec.episode_id,
-                     "house_id": spec.house_id},
-        })
-    cats = sorted({s.object_category for s in episodes} | set(GOAL_ID), key=lambda c: GOAL_ID.get(c, 99))
-    data = {
-        "episodes": rows,
-        "category_to_task_category_id": {c: GOAL_ID[c] for c in cats if c in GOAL_ID},
-        "category_to_scene_annotation_category_id": {c: SEMANTIC_ID[c] for c in cats if c in GOAL_ID},
-        "goals_by_category": goals_by_category,
-    }
+        rows.append(_episode_row(spec, scene_id, words, fmt))
+    data = {"episodes": rows, **_category_tables(episodes, fmt), "goals_by_category": goals_by_category}
     path = out / "objectnav" / split / f"{split}.json.gz"
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(path.name + ".tmp")
@@ -230,12 +222,46 @@ def export_dataset(houses: HouseSource, identity: Mapping[str, Any], episodes: S
         json.dump(data, f)
     tmp.replace(path)
     cfg = out / CONFIG_NAME
-    cfg.write_text(habitat_config_yaml(out, sim, split), encoding="utf-8")
+    cfg.write_text(habitat_config_yaml(out, sim, split, FORMATS[fmt]), encoding="utf-8")
     log.info("wrote %d episodes in %d houses to %s", len(rows), len(tasks), out)
     return cfg
 
 
-def habitat_config_yaml(out: Path, sim: SimConfig, split: str) -> str:
+def _episode_row(spec: EpisodeSpec, scene_id: str, words: str, fmt: str) -> dict[str, Any]:
+    """One habitat episode dict of ``spec`` (its goals are in ``goals_by_category`` under ``<scene_id>_<words>``)."""
+    info: dict[str, Any] = {"geodesic_distance": spec.geodesic_distance, "semnav_episode_id": spec.episode_id,
+                            "house_id": spec.house_id}
+    if words != spec.object_category:
+        info["semnav_category"] = spec.object_category
+    return {
+        "episode_id": spec.episode_id,
+        "scene_id": scene_id,
+        "scene_dataset_config": "default",
+        "start_position": float32_exact(habitat_position(spec.start_position)),
+        "start_rotation": habitat_rotation(spec.start_yaw),
+        "object_category": words,
+        **({"children_object_categories": []} if fmt == "ovon" else {}),
+        "goals": [],
+        "start_room": None,
+        "shortest_paths": None,
+        "info": info,
+    }
+
+
+def _category_tables(episodes: Sequence[EpisodeSpec], fmt: str) -> dict[str, dict[str, int]]:
+    """``category_to_task_category_id`` and ``category_to_scene_annotation_category_id`` of an export: HM3D's goal
+    ids for the six targets (always listed), the ``objectgoal`` id of :func:`~semnav.categories.object_goal` for
+    any other category; an OVON file names its goals by their words and carries none (habitat's OVON readers
+    number the episodes' strings)."""
+    if fmt == "ovon":
+        return {}
+    others = sorted({s.object_category for s in episodes} - set(GOAL_ID))
+    cats = list(GOAL_ID) + others
+    return {"category_to_task_category_id": {c: object_goal(c) for c in cats},
+            "category_to_scene_annotation_category_id": {c: SEMANTIC_ID[c] for c in cats}}
+
+
+def habitat_config_yaml(out: Path, sim: SimConfig, split: str, dataset_type: str = "ObjectNav-v1") -> str:
     """The text of ``objectnav_semnav.yaml``: habitat's HM3D ObjectNav benchmark on ``Semnav-v0``."""
     return f"""# @package _global_
 # habitat-lab config written by `semnav export-habitat-dataset`: habitat's own ObjectNav task,
@@ -276,7 +302,7 @@ habitat:
         # our view points are the success region itself: under half a grid cell, habitat's Success is ours
         success_distance: {SUCCESS_EPSILON_M}
   dataset:
-    type: ObjectNav-v1
+    type: {dataset_type}
     split: {split}
     data_path: {out}/objectnav/{{split}}/{{split}}.json.gz
     scenes_dir: {out / SCENES_DIR}
@@ -318,10 +344,14 @@ def spec_of_episode(ep: Mapping[str, Any], index: int | None = None) -> EpisodeS
 
     The episode id is ``info["semnav_episode_id"]`` for episodes we exported, else
     ``<scene stem>-<episode_id>`` (habitat numbers the episodes of each file from 0). The house id
-    is ``info["house_id"]`` or the scene path.
+    is ``info["house_id"]`` or the scene path. The category is the episode's ``object_category`` string
+    (HM3D's six, MP3D's 21, HM3D-OVON's free text), unless ``info["semnav_category"]`` names our world
+    category (an OVON export of episodes named by a synonym); the string then becomes ``target_name``.
     """
     info = dict(ep.get("info") or {})
     scene = str(ep["scene_id"])
+    words = str(ep.get("object_category") or "")
+    category = str(info.get("semnav_category") or words)
     ep_id = info.get("semnav_episode_id")
     if ep_id is None:
         stem = Path(scene).name.split(".")[0]
@@ -331,8 +361,41 @@ def spec_of_episode(ep: Mapping[str, Any], index: int | None = None) -> EpisodeS
     geo = info.get("geodesic_distance")
     return EpisodeSpec(episode_id=str(ep_id), house_id=str(info.get("house_id", scene)),
                        start_position=world_xy(start), start_yaw=world_yaw(rot),
-                       object_category=str(ep.get("object_category") or ""),
-                       geodesic_distance=float(geo) if geo is not None else math.nan)
+                       object_category=category,
+                       geodesic_distance=float(geo) if geo is not None else math.nan,
+                       target_name=words if words != category else "")
+
+
+def ovon_as_objectnav(data: Mapping[str, Any]) -> dict[str, Any]:
+    """An HM3D-OVON (``OVON-v1``) episode file's JSON as habitat's ObjectNav-v1 reader takes it (a copy).
+
+    OVON files name each goal by free text (``object_category``), group the goals in ``goals_by_category``
+    under ``<scene file name>_<object_category>`` as ObjectNav-v1 does, and add what ObjectNav-v1's classes
+    do not know: ``children_object_categories`` on episodes and ``radius`` on view points (both dropped here,
+    on episodes' own ``goals`` too) and no category tables (empty here; :class:`semnav.envs.habitat.ovon.OVONDatasetV1`
+    numbers the episodes' strings once all are read).
+    """
+    out = json.loads(json.dumps(data))
+    out.setdefault("category_to_task_category_id", {})
+    out.setdefault("category_to_scene_annotation_category_id", {})
+    goal_lists = list(out.get("goals_by_category", {}).values())
+    for ep in out.get("episodes", []):
+        ep.pop("children_object_categories", None)
+        goal_lists.append(ep.get("goals") or [])
+    for goals in goal_lists:
+        for g in goals:
+            for v in g.get("view_points") or []:
+                v.pop("radius", None)
+    return out
+
+
+def category_numbers(strings: Sequence[str]) -> dict[str, int]:
+    """``objectgoal`` ids of an OVON dataset's goal strings: their index in sorted order (one id per string).
+
+    >>> category_numbers(["sofa", "couch", "sofa"])
+    {'couch': 0, 'sofa': 1}
+    """
+    return {c: i for i, c in enumerate(sorted(set(strings)))}
 
 
 def episode_specs(path: str | Path) -> list[EpisodeSpec]:
@@ -341,5 +404,6 @@ def episode_specs(path: str | Path) -> list[EpisodeSpec]:
     return [spec_of_episode(ep, i) for i, ep in enumerate(data["episodes"])]
 
 
-__all__ = ["CONFIG_NAME", "SCENES_DIR", "SCENE_SUFFIX", "SUCCESS_EPSILON_M", "SceneFile", "episode_specs",
-           "export_dataset", "habitat_config_yaml", "read_dataset", "scene_filename", "spec_of_episode"]
+__all__ = ["CONFIG_NAME", "FORMATS", "SCENES_DIR", "SCENE_SUFFIX", "SUCCESS_EPSILON_M", "SceneFile", "category_numbers",
+           "episode_specs", "export_dataset", "habitat_config_yaml", "ovon_as_objectnav", "read_dataset",
+           "scene_filename", "spec_of_episode"]

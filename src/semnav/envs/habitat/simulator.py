@@ -52,9 +52,11 @@ from habitat.core.simulator import (  # noqa: E402
 )
 from habitat.sims.habitat_simulator.actions import HabitatSimActions  # noqa: E402
 
+from semnav.categories import lookup  # noqa: E402
 from semnav.datasets.habitat.frames import habitat_position, habitat_rotation, world_xy, world_yaw  # noqa: E402
 from semnav.datasets.habitat.objectnav import SceneFile  # noqa: E402
 from semnav.datatypes import Action, Pose2D  # noqa: E402
+from semnav.envs.habitat import ovon  # noqa: E402,F401  (registers OVON-v1 beside Semnav-v0)
 from semnav.envs.habitat.embodiment import main_agent, sim_config_from_habitat  # noqa: E402
 from semnav.errors import SemNavError  # noqa: E402
 from semnav.sim.env import ObjectNavEnv, SimConfig  # noqa: E402
@@ -182,6 +184,9 @@ class SemnavSim(Simulator):
                 start = Pose2D(float(p0[0]), float(p0[1]), 0.0)
             xy, yaw = (start.x, start.y), start.yaw
         category = getattr(ep_info, "object_category", None) if ep_info is not None else self.category_hint
+        info = (getattr(ep_info, "info", None) or {}) if ep_info is not None else {}
+        if category:  # our world category: an export's own, else the one the string names ("couch": sofa)
+            category = info.get("semnav_category") or lookup(str(category)) or category
         if not category:
             cats = [c for c in task.house.target_categories() if task.regions(c).instance_ids]
             if not cats:

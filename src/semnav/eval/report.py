@@ -46,6 +46,7 @@ from typing import Any
 import numpy as np
 
 from semnav._compat import strict_zip
+from semnav.categories import TARGET_CATEGORIES
 from semnav.eval.cost import ANY_MODEL, PRICES_JSON, PriceTable, run_prices
 from semnav.eval.folder import (
     CONFIG_JSON,
@@ -57,6 +58,7 @@ from semnav.eval.folder import (
 )
 from semnav.eval.records import RECORDS_FILENAME, is_error, set_aside_lines
 from semnav.eval.stats import CONFIDENCE, RESAMPLES, SEED, bootstrap_ci, paired_difference_ci
+from semnav.house_stats import SPLIT_NAMES, split_of
 from semnav.outcomes.failures import (
     FAILURE_MODES,
     MAX_WINDOW_COLLISIONS,
@@ -216,6 +218,15 @@ def fallback_line(agent: str, f: Mapping[str, Any]) -> str:
             f"{f['parse_failures']} unparsable) in {f['episodes']} of {f['episodes_with_usage']} episodes")
 
 
+def _target_name(r: EpisodeRecord) -> str:
+    return str((r.extra or {}).get("target_name") or "")
+
+
+def asked(r: EpisodeRecord) -> str:
+    """What an episode asked for: its ``target_name`` (the synonym split's words), else its category."""
+    return _target_name(r) or r.object_category
+
+
 def _agent_summary(rows: Sequence[Mapping[str, Any]],
                    prices: PriceTable | None = None) -> dict[str, Any]:
     rows = sorted(rows, key=lambda d: str(d["episode_id"]))
@@ -229,10 +240,18 @@ def _agent_summary(rows: Sequence[Mapping[str, Any]],
     out["steps"] = _mean([float(r.steps) for r in recs])
     out["collisions"] = _mean([float(r.collisions) for r in recs])
     cats: dict[str, Any] = {}
-    for c in sorted({r.object_category for r in recs}):
-        sub = [r for r in recs if r.object_category == c]
+    for c in sorted({asked(r) for r in recs}):
+        sub = [r for r in recs if asked(r) == c]
         cats[c] = {"episodes": len(sub), **_intervals(sub)}
     out["per_category"] = cats
+    if any(asked(r) not in TARGET_CATEGORIES for r in recs):  # open-vocabulary episodes: the OVON-style splits
+        splits: dict[str, Any] = {}
+        for name in (*SPLIT_NAMES, None):
+            sub = [r for r in recs if split_of(r.object_category, _target_name(r)) == name]
+            if sub:
+                splits[name or "none"] = {"episodes": len(sub), "categories": len({asked(r) for r in sub}),
+                                          **_intervals(sub)}
+        out["per_split"] = splits
     modes = [classify_row(d) for d in rows]
     total = len(modes)
     out["failure_modes"] = {m: {"count": modes.count(m), "fraction": round(modes.count(m) / total, 4) if total else None}
@@ -357,6 +376,17 @@ def _warnings(summary: Mapping[str, Any]) -> list[str]:
     return lines
 
 
+def _split_lines(agents: Mapping[str, Any]) -> list[str]:
+    """The per-split table of open-vocabulary runs (none for runs on the six HM3D targets)."""
+    rows = [[a, sp, ss["episodes"], ss["categories"]] + [_fmt(ss[k], 2 if k == "distance_to_goal" else 3)
+                                                        for k, _ in _METRICS]
+            for a, s in agents.items() for sp, ss in (s.get("per_split") or {}).items()]
+    if not rows:
+        return []
+    return ["", "## Per split (OVON-style: `semnav.house_stats`)", ""] + \
+        _table(["agent", "split", "episodes", "categories"] + [lab for _, lab in _METRICS], rows)
+
+
 def summary_markdown(summary: Mapping[str, Any]) -> str:
     """The summary as Markdown tables (main metrics, per category, failure modes, failed episodes with
     their causes, VLM usage, paired comparisons, timing)."""
@@ -371,7 +401,7 @@ def summary_markdown(summary: Mapping[str, Any]) -> str:
     lines += _table(["agent", "episodes", "errors"] + [lab for _, lab in _METRICS],
                     [[a, s["episodes"], s["errors"]] + [_fmt(s[k], 2 if k == "distance_to_goal" else 3) for k, _ in _METRICS]
                      for a, s in agents.items()])
-    lines += ["", "## Per category", ""]
+    lines += _split_lines(agents) + ["", "## Per category", ""]
     lines += _table(["agent", "category", "episodes"] + [lab for _, lab in _METRICS],
                     [[a, c, cs["episodes"]] + [_fmt(cs[k], 2 if k == "distance_to_goal" else 3) for k, _ in _METRICS]
                      for a, s in agents.items() for c, cs in s["per_category"].items()])
@@ -416,6 +446,7 @@ def summary_markdown(summary: Mapping[str, Any]) -> str:
                          "only reference succeeded"],
                         [[c["reference"], c["other"], c["episodes"], _fmt(c["success_rate_diff"]), _fmt(c["spl_diff"]),
                           c["other_only_success"], c["reference_only_success"]] for c in summary["comparisons"]])
+    lines += _census_markdown(summary.get("targets"))
     timing = summary.get("timing") or {}
     if timing:
         lines += ["", "## Timing (differs between runs)", ""]
@@ -503,7 +534,45 @@ def summary_of(run_dir: Path, recs: RunRecords) -> dict[str, Any]:
     draw = config_value(run_dir, "episode_draw")
     if isinstance(draw, str) and draw:
         summary["episode_draw"] = draw
+    census = _read_census(run_dir)
+    if census is not None:
+        summary["targets"] = census
     return summary
+
+
+def _read_census(run_dir: Path) -> dict[str, Any] | None:
+    """The totals of the folder's ``targets.json`` (the census of an open-vocabulary run's targets,
+    :mod:`semnav.datasets.ovon`) and its categories with small success regions (None: no such file)."""
+    from semnav.datasets.ovon import TARGETS_JSON
+
+    p = run_dir / TARGETS_JSON
+    if not p.is_file():
+        return None
+    try:
+        d = json.loads(p.read_text(encoding="utf-8"))
+        per = d["per_category"]
+        small = sorted((c for c, v in per.items() if v["median_region_m2"] is not None
+                        and v["median_region_m2"] < d["small_region_m2"]), key=lambda c: per[c]["median_region_m2"])
+        return {k: d[k] for k in ("targets", "houses", "categories_present", "instances", "without_view_point",
+                                  "unreachable", "small_region_m2")} | {
+            "small_regions": {c: per[c]["median_region_m2"] for c in small}}
+    except (ValueError, KeyError, TypeError) as e:
+        log.warning("%s: not read (%s)", p, e)
+        return None
+
+
+def _census_markdown(t: Mapping[str, Any] | None) -> list[str]:
+    if not t:
+        return []
+    lost = t["without_view_point"] + t["unreachable"]
+    lines = ["", "## Targets", "", f"`--targets {t['targets']}`: {t['categories_present']} categories held by the "
+             f"{t['houses']} houses sampled; {lost} of {t['instances']} instances have no reachable view point "
+             f"({t['without_view_point']} none at all) and are never asked for."]
+    if t["small_regions"]:
+        lines += ["", f"Categories whose median success region is under {t['small_region_m2']} m² (few places to "
+                  "stop from which the object is seen): " + ", ".join(f"{c} ({m:.2f} m²)"
+                                                                      for c, m in t["small_regions"].items()) + "."]
+    return lines
 
 
 def strip_timing(summary: Mapping[str, Any]) -> dict[str, Any]:

@@ -1,7 +1,9 @@
 """Bar charts of a run summary (see :func:`semnav.eval.report.build_summary`), written as PNG.
 
 * ``metrics.png``: SR, SPL and SoftSPL per agent, bars at the mean, whiskers at the bootstrap interval.
-* ``categories.png``: SR and SPL per target category and agent, with intervals.
+* ``categories.png``: SR and SPL per target category and agent, with intervals (horizontal bars, sorted by
+  the first agent's SR, when there are more than :data:`MAX_UPRIGHT` categories: open-vocabulary runs).
+* ``splits.png``: SR and SPL per OVON-style split and agent, when the summary has ``per_split``.
 * ``failure_modes.png``: the share of each outcome per agent, stacked.
 """
 
@@ -49,6 +51,52 @@ def _bars(ax: Any, groups: list[str], series: list[tuple[str, list[Mapping[str, 
     ax.grid(axis="y", alpha=0.3)
 
 
+MAX_UPRIGHT = 12
+"""Up to this many categories ``categories.png`` draws upright bars; more are drawn as horizontal bars."""
+
+
+def _hbars(ax: Any, groups: list[str], series: list[tuple[str, list[Mapping[str, Any]]]]) -> None:
+    """:func:`_bars` lying down: one row per entry of ``groups`` (top to bottom), one bar per series."""
+    n = max(1, len(series))
+    height = 0.8 / n
+    y = np.arange(len(groups), dtype=np.float64)
+    for i, (label, ivs) in enumerate(series):
+        mean = np.array([iv.get("mean") if iv.get("mean") is not None else np.nan for iv in ivs], dtype=np.float64)
+        lo = np.array([iv.get("lo") if iv.get("lo") is not None else np.nan for iv in ivs], dtype=np.float64)
+        hi = np.array([iv.get("hi") if iv.get("hi") is not None else np.nan for iv in ivs], dtype=np.float64)
+        err = np.vstack([np.nan_to_num(mean - lo), np.nan_to_num(hi - mean)])
+        ax.barh(y + (i - (n - 1) / 2) * height, np.nan_to_num(mean), height, xerr=err, capsize=2, label=label)
+    ax.set_yticks(y)
+    ax.set_yticklabels(groups, fontsize=7)
+    ax.set_ylim(len(groups) - 0.5, -0.5)
+    ax.set_xlim(0.0, 1.05)
+    ax.grid(axis="x", alpha=0.3)
+
+
+def _per_group_figure(agents: Mapping[str, Any], key: str, what: str, path: Path) -> Path | None:
+    """SR and SPL per entry of each agent's ``key`` section (``per_category``, ``per_split``), or None if empty."""
+    names = list(agents)
+    groups = sorted({c for a in names for c in agents[a].get(key) or {}})
+    if not groups:
+        return None
+    nan = {"mean": None, "lo": None, "hi": None}
+    metrics = (("success_rate", "SR"), ("spl", "SPL"))
+    if len(groups) > MAX_UPRIGHT:
+        first = agents[names[0]].get(key) or {}
+        groups.sort(key=lambda c: (-(first.get(c, {}).get("success_rate", nan)["mean"] or 0.0), c))
+        fig, axes = _figure(9.0, 1.0 + 0.16 * len(groups) * max(1, len(names)) ** 0.5, ncols=2)
+        draw = _hbars
+    else:
+        fig, axes = _figure(3.0 + 1.2 * len(groups), 4.0, ncols=2)
+        draw = _bars
+    for ax, (k, lab) in strict_zip(axes, metrics):
+        draw(ax, groups, [(a, [(agents[a].get(key) or {}).get(c, {}).get(k, nan) for c in groups]) for a in names])
+        ax.set_title(f"{lab} per {what}")
+    axes[0].legend(fontsize=8)
+    fig.savefig(path, bbox_inches="tight")
+    return path
+
+
 def _figure(w: float, h: float, ncols: int = 1) -> tuple[Figure, list[Any]]:
     fig = Figure(figsize=(w, h), dpi=110)
     FigureCanvasAgg(fig)
@@ -57,7 +105,7 @@ def _figure(w: float, h: float, ncols: int = 1) -> tuple[Figure, list[Any]]:
 
 
 def save_report_plots(summary: Mapping[str, Any], out_dir: Path) -> list[Path]:
-    """Write the three charts into ``out_dir`` (created); returns their paths."""
+    """Write the charts into ``out_dir`` (created); returns their paths."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     agents: Mapping[str, Any] = summary["agents"]
@@ -72,16 +120,10 @@ def save_report_plots(summary: Mapping[str, Any], out_dir: Path) -> list[Path]:
     written.append(out_dir / "metrics.png")
     fig.savefig(written[-1], bbox_inches="tight")
 
-    cats = sorted({c for a in names for c in agents[a]["per_category"]})
-    if cats:
-        fig, axes = _figure(3.0 + 1.2 * len(cats), 4.0, ncols=2)
-        for ax, (k, lab) in strict_zip(axes, (("success_rate", "SR"), ("spl", "SPL"))):
-            nan = {"mean": None, "lo": None, "hi": None}
-            _bars(ax, cats, [(a, [agents[a]["per_category"].get(c, {}).get(k, nan) for c in cats]) for a in names])
-            ax.set_title(f"{lab} per category")
-        axes[0].legend(fontsize=8)
-        written.append(out_dir / "categories.png")
-        fig.savefig(written[-1], bbox_inches="tight")
+    for key, what, name in (("per_category", "category", "categories.png"), ("per_split", "split", "splits.png")):
+        path = _per_group_figure(agents, key, what, out_dir / name)
+        if path is not None:
+            written.append(path)
 
     fig, (ax,) = _figure(8.0, 1.2 + 0.5 * len(names))
     left = np.zeros(len(names))

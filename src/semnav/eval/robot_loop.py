@@ -19,22 +19,25 @@ import dataclasses
 import logging
 import math
 import time
-from collections.abc import Mapping
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
 from semnav.config import from_mapping
 from semnav.datatypes import Action
 from semnav.eval.records import to_jsonable
-from semnav.eval.runner import seed_episode
+from semnav.eval.run_config import RunConfig
+from semnav.eval.runner import episode_seed, run_episode, seed_episode
 from semnav.measures.base import EpisodeStart, MeasureSet, StepFacts
 from semnav.measures.steps import RecordedUsage, step_measures
-from semnav.outcomes.metrics import EpisodeRecord, record_of
+from semnav.outcomes.metrics import EpisodeRecord, record_of, spl
 from semnav.robot.commands import Command
 from semnav.robot.runner import RobotConfig, RobotRunner
 from semnav.robot.timing import Odometry
 from semnav.sim.continuous import ContinuousSim, KinematicsConfig
+from semnav.sim.env import SimConfig
 from semnav.sim.episodes import EpisodeSpec
+from semnav.sim.houses import HouseSource
 
 log = logging.getLogger(__name__)
 
@@ -138,4 +141,63 @@ def run_robot_episode(sim: ContinuousSim, runner: RobotRunner, spec: EpisodeSpec
     return record_of(spec, agent_name, sim.info, to_jsonable(extra))
 
 
-__all__ = ["RobotBenchConfig", "run_robot_episode"]
+def robot_config_for(sim_config: SimConfig, robot: RobotConfig, mode: str) -> RobotConfig:
+    """``robot`` in ``mode`` with the simulator's robot (step, turn, radius, max steps: one owner, the sim)."""
+    return dataclasses.replace(robot, mode=mode, forward_step_m=sim_config.forward_step, turn_deg=sim_config.turn_deg,
+                               agent_radius_m=sim_config.agent_radius, max_steps=sim_config.max_steps)
+
+
+BENCH_MODES = ("eval", "discrete", "cmd_vel", "goal_pose")
+"""What :func:`bench_robot` runs: ``eval`` (the discrete env, :func:`~semnav.eval.runner.run_episode`) and the
+robot interface's three modes in-process."""
+
+
+def _episode_runner(mode: str, houses: HouseSource, run_config: RunConfig, bench: RobotBenchConfig,
+                    agent: str) -> tuple[Callable[[EpisodeSpec, int], EpisodeRecord], Callable[[], None]]:
+    """(run one episode with a seed, release) for one mode of :func:`bench_robot`."""
+    from semnav.agents import make_agent
+    from semnav.sim.env import ObjectNavEnv
+
+    sim_cfg = run_config.sim
+    if mode == "eval":
+        env = ObjectNavEnv(houses, sim_cfg)
+        a = make_agent(agent, run_config.embodiment, run_config.agent)
+        return (lambda spec, seed: run_episode(env, a, spec, agent, seed=seed)), env.close
+    sim = ContinuousSim(houses, sim_cfg, bench.kinematics)
+    runner = RobotRunner.for_agent(agent, run_config.agent, robot_config_for(sim_cfg, bench.robot, mode))
+    return (lambda spec, seed: run_robot_episode(sim, runner, spec, agent, bench.max_time_s, seed)), sim.close
+
+
+def bench_robot(houses: HouseSource, specs: Sequence[EpisodeSpec], run_config: RunConfig, bench: RobotBenchConfig,
+                agent: str = "semnav", modes: Sequence[str] = BENCH_MODES, run_seed: int = 0) -> Iterator[dict[str, Any]]:
+    """Run ``specs`` in each of ``modes`` and yield one row per episode, then one summary row per mode.
+
+    Every mode runs the same episodes with eval's per-episode seeds (``episode_seed(run_seed, agent, id)``);
+    ``eval`` is :func:`~semnav.eval.runner.run_episode` on :class:`~semnav.sim.env.ObjectNavEnv`, the
+    others :func:`run_robot_episode` on :class:`~semnav.sim.continuous.ContinuousSim`. CPU time is this
+    process's (``time.process_time``), rendering included.
+    """
+    for mode in modes:
+        if mode not in BENCH_MODES:
+            raise ValueError(f"mode must be one of {', '.join(BENCH_MODES)}, got {mode!r}")
+        recs, cpu = [], []
+        run, close = _episode_runner(mode, houses, run_config, bench, agent)
+        try:
+            for spec in specs:
+                t0 = time.process_time()
+                rec = run(spec, episode_seed(run_seed, agent, spec.episode_id))
+                cpu.append(time.process_time() - t0)
+                recs.append(rec)
+                yield {"mode": mode, "episode_id": spec.episode_id, "house_id": spec.house_id,
+                       "target": spec.object_category, "success": rec.success, "spl": round(spl(rec), 4),
+                       "steps": rec.steps, "path_length_m": round(rec.path_length, 3), "collisions": rec.collisions,
+                       "sim_time_s": (rec.extra or {}).get("sim_time_s"), "cpu_s": round(cpu[-1], 3)}
+        finally:
+            close()
+        n = max(1, len(recs))
+        yield {"mode": mode, "summary": True, "episodes": len(recs), "sr": round(sum(r.success for r in recs) / n, 4),
+               "spl": round(sum(spl(r) for r in recs) / n, 4), "collisions_mean": round(sum(r.collisions for r in recs) / n, 2),
+               "cpu_s_per_episode": round(sum(cpu) / n, 3)}
+
+
+__all__ = ["BENCH_MODES", "RobotBenchConfig", "bench_robot", "robot_config_for", "run_robot_episode"]

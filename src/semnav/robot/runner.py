@@ -260,11 +260,15 @@ class RobotRunner:
     def set_target(self, target: str | None) -> None:
         """Start a new search for ``target`` (a category name); None or "" cancels the search.
 
+        Odometry and images received before are dropped (a simulator may have teleported the robot to
+        the next episode's start); the search starts on the first frame after the next odometry.
+
         Raises:
             RobotInputError: the agent refuses the target (its message, one line).
         """
         target = (target or "").strip() or None
         self._new_search()
+        self._odom.clear()
         self._target = target
         self._warning = None
         if target is None:

@@ -240,12 +240,12 @@ class _TiltedRays:
         lv = rays @ camera.tilt_matrix().T  # (h, w, 3): forward, left, up
         fwd, left, up = lv[..., 0], lv[..., 1], lv[..., 2]
         usable = fwd > 1e-3
-        ang = np.arctan2(left, fwd)
-        lo, hi = float(ang[usable].min()), float(ang[usable].max())
+        tan = np.where(usable, left / np.where(usable, fwd, 1.0), 0.0)  # bins even in tan, as image columns are
+        lo, hi = float(tan[usable].min()), float(tan[usable].max())
         n = a.size
         width = max(hi - lo, 1e-9) / n
-        column = np.clip(np.floor((hi - ang) / width), 0, n - 1).astype(np.int64)
-        bearing = hi - (np.arange(n, dtype=np.float64) + 0.5) * width
+        column = np.clip(np.floor((hi - tan) / width), 0, n - 1).astype(np.int64)
+        bearing = np.arctan(hi - (np.arange(n, dtype=np.float64) + 0.5) * width)
         return _TiltedRays(fwd.astype(np.float32), left.astype(np.float32), up.astype(np.float32), usable,
                            np.hypot(fwd, left).astype(np.float32), column, bearing)
 

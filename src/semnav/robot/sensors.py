@@ -170,6 +170,9 @@ def decode_depth(image: NDArray[Any], encoding: str, depth_range: DepthRange | N
     Raises:
         RobotInputError: an encoding that is not REP 118 depth, or data of another dtype than it says.
     """
+    if encoding not in DEPTH_METRES and encoding not in DEPTH_MILLIMETRES:
+        raise RobotInputError(f"depth image encoding {encoding!r} is not REP 118 depth: publish 32FC1 (metres) or "
+                              "16UC1 (millimetres)")
     a = np.asarray(image)
     if a.ndim == 3 and a.shape[2] == 1:
         a = a[:, :, 0]
@@ -180,13 +183,10 @@ def decode_depth(image: NDArray[Any], encoding: str, depth_range: DepthRange | N
             raise RobotInputError(f"depth image says {encoding} (float metres) but holds {a.dtype}")
         m = a.astype(np.float32, copy=True)
         m[np.isnan(m) | (m == -np.inf) | (m < 0.0)] = 0.0
-    elif encoding in DEPTH_MILLIMETRES:
+    else:
         if a.dtype != np.uint16:
             raise RobotInputError(f"depth image says {encoding} (uint16 millimetres) but holds {a.dtype}")
         m = a.astype(np.float32) / np.float32(1000.0)
-    else:
-        raise RobotInputError(f"depth image encoding {encoding!r} is not REP 118 depth: publish 32FC1 (metres) or "
-                              "16UC1 (millimetres)")
     if depth_range is not None:
         m[m < np.float32(depth_range.min_m)] = 0.0
     return m

@@ -13,6 +13,7 @@ point interval ``[mean, mean]``.
 
 from __future__ import annotations
 
+import functools
 import inspect
 import math
 from collections.abc import Callable
@@ -21,10 +22,16 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.stats import bootstrap
 
-# scipy >= 1.15 seeds through ``rng``; older releases (the floor is 1.10) through ``random_state``
-_RNG_KEYWORD = "rng" if "rng" in inspect.signature(bootstrap).parameters else "random_state"
+
+@functools.lru_cache(maxsize=1)
+def _bootstrap() -> tuple[Callable[..., Any], str]:
+    """:func:`scipy.stats.bootstrap` and the keyword that seeds it, imported on first use (``scipy.stats`` is slow
+    to import, and every command imports this module). scipy >= 1.15 seeds through ``rng``; older releases
+    (the floor is 1.10) through ``random_state``."""
+    from scipy.stats import bootstrap
+
+    return bootstrap, "rng" if "rng" in inspect.signature(bootstrap).parameters else "random_state"
 
 
 RESAMPLES = 2000
@@ -84,7 +91,8 @@ def _scipy_bootstrap(samples: tuple[NDArray[np.float64], ...], statistic: Callab
                      resamples: int, confidence: float, seed: int) -> Any:
     """:func:`scipy.stats.bootstrap` (percentile method) of ``samples`` (each 1-D, n >= 2)."""
     n = samples[0].size
-    kwargs: dict[str, Any] = {_RNG_KEYWORD: np.random.default_rng(seed)}
+    bootstrap, keyword = _bootstrap()
+    kwargs: dict[str, Any] = {keyword: np.random.default_rng(seed)}
     return bootstrap(samples, statistic, n_resamples=resamples, batch=max(1, CHUNK_ELEMENTS // n),
                      vectorized=True, paired=paired, axis=-1, confidence_level=confidence,
                      alternative="two-sided", method="percentile", **kwargs)

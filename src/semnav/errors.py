@@ -42,6 +42,25 @@ class UnknownCategory(SemNavError, ValueError):
         self.suggestions = suggestions
 
 
+class LimitExceeded(SemNavError):
+    """An input or a requested size is beyond a limit of :class:`~semnav.limits.LimitsConfig`.
+
+    The message is one line naming the input, the limit and the ``--set limits.<key>=N`` that raises it.
+
+    Attributes:
+        key: the dotted setting of the limit (``"limits.line_mb"``).
+        limit: its value.
+    """
+
+    def __init__(self, message: str, key: str = "", limit: int = 0) -> None:
+        super().__init__(message)
+        self.key = key
+        self.limit = limit
+
+    def __reduce__(self) -> tuple[type, tuple[str, str, int]]:  # pickles back from a worker with its fields
+        return type(self), (str(self), self.key, self.limit)
+
+
 class HouseValidationError(SemNavError, ValueError):
     """A house layout is malformed. The message names the house and the offending field."""
 

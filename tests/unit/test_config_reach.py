@@ -117,7 +117,7 @@ def test_the_derived_values_follow_their_owner() -> None:
 
 
 def test_keys_are_many_and_reach_every_section() -> None:
-    assert {k.split(".", 1)[0] for k in KEYS} == {"sim", "sampler", "procedural", "procthor", "semmap", "agent"}
+    assert {k.split(".", 1)[0] for k in KEYS} == {"sim", "sampler", "procedural", "procthor", "semmap", "limits", "agent"}
     assert len(KEYS) > 180
     assert typing.get_origin(type_hints(RunConfig)["agent"]) is dict
 

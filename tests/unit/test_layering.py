@@ -40,7 +40,7 @@ PKG = SRC / "semnav"
 
 LAYERS: dict[str, tuple[str, ...]] = {
     "core": ("semnav", "_compat", "errors", "pose", "camera", "datatypes", "categories", "house_stats", "spaces", "plans",
-             "interfaces"),
+             "interfaces", "limits", "bounded", "atomic"),
     "geometry": ("geometry",),
     "vlm": ("vlm",),
     "outcomes": ("outcomes",),

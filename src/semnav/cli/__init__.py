@@ -34,6 +34,7 @@ from semnav.cli.common import (
     add_target_options,
     log,
     one_line,
+    seed_value,
     termination_as_interrupt,
     termination_signal,
 )
@@ -97,7 +98,7 @@ def _add_runs(sub: Any) -> None:
 
     d = sub.add_parser("demo", help="one episode in a procedural house; writes a video, a top-down PNG and a summary")
     d.add_argument("--out", default="runs/demo", help="output folder (default runs/demo)")
-    d.add_argument("--seed", type=int, default=0, help="episode sampling seed (default 0)")
+    d.add_argument("--seed", type=seed_value, default=0, help="episode sampling seed, an integer >= 0 (default 0)")
     d.add_argument("--agent", default=None, metavar="SPEC",
                    help=f"VARIANT[@LABEL][:KEY=VALUE,...] (default {DEFAULT_AGENT})")
     d.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="config override, e.g. sim.width=160")
@@ -113,7 +114,7 @@ def _add_tools(sub: Any) -> None:
                        help="write sampled episodes as a habitat ObjectNav-v1 dataset + config for the Semnav-v0 simulator")
     x.add_argument("--out", required=True, help="dataset folder (scenes/, objectnav/SPLIT/SPLIT.json.gz, a config)")
     x.add_argument("--episodes", type=int, default=10, help="number of episodes (default 10)")
-    x.add_argument("--seed", type=int, default=0, help="episode sampling seed (default 0)")
+    x.add_argument("--seed", type=seed_value, default=0, help="episode sampling seed, an integer >= 0 (default 0)")
     x.add_argument("--houses", default="procedural", help="'procedural' or a ProcTHOR .jsonl.gz / .json file or folder")
     x.add_argument("--asset-sizes", default=None, help="ProcTHOR asset sizes JSON (with --houses PATH)")
     x.add_argument("--dataset-split", default=None, metavar="NAME",
@@ -134,7 +135,7 @@ def _add_tools(sub: Any) -> None:
     s.add_argument("--houses", default=None, help="'procedural' or a ProcTHOR .jsonl.gz / .json file or folder")
     s.add_argument("--asset-sizes", default=None, help="ProcTHOR asset sizes JSON (with --houses PATH)")
     s.add_argument("--limit", type=int, default=10, help="with --houses: at most this many houses (default 10)")
-    s.add_argument("--seed", type=int, default=0, help="with --houses: which houses the source proposes (default 0)")
+    s.add_argument("--seed", type=seed_value, default=0, help="with --houses: which houses the source proposes (default 0)")
     s.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="sim.* override, e.g. sim.agent_radius=0.18 (the navigable cells drawn depend on it)")
     s.add_argument("--out", required=True, help="output folder for the PNGs")

@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING, Any, NoReturn
 from semnav.config import parse_overrides
 from semnav.errors import SemNavError
 from semnav.eval.run_config import RunConfig
+from semnav.limits import LimitsConfig, usable_cores
 from semnav.sim.episodes import EpisodeSpec
 from semnav.sim.houses import HouseSource
 
@@ -152,6 +153,27 @@ def check_run_options(args: argparse.Namespace) -> None:
     anything runs."""
     check_counts(args.episodes, args.workers, args.save_videos)
     ray_options(args)  # --ray-* without --backend ray, or a bad value
+    if args.workers and args.backend == "process":
+        check_workers(args.workers, run_config(args.set).limits)
+
+
+def check_workers(workers: int, limits: LimitsConfig) -> None:
+    """Refuse more process workers than ``limits.workers_per_core`` a core; warn when they are more than the cores."""
+    cores = usable_cores()
+    if limits.check_workers(workers, cores):
+        log.warning("--workers %d is more than the %d CPU core%s this process may use: the workers share them (each "
+                    "episode runs slower; the results are the same)", workers, cores, "s" if cores != 1 else "")
+
+
+def seed_value(text: str) -> int:
+    """The argparse type of ``--seed``: an integer >= 0 (numpy's seeds), else a one-line usage error (exit 2)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 0 (a seed of numpy's generator), got {value}")
+    return value
 
 
 RAY_FLAGS: tuple[str, ...] = ("ray_address", "ray_cpus_per_episode", "ray_gpus_per_episode")
@@ -219,13 +241,18 @@ def sampled(args: argparse.Namespace, cfg: RunConfig,
     """The houses of ``--houses`` / ``--asset-sizes`` (procedural ones generated with ``cfg.procedural``), their
     identity, ``count`` episodes sampled from ``--seed`` with the run's sampler and simulator settings (the
     view points of ``sim.success_distance``, which they are scored against) for ``--targets`` / ``--split``,
-    and the files to write beside them (``targets.json`` for a selection other than ``hm3d``)."""
+    and the files to write beside them (``targets.json`` for a selection other than ``hm3d``).
+
+    Raises:
+        LimitExceeded: ``count`` above ``cfg.limits.episodes``, or a house file beyond ``cfg.limits``.
+    """
     from semnav.datasets.ovon import TARGETS_JSON, census_line, sample_selection, target_selection
     from semnav.datasets.sources import house_source
 
+    cfg.limits.check_episodes(count)  # before anything is read: every episode is drawn up front
     selection = target_selection(getattr(args, "targets", None), getattr(args, "split", None),
                                  getattr(args, "strict", True))
-    houses, ident = house_source(args.houses or "procedural", args.asset_sizes, cfg.procedural, cfg.procthor)
+    houses, ident = house_source(args.houses or "procedural", args.asset_sizes, cfg.procedural, cfg.procthor, cfg.limits)
     sim = cfg.sim
     episodes, census = sample_selection(selection, houses, count, args.seed, cfg.sampler, sim.occupancy,
                                         sim.camera_height, sim.success_distance, sim.visibility)

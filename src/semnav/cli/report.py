@@ -106,12 +106,12 @@ def cmd_show_house(args: argparse.Namespace) -> int:
         from semnav.datasets.semmap.source import semmap_source
         from semnav.viz.semmap_plot import save_semmap_floor
 
-        houses, _, content = semmap_source(args.semmap, cfg.semmap, args.scene)
+        houses, _, content = semmap_source(args.semmap, cfg.semmap, args.scene, cfg.limits)
         for hid in houses.house_ids():
             build, fm = houses.build(hid), houses.floor_map(hid)
             grid = build_occupancy(build.house, cfg.sim.occupancy, cfg.sim.camera_height)
             agreement = navigable_agreement(fm, build.house, closing_cells=houses.config.closing_cells, grid=grid)
-            starts = floor_starts(content, fm) if content.is_dir() else []
+            starts = floor_starts(content, fm, cfg.limits) if content.is_dir() else []
             with folder_errors(out):
                 written.append(save_semmap_floor(out / f"{fm.scene}_floor{fm.floor}.png", fm, build, grid, agreement,
                                                  starts))
@@ -122,7 +122,7 @@ def cmd_show_house(args: argparse.Namespace) -> int:
         from semnav.datasets.sources import house_source
         from semnav.viz.house_plot import save_house_topdown
 
-        source, _ = house_source(args.houses, args.asset_sizes, cfg.procedural, cfg.procthor)
+        source, _ = house_source(args.houses, args.asset_sizes, cfg.procedural, cfg.procthor, cfg.limits)
         for hid in dict.fromkeys(source.sample_ids(args.limit, args.seed)):
             name = "".join(ch if ch.isalnum() or ch in "-_." else "_" for ch in hid)
             with folder_errors(out):

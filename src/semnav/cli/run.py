@@ -19,6 +19,7 @@ from semnav.cli.common import (
     finish,
     run_config,
     sampled,
+    seed_value,
     sets_section,
     with_agents,
 )
@@ -73,7 +74,7 @@ def _view_target(args: argparse.Namespace) -> Any:
 def cmd_sweep(args: argparse.Namespace) -> int:
     """``semnav sweep``: the agents over a grid of ``agent.*`` settings in one evaluation (:mod:`semnav.eval.sweep`)."""
     from semnav.eval.evaluate import check_out_dir
-    from semnav.eval.sweep import SWEEP_MD, expand, parse_grids, run_sweep
+    from semnav.eval.sweep import SWEEP_MD, expand, parse_grids, run_sweep, sweep_size
 
     out = Path(args.out)
     check_out_dir(out)
@@ -81,10 +82,15 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     with config_errors():
         axes = parse_grids(args.grid)
     cfg, agents = with_agents(run_config(args.set), args.agent, args.agents, DEFAULT_AGENT)
+    size, shape = sweep_size(len(agents), axes)
+    cfg.limits.check_sweep(size, shape)  # before the labels are made
+    count = args.episodes or 10
+    cfg.limits.check_episodes(count)
+    print(f"sweep: {shape} = {size} labels, {count} episodes each: {size * count} episode runs", file=sys.stderr)
     with config_errors():
         cfg, sweep = expand(cfg, agents, axes)
     labels = list(sweep.labels)
-    houses, ident, episodes, files = sampled(args, cfg, args.episodes or 10)
+    houses, ident, episodes, files = sampled(args, cfg, count)
     summary = run_sweep(eval_plan(args, labels, episodes, cfg, houses, ident, command="sweep", extra_files=files), sweep)
     return finish(summary, labels, out / SWEEP_MD,
                    f"results in {out.resolve()} (sweep.md, sweep.png; summary.md has every label's details)")
@@ -111,7 +117,7 @@ def _semmap_plan(args: argparse.Namespace, cfg: RunConfig) -> tuple[Any, dict[st
     from semnav.datasets.semmap.source import semmap_source
 
     sim = cfg.sim
-    houses, ident, content = semmap_source(args.semmap, cfg.semmap)
+    houses, ident, content = semmap_source(args.semmap, cfg.semmap, limits=cfg.limits)
     result = import_episodes(houses, content, sim.occupancy, sim.camera_height, sim.success_distance, sim.visibility)
     if not result.episodes:
         first = f" (first: {result.skipped[0].reason})" if result.skipped else ""
@@ -146,7 +152,7 @@ def _habitat_plan(args: argparse.Namespace) -> tuple[Any, list[str], Any, dict[s
     sim = sim_config_from_habitat(hcfg)
     cfg, agents = with_agents(run_config(args.set), args.agent, args.agents, DEFAULT_AGENT)
     cfg = replace(cfg, sim=sim)
-    _, episodes = load_episodes(hcfg)
+    _, episodes = load_episodes(hcfg, cfg.limits)
     if args.episodes:
         episodes = episodes[: args.episodes]
     path = Path(args.habitat_config)
@@ -184,6 +190,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
         folder_command,
         folder_errors,
         lock_folder,
+        owner_text,
         run_eval,
     )
     from semnav.eval.records import RECORDS_FILENAME, RecordFile
@@ -205,7 +212,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
     with lock_folder(out):  # before anything in the folder is read, deleted or written
         owner = folder_command(out)
         if owner not in (None, "demo"):
-            what = "records without a config.json" if owner == "unknown" else f"the records of a `semnav {owner}` run"
+            what = owner_text(owner)
             if not args.force:
                 raise SemNavError(f"{out} holds {what}; a demo would replace them: use another --out, or --force")
             log.warning("%s holds %s; replacing them with the demo's (--force)", out, what)
@@ -267,7 +274,7 @@ def add_run_options(p: argparse.ArgumentParser, command: str) -> None:
     p.add_argument("--episodes", type=int, default=None,
                    help="number of episodes (default 10" + ("" if sweep else "; with --env habitat or --semmap: all of "
                                                             "the dataset's, else its first N") + ")")
-    p.add_argument("--seed", type=int, default=0, help="episode sampling seed (default 0)")
+    p.add_argument("--seed", type=seed_value, default=0, help="episode sampling seed, an integer >= 0 (default 0)")
     p.add_argument("--houses", default=None if not sweep else "procedural",
                    help="'procedural' (default), a ProcTHOR .jsonl.gz / .json file or folder, or prior:procthor-10k/SPLIT "
                         "(needs AI2's prior package)")

@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING, Any
 
 from semnav.datasets.procthor.convert import ProcTHORConfig
 from semnav.errors import SemNavError
+from semnav.limits import LimitsConfig
 from semnav.sim.houses import HouseSource
 
 if TYPE_CHECKING:
@@ -36,7 +37,8 @@ def _asset_sizes_path(houses: str, asset_sizes: str | None) -> Path:
 
 
 def house_source(houses: str, asset_sizes: str | None = None, procedural: ProceduralConfig | None = None,
-                 procthor: ProcTHORConfig | None = None) -> tuple[HouseSource, dict[str, Any]]:
+                 procthor: ProcTHORConfig | None = None,
+                 limits: LimitsConfig = LimitsConfig()) -> tuple[HouseSource, dict[str, Any]]:
     """Build the house source named by ``--houses`` (and ``--asset-sizes``).
 
     Args:
@@ -50,13 +52,15 @@ def house_source(houses: str, asset_sizes: str | None = None, procedural: Proced
         procedural: the generator's settings for ``"procedural"`` (a run's ``RunConfig.procedural``, made
             for its ``sim.agent_radius``); default settings when None.
         procthor: the conversion settings of ProcTHOR houses (a run's ``RunConfig.procthor``); default when None.
+        limits: the caps on reading the house and asset files (a run's ``RunConfig.limits``).
 
     Returns:
         The source and its identity ``{"houses": ..., "asset_sizes": ...}`` (absolute paths; the asset
         sizes file actually used, so that a resume or ``semnav report`` rebuilds the same houses).
 
     Raises:
-        SemNavError: a missing file, no asset sizes, no ``prior`` package, or no loadable house.
+        SemNavError: a missing file, no asset sizes, no ``prior`` package, or no loadable house; a file
+            beyond ``limits`` (:class:`~semnav.errors.LimitExceeded`).
     """
     from semnav.datasets.procthor.prior import is_prior, load_prior_houses, parse_prior, require_prior
     from semnav.sim.houses import HouseList, ProceduralHouses
@@ -69,7 +73,7 @@ def house_source(houses: str, asset_sizes: str | None = None, procedural: Proced
         sizes = _asset_sizes_path(houses, asset_sizes)
         from semnav.datasets.procthor.assets import load_asset_sizes
 
-        loaded = load_prior_houses(split, load_asset_sizes(sizes), procthor or ProcTHORConfig())
+        loaded = load_prior_houses(split, load_asset_sizes(sizes, limits), procthor or ProcTHORConfig())
         return HouseList(loaded), {"houses": split.name, "asset_sizes": str(sizes)}
     path = Path(houses)
     if not path.exists():
@@ -81,9 +85,12 @@ def house_source(houses: str, asset_sizes: str | None = None, procedural: Proced
     files = sorted([*path.glob("*.jsonl.gz"), *path.glob("*.jsonl")]) if path.is_dir() else [path]
     if not files:
         raise SemNavError(f"--houses {houses!r}: the folder holds no .jsonl.gz / .jsonl house file")
+    from semnav.datasets.procthor.assets import load_asset_sizes
+
+    assets = load_asset_sizes(sizes, limits)  # once for every file
     loaded = []
     for f in files:
-        result = load_houses(f, sizes, procthor or ProcTHORConfig())
+        result = load_houses(f, assets, procthor or ProcTHORConfig(), limits=limits)
         for p in result.problems:
             log.warning("%s", p)
         loaded += list(result.houses)
@@ -94,9 +101,10 @@ def house_source(houses: str, asset_sizes: str | None = None, procedural: Proced
 
 
 def house_source_from_identity(ident: dict[str, Any], procedural: ProceduralConfig | None = None,
-                               procthor: ProcTHORConfig | None = None) -> HouseSource:
-    """Rebuild a source from the identity :func:`house_source` returned (with the run's ``procedural`` and
-    ``procthor`` settings, as :func:`house_source` takes them).
+                               procthor: ProcTHORConfig | None = None,
+                               limits: LimitsConfig = LimitsConfig()) -> HouseSource:
+    """Rebuild a source from the identity :func:`house_source` returned (with the run's ``procedural``,
+    ``procthor`` and ``limits`` settings, as :func:`house_source` takes them).
 
     A ``semnav eval --env habitat`` run (``{"env": "habitat", "habitat_config": ...}``) on a dataset of
     ``semnav export-habitat-dataset`` is rebuilt from the scene files beside its config; a ``--semmap``
@@ -108,7 +116,7 @@ def house_source_from_identity(ident: dict[str, Any], procedural: ProceduralConf
     if ident.get("semmap"):
         from semnav.datasets.semmap.source import source_from_identity
 
-        return source_from_identity(ident)
+        return source_from_identity(ident, limits)
     if ident.get("env") == "habitat":
         from semnav.datasets.habitat.objectnav import SCENE_SUFFIX, SCENES_DIR, SceneFile
 
@@ -117,8 +125,9 @@ def house_source_from_identity(ident: dict[str, Any], procedural: ProceduralConf
             raise SemNavError("this habitat run's scenes are not semnav houses (no scenes/*.semnav.json beside "
                               f"{ident.get('habitat_config')}): semnav draws top-down pictures of its own houses only")
         scene = SceneFile.read(scenes[0])
-        return house_source(scene.houses, scene.asset_sizes, procedural, procthor)[0]
-    return house_source(str(ident.get("houses", "procedural")), ident.get("asset_sizes"), procedural, procthor)[0]
+        return house_source(scene.houses, scene.asset_sizes, procedural, procthor, limits)[0]
+    return house_source(str(ident.get("houses", "procedural")), ident.get("asset_sizes"), procedural, procthor,
+                        limits)[0]
 
 
 __all__ = ["house_source", "house_source_from_identity"]

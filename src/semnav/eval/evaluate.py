@@ -228,17 +228,33 @@ def lock_folder(out_dir: Path) -> Iterator[None]:
 
 
 def folder_command(out_dir: Path) -> str | None:
-    """The command whose run the folder holds: ``"eval"``, ``"demo"``, ``"unknown"`` (records without
-    a readable ``config.json``) or None (no run there)."""
+    """The command whose run the folder holds: ``"eval"``, ``"demo"``, ``"unknown"`` (records without a
+    ``config.json``), ``"invalid"`` (a ``config.json`` that is not a JSON object) or None (no run there).
+
+    Raises:
+        SemNavError: ``config.json`` is there but cannot be read (permissions, an I/O error): the OS's reason.
+    """
     out = Path(out_dir)
     cfg = out / CONFIG_JSON
     if cfg.is_file():
         try:
             old = json.loads(cfg.read_text(encoding="utf-8"))
-        except (OSError, ValueError):
-            return "unknown"
-        return str(old.get("command", "eval")) if isinstance(old, dict) else "unknown"
+        except OSError as e:
+            raise SemNavError(f"{cfg}: cannot be read ({e.strerror or e}): whose run the folder holds is unknown; "
+                              "make it readable, or use another --out") from None
+        except ValueError:
+            return "invalid"
+        return str(old.get("command", "eval")) if isinstance(old, dict) else "invalid"
     return "unknown" if (out / RECORDS_FILENAME).exists() else None
+
+
+def owner_text(owner: str) -> str:
+    """What a folder holds, in words, for the owner :func:`folder_command` gave."""
+    if owner == "unknown":
+        return "records without a config.json"
+    if owner == "invalid":
+        return "a config.json that is not valid JSON"
+    return f"the records of a `semnav {owner}` run"
 
 
 def _flatten(d: Any, prefix: str = "") -> dict[str, Any]:
@@ -250,11 +266,16 @@ def _flatten(d: Any, prefix: str = "") -> dict[str, Any]:
     return {prefix[:-1]: d}
 
 
+UNCOMPARED: tuple[str, ...] = ("run.limits.",)
+"""Prefixes of the dotted keys of a run's identity that a resume may change: the limits (``--set limits.*``)
+decide what a run may read, never what it measures."""
+
+
 def config_differences(old: Mapping[str, Any], new: Mapping[str, Any]) -> list[str]:
-    """``"key: old -> new"`` for every dotted key whose value differs."""
+    """``"key: old -> new"`` for every dotted key whose value differs (but those of :data:`UNCOMPARED`)."""
     fo, fn = _flatten(old), _flatten(new)
     return [f"{k}: {fo.get(k, '<absent>')!r} -> {fn.get(k, '<absent>')!r}" for k in sorted(set(fo) | set(fn))
-            if fo.get(k, "<absent>") != fn.get(k, "<absent>")]
+            if fo.get(k, "<absent>") != fn.get(k, "<absent>") and not k.startswith(UNCOMPARED)]
 
 
 def _identity(plan: EvalPlan) -> tuple[dict[str, Any], dict[str, Any]]:
@@ -286,11 +307,11 @@ def _check_folder(plan: EvalPlan) -> _Prepared:
     agents = list(plan.agents)
     owner = folder_command(out)
     if owner is not None and owner != plan.command:
-        what = ("records without a config.json" if owner == "unknown" else f"the records of a `semnav {owner}` run")
+        what = owner_text(owner)
         if not plan.force:
             raise SemNavError(f"{out} holds {what}; use another --out, or --force to write there anyway")
         log.warning("%s holds %s; writing there anyway (--force)", out, what)
-    if cfg_path.is_file() and owner != "unknown":
+    if cfg_path.is_file() and owner not in ("unknown", "invalid"):
         with folder_errors(out):
             old = json.loads(cfg_path.read_text(encoding="utf-8"))
         old_specs = dict(old.get("agent_specs") or {})
@@ -314,7 +335,7 @@ def _check_folder(plan: EvalPlan) -> _Prepared:
         agents = list(dict.fromkeys([*old.get("agents", []), *plan.agents]))
     ep_path = out / EPISODES_FILENAME
     if ep_path.is_file() and not plan.force:
-        saved = {e.episode_id: e for e in load_episodes(ep_path)}
+        saved = {e.episode_id: e for e in load_episodes(ep_path, plan.run_config.limits)}
         bad = [e.episode_id for e in plan.episodes if e.episode_id in saved and saved[e.episode_id] != e]
         if bad:
             raise SemNavError(f"{out}: episodes {bad[:3]} differ from the saved episode set; use another --out")
@@ -553,5 +574,5 @@ def run_eval(plan: EvalPlan) -> dict[str, Any]:
             return write_report(out, prep.config["agents"])
 
 
-__all__ = ["BACKENDS", "EPISODES_FILENAME", "LOCK_FILENAME", "VIDEOS_DIR", "EvalPlan", "FolderLocked", "check_out_dir",
-           "config_differences", "folder_command", "folder_errors", "lock_folder", "run_eval"]
+__all__ = ["BACKENDS", "EPISODES_FILENAME", "LOCK_FILENAME", "UNCOMPARED", "VIDEOS_DIR", "EvalPlan", "FolderLocked",
+           "check_out_dir", "config_differences", "folder_command", "folder_errors", "lock_folder", "owner_text", "run_eval"]

@@ -67,6 +67,7 @@ def draw_episodes(run_dir: Path, rows: Sequence[tuple[Mapping[str, Any], Path]])
     """
     from semnav.datasets.procthor.convert import ProcTHORConfig
     from semnav.datasets.sources import house_source_from_identity
+    from semnav.limits import LimitsConfig
     from semnav.sim.env import SimConfig
     from semnav.sim.episodes import HouseTask
     from semnav.sim.procedural import ProceduralConfig
@@ -81,7 +82,8 @@ def draw_episodes(run_dir: Path, rows: Sequence[tuple[Mapping[str, Any], Path]])
     generator = {k: v for k, v in (run.get("procedural") or {}).items() if k != "agent_radius"}  # sim's radius
     procedural = replace(from_mapping(ProceduralConfig, generator, "procedural"), agent_radius=sim.agent_radius)
     procthor = from_mapping(ProcTHORConfig, run.get("procthor") or {}, "procthor")
-    houses = house_source_from_identity(cfg.get("source") or {}, procedural, procthor)
+    limits = from_mapping(LimitsConfig, run.get("limits") or {}, "limits")  # the run's own (absent: the defaults)
+    houses = house_source_from_identity(cfg.get("source") or {}, procedural, procthor, limits)
     tasks: dict[str, HouseTask] = {}
     written: list[Path] = []
     without_map = 0

@@ -42,6 +42,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from semnav.atomic import atomic_open
 from semnav.errors import SemNavError
 from semnav.outcomes.metrics import DISTANCE, EpisodeRecord, fields_from_json
 
@@ -338,14 +339,10 @@ class RecordFile:
             os.fsync(f.fileno())
 
     def rewrite(self, rows: Iterable[Mapping[str, Any]]) -> None:
-        """Replace the file's content atomically (temporary file, fsync, rename)."""
-        tmp = self.path.with_name(self.path.name + ".tmp")
-        with open(tmp, "wb") as f:
+        """Replace the file's content atomically (temporary file, fsync, rename: :func:`semnav.atomic.atomic_open`)."""
+        with atomic_open(self.path, "wb", fsync=True) as f:
             for r in rows:
                 f.write(_line(r))
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, self.path)
 
 
 def append_record(path: Path, record: Mapping[str, Any]) -> None:

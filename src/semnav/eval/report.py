@@ -37,7 +37,6 @@ from __future__ import annotations
 import json
 import logging
 import math
-import os
 from collections.abc import Mapping, Sequence
 from itertools import combinations
 from pathlib import Path
@@ -46,6 +45,7 @@ from typing import Any
 import numpy as np
 
 from semnav._compat import strict_zip
+from semnav.atomic import write_atomic
 from semnav.categories import TARGET_CATEGORIES
 from semnav.eval.cost import ANY_MODEL, PRICES_JSON, PriceTable, run_prices
 from semnav.eval.folder import (
@@ -483,17 +483,14 @@ def _scoring_table(agents: Mapping[str, Any]) -> list[str]:
 
 # ----------------------------------------------------------------------------- files
 def write_json(path: Path, data: Any) -> None:
-    """Write JSON atomically (temporary file + rename)."""
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(json.dumps(data, indent=2, allow_nan=False) + "\n", encoding="utf-8")
-    os.replace(tmp, path)
+    """Write JSON atomically (:func:`semnav.atomic.write_atomic`: no temporary file is left when it fails, and
+    the error names ``path``)."""
+    write_atomic(path, json.dumps(data, indent=2, allow_nan=False) + "\n")
 
 
 def write_text(path: Path, text: str) -> None:
-    """Write text atomically (temporary file + rename)."""
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(text, encoding="utf-8")
-    os.replace(tmp, path)
+    """Write text atomically (:func:`semnav.atomic.write_atomic`)."""
+    write_atomic(path, text)
 
 
 def write_report(run_dir: Path, agents: Sequence[str] | None = None, plots: bool = True) -> dict[str, Any]:

@@ -17,6 +17,7 @@ from semnav.datasets.procthor.convert import ProcTHORConfig
 from semnav.datasets.semmap.build import SemMapConfig
 from semnav.datatypes import Embodiment
 from semnav.errors import ConfigError
+from semnav.limits import LimitsConfig
 from semnav.sim.env import SimConfig
 from semnav.sim.episodes import SamplerConfig
 from semnav.sim.procedural.config import ProceduralConfig
@@ -39,6 +40,9 @@ class RunConfig:
       (``--houses PATH`` or ``prior:...``) are converted.
     * ``semmap``: :class:`~semnav.datasets.semmap.build.SemMapConfig`, how ``--semmap`` maps become houses;
       its ``agent_radius`` is always ``sim.agent_radius``.
+    * ``limits``: :class:`~semnav.limits.LimitsConfig`, how much an input file may hold (decompressed) and
+      how big a run may be; they change no result, so a resume may change them (see
+      :data:`semnav.eval.evaluate.UNCOMPARED`).
     * ``agent``: overrides of the agents' own configs (e.g. ``agent.planner.name=greedy``,
       ``agent.planner.success_cost=2``, ``agent.detector.false_positive_rate=0.1``), applied to every
       agent that has the key and checked against its config class when it is built (unknown keys are
@@ -52,6 +56,7 @@ class RunConfig:
     procedural: ProceduralConfig = dataclasses.field(default_factory=ProceduralConfig)
     procthor: ProcTHORConfig = dataclasses.field(default_factory=ProcTHORConfig)
     semmap: SemMapConfig = dataclasses.field(default_factory=SemMapConfig)
+    limits: LimitsConfig = dataclasses.field(default_factory=LimitsConfig)
     agent: dict[str, Any] = dataclasses.field(default_factory=dict)
     agents: dict[str, Any] = dataclasses.field(default_factory=dict)
 

@@ -34,7 +34,6 @@ from __future__ import annotations
 import itertools
 import json
 import math
-import os
 import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
@@ -44,6 +43,7 @@ from typing import Any
 import yaml
 
 from semnav._compat import strict_zip
+from semnav.atomic import atomic_open
 from semnav.config import merge
 from semnav.errors import ConfigError, SemNavError
 from semnav.eval.agents import AgentSpec, resolve_specs
@@ -190,6 +190,18 @@ def grid_settings(axes: Sequence[GridAxis]) -> list[Setting]:
         name = ".".join(f"{n}-{_UNSAFE.sub('_', value_text(v))}" for n, v in strict_zip(names, point))
         out.append(Setting(name, {a.key: v for a, v in strict_zip(axes, point)}))
     return out
+
+
+def sweep_size(agents: int, axes: Sequence[GridAxis]) -> tuple[int, str]:
+    """The number of labels of a sweep (agents x the grid's points) and how it multiplies, in words
+    (``"2 agents x 3 x 4 settings"``), counted without making them.
+
+    >>> sweep_size(2, [GridAxis("agent.a", (1, 2, 3)), GridAxis("agent.b", (1, 2, 3, 4))])
+    (24, '2 agents x 3 x 4 settings')
+    """
+    points = math.prod(len(a.values) for a in axes)
+    sizes = " x ".join(str(len(a.values)) for a in axes)
+    return agents * points, f"{agents} agent{'s' if agents != 1 else ''} x {sizes} setting{'s' if points != 1 else ''}"
 
 
 # ----------------------------------------------------------------------------- labels
@@ -488,9 +500,8 @@ def save_sweep_plot(summary: Mapping[str, Any], definition: Mapping[str, Any], p
         ax.grid(alpha=0.3)
         ax.set_title(f"{title} ({conf:.0f}% bootstrap intervals)")
     axes[0].legend(fontsize=8)
-    tmp = path.with_name(f".{path.name}.tmp")
-    fig.savefig(tmp, format="png", bbox_inches="tight")
-    os.replace(tmp, path)
+    with atomic_open(path, "wb") as f:
+        fig.savefig(f, format="png", bbox_inches="tight")
     return path
 
 
@@ -522,4 +533,4 @@ def write_sweep_report(out_dir: Path, summary: Mapping[str, Any] | None = None) 
 
 __all__ = ["SWEEP_JSON", "SWEEP_MD", "SWEEP_PNG", "GridAxis", "Setting", "Sweep", "axis_names", "expand",
            "grid_settings", "merged_definition", "paired", "parse_grid", "parse_grids", "read_definition", "run_sweep",
-           "save_sweep_plot", "sweep_markdown", "sweep_rows", "value_text", "write_sweep_report"]
+           "save_sweep_plot", "sweep_markdown", "sweep_rows", "sweep_size", "value_text", "write_sweep_report"]

@@ -32,9 +32,12 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from semnav.atomic import write_atomic
+from semnav.bounded import read_json
 from semnav.categories import TARGET_CATEGORIES
 from semnav.datatypes import SUCCESS_DISTANCE_M
 from semnav.errors import EpisodeSamplingError
+from semnav.limits import LimitsConfig
 from semnav.sim.geodesic import GoalField, GoalRegions, field_from_regions, footprint_goal_field, goal_regions
 from semnav.sim.house import House
 from semnav.sim.houses import HouseSource
@@ -455,24 +458,23 @@ def sample_episodes(houses: HouseSource, count: int, seed: int, config: SamplerC
 
 
 def save_episodes(episodes: list[EpisodeSpec], path: str | Path) -> None:
-    """Write an episode set as gzipped JSON ``{"version", "episodes": [...]}``."""
+    """Write an episode set as gzipped JSON ``{"version", "episodes": [...]}`` (atomically: :mod:`semnav.atomic`)."""
     p = Path(path)
     p.parent.mkdir(parents=True, exist_ok=True)
     others = sorted({e.object_category for e in episodes} - set(TARGET_CATEGORIES))
     data = {"version": FORMAT_VERSION, "episodes": [e.to_json() for e in episodes],
             "categories": list(TARGET_CATEGORIES) + others}
-    tmp = p.with_suffix(p.suffix + ".tmp")
-    with gzip.open(tmp, "wt", encoding="utf-8") as f:
-        json.dump(data, f)
-    tmp.replace(p)
+    write_atomic(p, gzip.compress(json.dumps(data).encode("utf-8"), mtime=0))
 
 
-def load_episodes(path: str | Path) -> list[EpisodeSpec]:
-    """Read an episode set written by :func:`save_episodes` (gzip or plain JSON)."""
-    p = Path(path)
-    opener = gzip.open if p.suffix == ".gz" else open
-    with opener(p, "rt", encoding="utf-8") as f:
-        data = json.load(f)
+def load_episodes(path: str | Path, limits: LimitsConfig = LimitsConfig()) -> list[EpisodeSpec]:
+    """Read an episode set written by :func:`save_episodes` (gzip or plain JSON), read whole within
+    ``limits.document_mb`` (:func:`semnav.bounded.read_json`).
+
+    Raises:
+        LimitExceeded: the file is beyond ``limits``.
+    """
+    data = read_json(path, limits)
     return [EpisodeSpec.from_json(d) for d in data["episodes"]]
 
 

@@ -18,6 +18,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from semnav._compat import strict_zip
+from semnav.atomic import atomic_open
 from semnav.outcomes.failures import FAILURE_MODES
 
 MODE_COLOURS: dict[str, str] = {
@@ -73,6 +74,12 @@ def _hbars(ax: Any, groups: list[str], series: list[tuple[str, list[Mapping[str,
     ax.grid(axis="x", alpha=0.3)
 
 
+def _save(fig: Figure, path: Path) -> None:
+    """Write ``fig`` as a PNG, atomically (:func:`semnav.atomic.atomic_open`: no partial file on a full disk)."""
+    with atomic_open(path, "wb") as f:
+        fig.savefig(f, format="png", bbox_inches="tight")
+
+
 def _per_group_figure(agents: Mapping[str, Any], key: str, what: str, path: Path) -> Path | None:
     """SR and SPL per entry of each agent's ``key`` section (``per_category``, ``per_split``), or None if empty."""
     names = list(agents)
@@ -93,7 +100,7 @@ def _per_group_figure(agents: Mapping[str, Any], key: str, what: str, path: Path
         draw(ax, groups, [(a, [(agents[a].get(key) or {}).get(c, {}).get(k, nan) for c in groups]) for a in names])
         ax.set_title(f"{lab} per {what}")
     axes[0].legend(fontsize=8)
-    fig.savefig(path, bbox_inches="tight")
+    _save(fig, path)
     return path
 
 
@@ -118,7 +125,7 @@ def save_report_plots(summary: Mapping[str, Any], out_dir: Path) -> list[Path]:
     ax.set_title("ObjectNav metrics (bootstrap 95% intervals)")
     ax.legend(fontsize=8)
     written.append(out_dir / "metrics.png")
-    fig.savefig(written[-1], bbox_inches="tight")
+    _save(fig, written[-1])
 
     for key, what, name in (("per_category", "category", "categories.png"), ("per_split", "split", "splits.png")):
         path = _per_group_figure(agents, key, what, out_dir / name)
@@ -140,7 +147,7 @@ def save_report_plots(summary: Mapping[str, Any], out_dir: Path) -> list[Path]:
     ax.set_title("Outcomes")
     ax.legend(fontsize=7, ncol=4, loc="upper center", bbox_to_anchor=(0.5, -0.35 if len(names) < 3 else -0.2))
     written.append(out_dir / "failure_modes.png")
-    fig.savefig(written[-1], bbox_inches="tight")
+    _save(fig, written[-1])
     return written
 
 

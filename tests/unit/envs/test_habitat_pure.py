@@ -475,10 +475,14 @@ def test_read_dataset_plain_json_and_refusals(tmp_path: Path) -> None:
     bad.write_text(json.dumps({"scenes": []}), encoding="utf-8")
     with pytest.raises(SemNavError, match="episodes"):
         ds.read_dataset(bad)
-    notgz = tmp_path / "fake.json.gz"
+    notgz = tmp_path / "fake.json.gz"  # plain JSON whatever its name: read as it is (compression is told by content)
     notgz.write_text("{}", encoding="utf-8")
-    with pytest.raises(SemNavError, match="cannot be read"):
+    with pytest.raises(SemNavError, match="no 'episodes' list"):
         ds.read_dataset(notgz)
+    corrupt = tmp_path / "corrupt.json.gz"
+    corrupt.write_bytes(b"\x1f\x8b" + b"not deflate data" * 4)
+    with pytest.raises(SemNavError, match="cannot be read"):
+        ds.read_dataset(corrupt)
 
 
 # ------------------------------------------------------------------------------------------ embodiment

@@ -83,7 +83,7 @@ def test_rewrite_replaces_content_and_missing_file_is_empty(tmp_path: Path) -> N
         rf.append(row(i))
     rf.rewrite([row(1)])
     assert [d["episode_id"] for d in rf.load().rows] == ["e1"]
-    assert not (tmp_path / "episodes.jsonl.tmp").exists()
+    assert not list(tmp_path.glob("*.tmp"))
 
 
 def test_to_jsonable_makes_strict_json() -> None:

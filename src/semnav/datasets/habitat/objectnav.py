@@ -41,6 +41,8 @@ from typing import Any
 
 import numpy as np
 
+from semnav.atomic import write_atomic
+from semnav.bounded import check_size, read_json
 from semnav.categories import GOAL_ID, SEMANTIC_ID, object_goal
 from semnav.datasets.habitat.frames import (
     float32_exact,
@@ -50,6 +52,7 @@ from semnav.datasets.habitat.frames import (
     world_yaw,
 )
 from semnav.errors import SemNavError
+from semnav.limits import LimitsConfig
 from semnav.sim.env import SimConfig
 from semnav.sim.episodes import EpisodeSpec, HouseTask
 from semnav.sim.geodesic import success_region
@@ -217,12 +220,9 @@ def export_dataset(houses: HouseSource, identity: Mapping[str, Any], episodes: S
     data = {"episodes": rows, **_category_tables(episodes, fmt), "goals_by_category": goals_by_category}
     path = out / "objectnav" / split / f"{split}.json.gz"
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    with gzip.open(tmp, "wt", encoding="utf-8") as f:
-        json.dump(data, f)
-    tmp.replace(path)
+    write_atomic(path, gzip.compress(json.dumps(data).encode("utf-8"), mtime=0))
     cfg = out / CONFIG_NAME
-    cfg.write_text(habitat_config_yaml(out, sim, split, FORMATS[fmt]), encoding="utf-8")
+    write_atomic(cfg, habitat_config_yaml(out, sim, split, FORMATS[fmt]))
     log.info("wrote %d episodes in %d houses to %s", len(rows), len(tasks), out)
     return cfg
 
@@ -314,25 +314,23 @@ def _num(v: float) -> str:
 
 
 def _write_json(path: Path, data: Any) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(data, indent=1), encoding="utf-8")
-    tmp.replace(path)
+    write_atomic(path, json.dumps(data, indent=1))
 
 
-def read_dataset(path: str | Path) -> dict[str, Any]:
-    """The JSON of a habitat ObjectNav-v1 episode file (gzip or plain).
+def read_dataset(path: str | Path, limits: LimitsConfig = LimitsConfig()) -> dict[str, Any]:
+    """The JSON of a habitat ObjectNav-v1 episode file (gzip or plain), read whole within ``limits.document_mb``
+    (:func:`semnav.bounded.read_json`).
 
     Raises:
-        SemNavError: a missing file or one that is not an ObjectNav-v1 dataset.
+        SemNavError: a missing file or one that is not an ObjectNav-v1 dataset; one beyond ``limits``
+            (:class:`~semnav.errors.LimitExceeded`, naming the limit).
     """
     p = Path(path)
     if not p.is_file():
         raise SemNavError(f"habitat dataset {str(p)!r} is not on disk")
-    opener: Any = gzip.open if p.suffix == ".gz" else open
     try:
-        with opener(p, "rt", encoding="utf-8") as f:
-            data = json.load(f)
-    except (OSError, ValueError) as e:
+        data = read_json(p, limits)
+    except (OSError, EOFError, ValueError) as e:
         raise SemNavError(f"habitat dataset {str(p)!r}: cannot be read ({e})") from None
     if not isinstance(data, dict) or "episodes" not in data:
         raise SemNavError(f"habitat dataset {str(p)!r}: no 'episodes' list")
@@ -398,12 +396,35 @@ def category_numbers(strings: Sequence[str]) -> dict[str, int]:
     return {c: i for i, c in enumerate(sorted(set(strings)))}
 
 
-def episode_specs(path: str | Path) -> list[EpisodeSpec]:
+def episode_specs(path: str | Path, limits: LimitsConfig = LimitsConfig()) -> list[EpisodeSpec]:
     """The episodes of a habitat ObjectNav-v1 file as our EpisodeSpecs (see :func:`spec_of_episode`)."""
-    data = read_dataset(path)
+    data = read_dataset(path, limits)
     return [spec_of_episode(ep, i) for i, ep in enumerate(data["episodes"])]
 
 
-__all__ = ["CONFIG_NAME", "FORMATS", "SCENES_DIR", "SCENE_SUFFIX", "SUCCESS_EPSILON_M", "SceneFile", "category_numbers",
-           "episode_specs", "export_dataset", "habitat_config_yaml", "ovon_as_objectnav", "read_dataset",
-           "scene_filename", "spec_of_episode"]
+CONTENT_DIR = "content"
+"""habitat's folder of per-scene episode files beside a split's file (``<split>/content/<scene>.json.gz``)."""
+
+
+def check_dataset_size(path: str | Path, limits: LimitsConfig = LimitsConfig()) -> None:
+    """Refuse a habitat dataset that habitat-lab would read whole beyond ``limits.document_mb``: the split's
+    file and every ``content/*.json.gz`` beside it, each streamed through and counted (nothing is kept).
+
+    habitat-lab's own reader (``habitat.make_dataset``) decompresses each file into memory before it
+    parses it; this runs first, so a decompression bomb is refused in one line instead.
+
+    Raises:
+        LimitExceeded: a file beyond the limit (named, with the limit and how to raise it).
+        OSError, EOFError: a file cannot be read or its gzip data is corrupt.
+    """
+    p = Path(path)
+    check_size(p, limits)
+    content = p.parent / CONTENT_DIR
+    if content.is_dir():
+        for f in sorted(content.glob("*.json.gz")):
+            check_size(f, limits)
+
+
+__all__ = ["CONFIG_NAME", "CONTENT_DIR", "FORMATS", "SCENES_DIR", "SCENE_SUFFIX", "SUCCESS_EPSILON_M", "SceneFile",
+           "category_numbers", "check_dataset_size", "episode_specs", "export_dataset", "habitat_config_yaml",
+           "ovon_as_objectnav", "read_dataset", "scene_filename", "spec_of_episode"]

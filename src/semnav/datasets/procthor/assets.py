@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import gzip
 import json
 import math
 import os
@@ -12,8 +11,10 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import Any
 
+from semnav.bounded import read_json
 from semnav.datasets.procthor.categories import XYZ
 from semnav.errors import ProcTHORFormatError
+from semnav.limits import LimitsConfig
 
 
 @dataclass(frozen=True)
@@ -49,12 +50,6 @@ class AssetTable:
         return self.assets[asset_id]
 
 
-def open_text(path: Path) -> Any:
-    if path.suffix == ".gz":
-        return gzip.open(path, "rt", encoding="utf-8")
-    return path.open("r", encoding="utf-8")
-
-
 def _positive_xyz(values: Any) -> XYZ | None:
     """Three finite positive numbers as a tuple, or None if ``values`` is not that."""
     if not isinstance(values, (list, tuple)) or len(values) != 3:
@@ -71,8 +66,8 @@ _ASSET_FORMATS = ("the reduced table {assetId: {objectType, bbox_xyz_m: [x, y, z
                   "asset-database.json {objectType: [{assetId, boundingBox: {x, y, z}}, ...]}")
 
 
-def load_asset_sizes(path: str | os.PathLike[str]) -> AssetTable:
-    """Read an asset-size table.
+def load_asset_sizes(path: str | os.PathLike[str], limits: LimitsConfig = LimitsConfig()) -> AssetTable:
+    """Read an asset-size table (read whole, within ``limits.document_mb``: :func:`semnav.bounded.read_json`).
 
     Two layouts are accepted (optionally gzipped):
 
@@ -90,12 +85,12 @@ def load_asset_sizes(path: str | os.PathLike[str]) -> AssetTable:
     Raises:
         ProcTHORFormatError: the file cannot be read, is in neither layout, or an entry is malformed (names
             the entry and field).
+        LimitExceeded: the file is beyond ``limits`` (one line naming the limit).
     """
     p = Path(path)
     try:
-        with open_text(p) as f:
-            data = json.load(f)
-    except (OSError, EOFError) as e:
+        data = read_json(p, limits)
+    except (OSError, EOFError, UnicodeDecodeError) as e:
         raise ProcTHORFormatError(f"{p}: cannot read the asset table ({e})") from e
     except json.JSONDecodeError as e:
         raise ProcTHORFormatError(f"{p}: line {e.lineno}: not valid JSON ({e.msg})") from e

@@ -10,9 +10,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from semnav.datasets.procthor.assets import AssetTable, load_asset_sizes, open_text
+from semnav.bounded import json_lines, read_document
+from semnav.datasets.procthor.assets import AssetTable, load_asset_sizes
 from semnav.datasets.procthor.convert import GEOMETRY_ERRORS, FieldError, ProcTHORConfig, convert_house
 from semnav.errors import HouseValidationError, ProcTHORFormatError
+from semnav.limits import LimitsConfig
 from semnav.sim.house import House
 
 logger = logging.getLogger(__name__)
@@ -44,17 +46,14 @@ class LoadResult:
 
 
 # ------------------------------------------------------------------------------------- loading
-def _house_lines(path: Path) -> Iterator[tuple[str, int | None, str]]:
-    """(label for messages, line number or None, JSON text) per house in ``path``."""
-    name = path.name
-    if name.endswith((".jsonl", ".jsonl.gz")):
-        with open_text(path) as f:
-            for lineno, line in enumerate(f, start=1):
-                if line.strip():
-                    yield f"{path}:{lineno}", lineno, line
+def _house_lines(path: Path, limits: LimitsConfig) -> Iterator[tuple[str, int | None, str]]:
+    """(label for messages, line number or None, JSON text) per house in ``path``, within ``limits``: one
+    line of a JSON-lines file at a time (``limits.line_mb``), a JSON file whole (``limits.document_mb``)."""
+    if path.name.endswith((".jsonl", ".jsonl.gz")):
+        for lineno, line in json_lines(path, limits):
+            yield f"{path}:{lineno}", lineno, line
     else:
-        with open_text(path) as f:
-            yield str(path), None, f.read()
+        yield str(path), None, read_document(path, limits).decode("utf-8")
 
 
 def _stem(path: Path) -> str:
@@ -139,6 +138,7 @@ def load_houses(
     asset_sizes: AssetTable | str | os.PathLike[str],
     config: ProcTHORConfig = ProcTHORConfig(),
     strict: bool = False,
+    limits: LimitsConfig = LimitsConfig(),
 ) -> LoadResult:
     """Load every ProcTHOR house in a file.
 
@@ -148,6 +148,7 @@ def load_houses(
         asset_sizes: an :class:`AssetTable` or the path of one (see :func:`load_asset_sizes`).
         config: conversion options.
         strict: raise on the first malformed or invalid house instead of skipping it.
+        limits: the caps on reading the files (:mod:`semnav.bounded`); the asset table's too.
 
     Returns:
         A :class:`LoadResult`. House ids are ``"<file stem>#<line>"`` for JSON-lines files (the
@@ -157,13 +158,14 @@ def load_houses(
     Raises:
         ProcTHORFormatError: the file cannot be read; no house loaded; or (``strict``) any house
             is malformed or invalid. Messages name the file, the line and the field.
+        LimitExceeded: a line or the file is beyond ``limits`` (one line naming the limit).
     """
     p = Path(path)
-    assets = asset_sizes if isinstance(asset_sizes, AssetTable) else load_asset_sizes(asset_sizes)
+    assets = asset_sizes if isinstance(asset_sizes, AssetTable) else load_asset_sizes(asset_sizes, limits)
     loader = _Loader(assets, config, strict)
     stem = _stem(p)
     try:
-        for label, lineno, text in _house_lines(p):
+        for label, lineno, text in _house_lines(p, limits):
             try:
                 data = json.loads(text)
             except json.JSONDecodeError as e:

@@ -4,18 +4,18 @@ seeded draw of ``--episodes N`` of them spread over scenes and floors (:func:`dr
 from __future__ import annotations
 
 import dataclasses
-import gzip
 import json
 import logging
 import math
 from collections import deque
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from semnav.bounded import read_json
 from semnav.datasets.semmap.maps import (
     EPISODES_SUFFIX,
     GOAL_CATEGORY,
@@ -26,6 +26,7 @@ from semnav.datasets.semmap.maps import (
 )
 from semnav.datasets.semmap.source import SemMapHouses
 from semnav.errors import EpisodeSamplingError, SemMapFormatError
+from semnav.limits import LimitsConfig
 from semnav.sim.episodes import EpisodeSpec, HouseTask
 from semnav.sim.occupancy import OccupancyConfig, OccupancyGrid
 from semnav.sim.visibility import VisibilityConfig
@@ -84,19 +85,17 @@ class ImportResult:
                 "missing_episode_files": list(self.missing_files)}
 
 
-def read_episode_file(path: str | Path) -> list[Any]:
-    """The raw episode list of one ``<scene>_episodes.json.gz`` (gzip or plain JSON ``{"episodes": [...]}``).
+def read_episode_file(path: str | Path, limits: LimitsConfig = LimitsConfig()) -> list[Any]:
+    """The raw episode list of one ``<scene>_episodes.json.gz`` (gzip or plain JSON ``{"episodes": [...]}``),
+    read whole within ``limits.document_mb`` (:func:`semnav.bounded.read_json`).
 
     Raises:
         SemMapFormatError: unreadable, not JSON, or no ``episodes`` list (one line naming the file).
+        LimitExceeded: beyond ``limits`` (one line naming the limit).
     """
     p = Path(path)
     try:
-        with p.open("rb") as f:
-            head = f.read(2)
-        opener: Callable[..., Any] = gzip.open if head == b"\x1f\x8b" else open
-        with opener(p, "rt", encoding="utf-8") as f:
-            data = json.load(f)
+        data = read_json(p, limits)
     except (OSError, EOFError, UnicodeDecodeError) as e:
         raise SemMapFormatError(f"{p}: cannot read ({type(e).__name__}: {e})") from None
     except json.JSONDecodeError as e:
@@ -202,7 +201,7 @@ class _Importer:
 
     def scene(self, scene: str, path: Path, floors: Mapping[int, FloorMap]) -> None:
         """Import every episode of one scene's file, in file order."""
-        for i, ep in enumerate(read_episode_file(path)):
+        for i, ep in enumerate(read_episode_file(path, self.houses.limits)):
             self.total += 1
             eid = ep.get("episode_id", f"#{i}") if isinstance(ep, dict) else f"#{i}"
             try:
@@ -325,7 +324,8 @@ def import_episodes(houses: SemMapHouses, content_dir: str | Path, occupancy: Oc
     return importer.result(missing)
 
 
-def floor_starts(content_dir: str | Path, fm: FloorMap) -> list[tuple[float, float, float, str]]:
+def floor_starts(content_dir: str | Path, fm: FloorMap,
+                 limits: LimitsConfig = LimitsConfig()) -> list[tuple[float, float, float, str]]:
     """The episode starts of one floor as the files give them, for pictures: (x, y, yaw, our category).
 
     World frame (:func:`habitat_to_world`, :func:`habitat_yaw`); no check beyond the fields' types (an
@@ -339,7 +339,7 @@ def floor_starts(content_dir: str | Path, fm: FloorMap) -> list[tuple[float, flo
     if not path.is_file():
         return []
     out: list[tuple[float, float, float, str]] = []
-    for ep in read_episode_file(path):
+    for ep in read_episode_file(path, limits):
         if not isinstance(ep, dict) or ep.get("floor_id", fm.floor) != fm.floor:
             continue
         pos, rot = _number_list(ep.get("start_position"), 3), _number_list(ep.get("start_rotation"), 4)

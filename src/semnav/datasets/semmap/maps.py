@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-import bz2
 import io
 import math
 import pickle
+import struct
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -15,8 +15,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from semnav.bounded import BoundedReader, compression
 from semnav.datatypes import wrap_angle
-from semnav.errors import SemMapFormatError
+from semnav.errors import LimitExceeded, SemMapFormatError
+from semnav.limits import MIB, LimitsConfig
 
 CELL_M = 0.05
 """Side of a map cell, metres (SemExp: 20 cells a metre)."""
@@ -75,10 +77,18 @@ def _numpy_globals() -> dict[tuple[str, str], Any]:
     return out
 
 
-_BUILTINS: dict[str, Any] = {"set": set, "frozenset": frozenset, "bytearray": bytearray, "complex": complex}
+_BUILTINS: dict[str, Any] = {"set": set, "frozenset": frozenset, "complex": complex}
 
 
-class RestrictedUnpickler(pickle.Unpickler):
+def _bytearray(*args: Any) -> bytearray:
+    """``bytearray`` as pickles call it (from bytes, or a string and its encoding), never ``bytearray(n)``:
+    a count would make a zero-filled buffer of any size out of a few bytes of pickle."""
+    if args and not isinstance(args[0], (bytes, bytearray, str)):
+        raise pickle.UnpicklingError("bytearray is only allowed from bytes or a string")
+    return bytearray(*args)
+
+
+class RestrictedUnpickler(pickle._Unpickler):
     """An unpickler that loads numpy arrays, numpy scalars and plain containers, and nothing else.
 
     ``find_class`` answers only the globals of :func:`_numpy_globals` (numpy's array reconstructor, its
@@ -87,20 +97,70 @@ class RestrictedUnpickler(pickle.Unpickler):
     ``builtins.eval``, any class with a ``__reduce__``) raises :class:`~semnav.errors.SemMapFormatError`
     naming the file and the global. Strings of Python 2 pickles are read as latin-1 (numpy's advice).
 
+    Nothing a few bytes of pickle declare is allocated before it is checked. It is the standard library's
+    own pure-Python unpickler (``pickle._Unpickler``: the C one allocates a counted object, such as an
+    array's 2 GiB of data, before it reads a byte of it): each counted object is read with one
+    ``read(n)`` of the file, which :class:`~semnav.bounded.BoundedReader` refuses above ``limits.array_mb``
+    (:func:`load_info`), and protocol 5's bytearrays are read before they are made. Of the globals,
+    ``numpy.ndarray`` may only be named as the reconstructor's subtype (calling it would allocate any
+    shape it is given), the reconstructor refuses a shape above ``limits.array_mb`` and ``bytearray`` a
+    count.
+
     Args:
         file: a binary file object holding the pickle.
         source: what to call the file in error messages.
+        limits: ``array_mb`` caps one array.
     """
 
-    def __init__(self, file: Any, source: str) -> None:
+    dispatch = dict(pickle._Unpickler.dispatch)
+
+    def _load_bytearray8(self) -> None:
+        """``BYTEARRAY8``: its bytes read (and so checked by the file) before the bytearray is made."""
+        read: Any = getattr(self, "read")  # noqa: B009 - bound by load()
+        (n,) = struct.unpack("<Q", read(8))
+        data = read(n)
+        if len(data) != n:
+            raise pickle.UnpicklingError("pickle data was truncated")
+        getattr(self, "append")(bytearray(data))  # noqa: B009
+
+    dispatch[pickle.BYTEARRAY8[0]] = _load_bytearray8  # type: ignore[assignment]
+
+    def __init__(self, file: Any, source: str, limits: LimitsConfig = LimitsConfig()) -> None:
         super().__init__(file, encoding="latin1")
         self.source = source
+        self.limits = limits
         self._allowed = _numpy_globals()
+        self._real_reconstruct = self._allowed[("numpy.core.multiarray", "_reconstruct")]
+        for key, obj in list(self._allowed.items()):
+            if obj is self._real_reconstruct:
+                self._allowed[key] = self._reconstruct
+        self._token = self._ndarray  # one bound method: the reconstructor knows its subtype by identity
+        self._allowed[("numpy", "ndarray")] = self._token
+
+    def _ndarray(self, *args: Any) -> Any:
+        """What ``numpy.ndarray`` unpickles to: a token the reconstructor takes as its subtype, refused as a call."""
+        raise SemMapFormatError(f"{self.source}: refused a call of numpy.ndarray (a semantic-map file names it only "
+                                "as the subtype of numpy's array reconstructor)")
+
+    def _reconstruct(self, subtype: Any, shape: Any, dtype: Any) -> Any:
+        """numpy's ``_reconstruct(ndarray, shape, dtype)``, refusing another subtype and an absurd shape."""
+        if subtype is not self._token:
+            raise SemMapFormatError(f"{self.source}: refused an array of subtype {subtype!r}: a semantic-map file "
+                                    "holds plain numpy arrays")
+        dims = (shape,) if isinstance(shape, int) else tuple(shape)
+        try:
+            size = math.prod(int(d) for d in dims) * np.dtype(dtype).itemsize
+        except (TypeError, ValueError) as e:
+            raise SemMapFormatError(f"{self.source}: an array with shape {shape!r} and dtype {dtype!r} ({e})") from None
+        if size > self.limits.bytes_of("array_mb"):
+            raise self.limits.refusal("array_mb", f"{self.source}: declares an array of {size / MIB:.0f} MiB, more "
+                                                  "than one array of a semantic map may hold")
+        return self._real_reconstruct(np.ndarray, shape, dtype)
 
     def find_class(self, module: str, name: str) -> Any:  # noqa: D102 - documented on the class
         obj = self._allowed.get((module, name))
         if obj is None and module in ("builtins", "__builtin__"):
-            obj = _BUILTINS.get(name)
+            obj = _bytearray if name == "bytearray" else _BUILTINS.get(name)
         if obj is None and (module, name) == ("_codecs", "encode"):
             obj = _latin1_encode
         if obj is None:
@@ -112,18 +172,49 @@ class RestrictedUnpickler(pickle.Unpickler):
         raise SemMapFormatError(f"{self.source}: refused a pickled persistent id: not a semantic-map file")
 
 
-def restricted_loads(data: bytes, source: str = "<bytes>") -> Any:
+def _load(file: Any, source: str, limits: LimitsConfig) -> Any:
+    """Unpickle ``file`` with :class:`RestrictedUnpickler`; every failure as one line naming ``source``."""
+    try:
+        return RestrictedUnpickler(file, source, limits).load()
+    except (SemMapFormatError, LimitExceeded):
+        raise
+    except FileNotFoundError:
+        raise SemMapFormatError(f"{source}: no such file") from None
+    except (OSError, EOFError) as e:  # the bz2 stream (corrupt, cut short), or the file system
+        raise SemMapFormatError(f"{source}: not a readable bz2 file ({type(e).__name__}: {e})") from None
+    except Exception as e:  # noqa: BLE001 - any failure of a malformed pickle is one line
+        raise SemMapFormatError(f"{source}: not a readable pickle ({type(e).__name__}: {e})") from None
+
+
+def restricted_loads(data: bytes, source: str = "<bytes>", limits: LimitsConfig = LimitsConfig()) -> Any:
     """Unpickle ``data`` with :class:`RestrictedUnpickler`.
 
     Raises:
         SemMapFormatError: a refused global, or bytes that are not a complete pickle.
+        LimitExceeded: an array above ``limits.array_mb``.
+    """
+    return _load(io.BytesIO(data), source, limits)
+
+
+def read_info(path: Path, limits: LimitsConfig = LimitsConfig()) -> Any:
+    """The unpickled content of a ``<split>_info.pbz2``, streamed from the bz2 file through a
+    :class:`~semnav.bounded.BoundedReader` (``limits.array_mb`` a declared array, ``limits.input_mb`` the whole).
+
+    Raises:
+        SemMapFormatError: missing, not bz2, corrupt, not a pickle, a refused global.
+        LimitExceeded: beyond a limit (the message names it and how to raise it).
     """
     try:
-        return RestrictedUnpickler(io.BytesIO(data), source).load()
-    except SemMapFormatError:
-        raise
-    except Exception as e:  # noqa: BLE001 - any failure of a malformed pickle is one line
-        raise SemMapFormatError(f"{source}: not a readable pickle ({type(e).__name__}: {e})") from None
+        kind = compression(path)
+    except FileNotFoundError:
+        raise SemMapFormatError(f"{path}: no such file") from None
+    except OSError as e:
+        raise SemMapFormatError(f"{path}: cannot be read ({e.strerror or e})") from None
+    if kind != "bz2":
+        raise SemMapFormatError(f"{path}: not a readable bz2 file (it does not start with bz2's 'BZh')")
+    with BoundedReader(path, limits, piece="array_mb", piece_what="one array of a semantic map",
+                       line="array_mb") as f:
+        return _load(f, str(path), limits)
 
 
 # ------------------------------------------------------------------------------------------ the maps
@@ -222,16 +313,6 @@ def habitat_yaw(rotation_wxyz: Sequence[float]) -> float:
     return wrap_angle(math.atan2(float(d[0]), float(d[2])))
 
 
-def _read_bytes(path: Path) -> bytes:
-    try:
-        with bz2.open(path, "rb") as f:
-            return f.read()
-    except FileNotFoundError:
-        raise SemMapFormatError(f"{path}: no such file") from None
-    except (OSError, EOFError, ValueError) as e:
-        raise SemMapFormatError(f"{path}: not a readable bz2 file ({type(e).__name__}: {e})") from None
-
-
 def _floor_entry(path: Path, scene: str, floor: Any, entry: Any) -> FloorMap:
     where = f"{path}: scene {scene!r} floor {floor!r}"
     if isinstance(floor, bool) or not isinstance(floor, (int, np.integer)):
@@ -264,12 +345,14 @@ def _floor_entry(path: Path, scene: str, floor: Any, entry: Any) -> FloorMap:
                     origin_cm=(float(origin[0]), float(origin[1])), source=str(path))
 
 
-def load_info(path: str | Path, scenes: Iterable[str] | None = None) -> dict[str, FloorMap]:
-    """Read a SemExp ``<split>_info.pbz2`` (with :class:`RestrictedUnpickler`).
+def load_info(path: str | Path, scenes: Iterable[str] | None = None,
+              limits: LimitsConfig = LimitsConfig()) -> dict[str, FloorMap]:
+    """Read a SemExp ``<split>_info.pbz2`` (with :class:`RestrictedUnpickler`, through :func:`read_info`).
 
     Args:
         path: the info file.
         scenes: keep only these scenes (all if None).
+        limits: the caps on the file (``array_mb`` one array, ``input_mb`` the whole).
 
     Returns:
         House id (``"<scene>#<floor>"``) -> :class:`FloorMap`, scenes sorted by name, floors by id.
@@ -277,9 +360,10 @@ def load_info(path: str | Path, scenes: Iterable[str] | None = None) -> dict[str
     Raises:
         SemMapFormatError: unreadable (missing, truncated, not bz2, not a pickle), a refused global, a wrong
             structure, a missing channel or field, an unknown scene in ``scenes``; one line naming the file.
+        LimitExceeded: an array or the whole file beyond ``limits`` (one line naming the limit).
     """
     p = Path(path)
-    data = restricted_loads(_read_bytes(p), str(p))
+    data = read_info(p, limits)
     if not isinstance(data, dict) or not data:
         raise SemMapFormatError(f"{p}: expected a non-empty dict {{scene: {{floor_id: {{...}}}}}}, got "
                                 f"{type(data).__name__}")

@@ -14,6 +14,7 @@ import numpy as np
 from semnav.datasets.semmap.build import FloorBuild, SemMapConfig, build_floor
 from semnav.datasets.semmap.maps import CONTENT_DIR, SEMMAP_SUFFIX, FloorMap, load_info
 from semnav.errors import ConfigError, SemMapFormatError, SemNavError
+from semnav.limits import LimitsConfig
 from semnav.sim.house import House
 
 log = logging.getLogger(__name__)
@@ -30,13 +31,15 @@ class SemMapHouses:
         info_path: the ``<split>_info.pbz2`` file.
         config: conversion settings.
         scenes: only these scenes (all if None).
+        limits: the caps on reading the file (:func:`~semnav.datasets.semmap.maps.load_info`).
     """
 
     def __init__(self, info_path: str | Path, config: SemMapConfig = SemMapConfig(),
-                 scenes: Sequence[str] | None = None) -> None:
+                 scenes: Sequence[str] | None = None, limits: LimitsConfig = LimitsConfig()) -> None:
         self.path = Path(info_path)
         self.config = config
         self.scenes = tuple(scenes) if scenes else None
+        self.limits = limits
         self._maps: dict[str, FloorMap] | None = None
         self._builds: dict[str, FloorBuild] = {}
         self._houses: dict[str, House] = {}
@@ -44,7 +47,7 @@ class SemMapHouses:
     def maps(self) -> dict[str, FloorMap]:
         """House id -> :class:`FloorMap` (the file is read once)."""
         if self._maps is None:
-            self._maps = load_info(self.path, self.scenes)
+            self._maps = load_info(self.path, self.scenes, self.limits)
         return self._maps
 
     def house_ids(self) -> list[str]:
@@ -125,8 +128,8 @@ def file_sha256(path: Path) -> str:
     return h.hexdigest()
 
 
-def semmap_source(path: str | Path, config: SemMapConfig = SemMapConfig(),
-                  scenes: Sequence[str] | None = None) -> tuple[SemMapHouses, dict[str, Any], Path]:
+def semmap_source(path: str | Path, config: SemMapConfig = SemMapConfig(), scenes: Sequence[str] | None = None,
+                  limits: LimitsConfig = LimitsConfig()) -> tuple[SemMapHouses, dict[str, Any], Path]:
     """The houses of ``--semmap PATH``, their identity (what a run folder keeps) and the episode folder.
 
     The identity ``{"semmap": info file, "semmap_episodes": folder, "semmap_sha256": ..., "semmap_config":
@@ -135,16 +138,17 @@ def semmap_source(path: str | Path, config: SemMapConfig = SemMapConfig(),
 
     Raises:
         SemMapFormatError: see :func:`resolve_semmap_path` and :func:`load_info`.
+        LimitExceeded: the file is beyond ``limits``.
     """
     info, content = resolve_semmap_path(path)
-    houses = SemMapHouses(info, config, scenes)
+    houses = SemMapHouses(info, config, scenes, limits)
     houses.maps()  # a malformed file is refused here, before anything is written
     ident = {"semmap": str(info.resolve()), "semmap_episodes": str(content.resolve()), "semmap_sha256": file_sha256(info),
              "semmap_config": dataclasses.asdict(config), "semmap_scenes": list(scenes) if scenes else None}
     return houses, ident, content
 
 
-def source_from_identity(ident: Mapping[str, Any]) -> SemMapHouses:
+def source_from_identity(ident: Mapping[str, Any], limits: LimitsConfig = LimitsConfig()) -> SemMapHouses:
     """Rebuild the houses of a run from the identity :func:`semmap_source` gave (``semnav report --topdown``).
 
     Raises:
@@ -163,5 +167,5 @@ def source_from_identity(ident: Mapping[str, Any]) -> SemMapHouses:
     if sha and file_sha256(info) != sha:
         log.warning("%s changed since the run (sha256 differs): its houses may differ from the run's", info)
     scenes = ident.get("semmap_scenes")
-    return SemMapHouses(info, config, list(scenes) if scenes else None)
+    return SemMapHouses(info, config, list(scenes) if scenes else None, limits)
 

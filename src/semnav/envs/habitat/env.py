@@ -33,11 +33,12 @@ from semnav.envs.habitat._require import require_habitat
 habitat = require_habitat()
 
 from semnav.datasets.habitat.frames import world_xy, world_yaw  # noqa: E402
-from semnav.datasets.habitat.objectnav import spec_of_episode  # noqa: E402
+from semnav.datasets.habitat.objectnav import check_dataset_size, spec_of_episode  # noqa: E402
 from semnav.datatypes import Action, GoalTruth, Pose2D  # noqa: E402
 from semnav.envs.habitat.embodiment import action_names, gpu_device_id, habitat_node, sim_config_from_habitat  # noqa: E402
 from semnav.envs.habitat.simulator import SemnavSim  # noqa: E402  (registers Semnav-v0)
 from semnav.errors import SemNavError  # noqa: E402
+from semnav.limits import LimitsConfig  # noqa: E402
 from semnav.measures.base import StepFacts  # noqa: E402
 from semnav.sim.env import SimConfig  # noqa: E402
 from semnav.sim.episodes import EpisodeSpec  # noqa: E402
@@ -76,18 +77,25 @@ def _dataset_path(cfg: Any) -> Path:
     return Path(str(d.data_path).format(split=d.split))
 
 
-def load_episodes(cfg: Any) -> tuple[Any, list[EpisodeSpec]]:
+def load_episodes(cfg: Any, limits: LimitsConfig = LimitsConfig()) -> tuple[Any, list[EpisodeSpec]]:
     """The habitat dataset of a config and its episodes as our :class:`EpisodeSpec` (same order).
 
+    habitat-lab reads each episode file whole: they are checked against ``limits.document_mb`` first
+    (:func:`~semnav.datasets.habitat.objectnav.check_dataset_size`).
+
     Raises:
-        SemNavError: the episode file is missing, empty, or its episodes' scenes are not on disk (with a
-            hint when HM3D v1 episodes meet v0.2 scenes or the other way round).
+        SemNavError: the episode file is missing, empty, beyond ``limits``, or its episodes' scenes are not
+            on disk (with a hint when HM3D v1 episodes meet v0.2 scenes or the other way round).
     """
     h = habitat_node(cfg)
     path = _dataset_path(cfg)
     if not path.is_file():
         raise SemNavError(f"habitat dataset {str(path)!r} (habitat.dataset.data_path, split {h.dataset.split!r}) is "
                           "not on disk; see docs/habitat.md for where the episodes go")
+    try:
+        check_dataset_size(path, limits)
+    except (OSError, EOFError) as e:
+        raise SemNavError(f"habitat dataset {str(path)!r}: cannot be read ({type(e).__name__}: {e})") from None
     try:
         dataset = habitat.make_dataset(id_dataset=h.dataset.type, config=h.dataset)
     except Exception as e:  # noqa: BLE001

@@ -125,18 +125,21 @@ def test_an_absurd_sweep_is_refused_before_its_labels_are_made(tmp_path: Path, c
 
 
 def test_a_sweep_says_its_size_before_it_starts(tmp_path: Path, capsys, monkeypatch) -> None:
-    import semnav.cli.run
+    """Once everything is checked (a bad grid or folder is refused with its one line alone), before the first
+    episode: here the evaluation itself is replaced by a stop."""
+    import semnav.eval.evaluate
     from semnav.errors import SemNavError
 
-    def sampled(*a: Any, **kw: Any) -> Any:
-        raise SemNavError("stopped before sampling")
+    def run_eval(*a: Any, **kw: Any) -> Any:
+        raise SemNavError("stopped before the first episode")
 
-    monkeypatch.setattr(semnav.cli.run, "sampled", sampled)
+    monkeypatch.setattr(semnav.eval.evaluate, "run_eval", run_eval)
     argv = ["sweep", "--agent", "semnav", "--agent", "semnav-greedy", "--grid", "agent.scorer.noise_sigma=0,0.1,0.2",
-            "--episodes", "4", "--out", str(tmp_path / "run"), "--quiet"]
+            "--episodes", "2", "--out", str(tmp_path / "run"), "--quiet", *SMALL_SETS]
     assert main(argv) == 2
-    err = capsys.readouterr().err
-    assert "sweep: 2 agents x 3 settings = 6 labels, 4 episodes each: 24 episode runs" in err.splitlines()[0], err
+    lines = [s for s in capsys.readouterr().err.splitlines() if not s.startswith(("INFO ", "WARNING "))]
+    assert lines == ["sweep: 2 agents x 3 settings = 6 labels, 2 episodes each: 12 episode runs",
+                     "semnav: error: stopped before the first episode"], lines
 
 
 # ----------------------------------------------------------------------------- item 6: the small ones

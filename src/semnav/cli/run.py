@@ -86,12 +86,17 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     cfg.limits.check_sweep(size, shape)  # before the labels are made
     count = args.episodes or 10
     cfg.limits.check_episodes(count)
-    print(f"sweep: {shape} = {size} labels, {count} episodes each: {size * count} episode runs", file=sys.stderr)
     with config_errors():
         cfg, sweep = expand(cfg, agents, axes)
     labels = list(sweep.labels)
     houses, ident, episodes, files = sampled(args, cfg, count)
-    summary = run_sweep(eval_plan(args, labels, episodes, cfg, houses, ident, command="sweep", extra_files=files), sweep)
+
+    def starting() -> None:  # everything checked: the size, before the first episode
+        print(f"sweep: {shape} = {size} labels, {len(episodes)} episodes each: {size * len(episodes)} episode runs",
+              file=sys.stderr)
+
+    summary = run_sweep(eval_plan(args, labels, episodes, cfg, houses, ident, command="sweep", extra_files=files), sweep,
+                        starting)
     return finish(summary, labels, out / SWEEP_MD,
                    f"results in {out.resolve()} (sweep.md, sweep.png; summary.md has every label's details)")
 

@@ -35,7 +35,7 @@ import itertools
 import json
 import math
 import re
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -341,12 +341,18 @@ def merged_definition(out_dir: Path, sweep: Sweep, force: bool) -> dict[str, Any
     return out
 
 
-def run_sweep(plan: Any, sweep: Sweep) -> dict[str, Any]:
+def run_sweep(plan: Any, sweep: Sweep, starting: Callable[[], None] | None = None) -> dict[str, Any]:
     """Run (or resume) the evaluation of a sweep and write ``sweep.json``, ``sweep.md``, ``sweep.png``.
 
     Everything is checked before anything is written: the agents are built, the folder is checked as
     :func:`~semnav.eval.evaluate.run_eval` checks it, and ``sweep.json`` against the grid, all under the
     folder's lock, which is held until the sweep's outputs are written.
+
+    Args:
+        plan: the evaluation (an :class:`~semnav.eval.evaluate.EvalPlan` of the sweep's labels).
+        sweep: the grid and its labels.
+        starting: called once everything is checked, just before the first write (the command says the
+            sweep's size there).
 
     Returns:
         The evaluation's summary.
@@ -360,6 +366,8 @@ def run_sweep(plan: Any, sweep: Sweep) -> dict[str, Any]:
     with lock_folder(out):
         _check_folder(plan)  # the evaluation's own checks, before sweep.json is written
         definition = merged_definition(out, sweep, plan.force)
+        if starting is not None:
+            starting()
         with folder_errors(out):
             write_json(out / SWEEP_JSON, definition)
         summary = run_eval(plan)

@@ -14,7 +14,9 @@ Each case ends in one line and the documented exit status, before anything is wr
 
 from __future__ import annotations
 
+import contextlib
 import errno
+import importlib
 import json
 import logging
 import os
@@ -56,10 +58,16 @@ def no_sampling(monkeypatch: pytest.MonkeyPatch) -> None:
     """Fail the test if any episode is sampled (the refusals come first; before, they never came)."""
     import semnav.sim.episodes
 
+    with contextlib.suppress(ImportError):  # the commands sample through it (a function-level import)
+        importlib.import_module("semnav.datasets.ovon")
+
     def refuse(*a: Any, **kw: Any) -> Any:
         raise AssertionError("episodes were sampled")
 
-    monkeypatch.setattr(semnav.sim.episodes, "sample_episodes", refuse)
+    real = semnav.sim.episodes.sample_episodes
+    for module in list(sys.modules.values()):  # the function wherever it was imported by name
+        if getattr(module, "sample_episodes", None) is real:
+            monkeypatch.setattr(module, "sample_episodes", refuse)
 
 
 # ----------------------------------------------------------------------------- item 2: bombs

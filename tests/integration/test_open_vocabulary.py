@@ -45,6 +45,9 @@ def test_unknown_target_is_one_line_with_suggestions_and_exit_2(tmp_path: Path, 
     assert not (tmp_path / "x").exists()
     assert main(["eval", "--out", str(tmp_path / "y"), "--targets", "all", "--split", "ovon-val-seen"]) == 2
     assert "--split and --targets" in capsys.readouterr().err
+    for where in (["--semmap", str(tmp_path)], ["--env", "habitat", "--habitat-config", "x.yaml"]):
+        assert main(["eval", "--out", str(tmp_path / "z"), "--targets", "all", *where]) == 2  # their own episodes
+        assert "not --targets or --split" in capsys.readouterr().err
 
 
 @pytest.mark.egl

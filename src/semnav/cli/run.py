@@ -118,6 +118,9 @@ def _semmap_plan(args: argparse.Namespace, cfg: RunConfig) -> tuple[Any, dict[st
         raise SemNavError("--semmap and --houses are two house sources: give one of them")
     if sets_section(args.set, "sampler"):
         raise SemNavError("with --semmap the episodes come from the split's episode files: sampler.* settings do not apply")
+    if args.targets is not None or args.split is not None:
+        raise SemNavError("with --semmap the episodes (and their targets) come from the split's episode files, not "
+                          "--targets or --split")
     from semnav.datasets.semmap.episodes import draw_episodes, import_episodes
     from semnav.datasets.semmap.source import semmap_source
 

@@ -250,9 +250,17 @@ class Detector(Part, Protocol):
         """Ids of the distractor instances reported as the target this episode (known only in a simulator)."""
         ...
 
+    def knows(self, target: str) -> bool:
+        """Whether it can detect ``target`` at all (False: a model with no class for it)."""
+        ...
+
 
 class DetectorBase(PartBase):
-    """Defaults of :class:`Detector` beyond :class:`PartBase`: no confusions known."""
+    """Defaults of :class:`Detector` beyond :class:`PartBase`: no confusions known, every target known."""
+
+    def knows(self, target: str) -> bool:
+        """Whether it can detect ``target`` at all (False: a model with no class for it)."""
+        return True
 
     @property
     def reported_confusions(self) -> frozenset[int]:

@@ -406,6 +406,10 @@ class UltralyticsDetector(DetectorBase):
         self._class_ids: dict[str, int | None] = {}
         self._vocabulary: str | None = None
 
+    def knows(self, target: str) -> bool:
+        """Whether the model has a class for ``target`` (:meth:`class_id`)."""
+        return self.class_id(target) is not None
+
     def class_id(self, target: str) -> int | None:
         """The YOLO class id of ``target``, cached; None when the model cannot detect it.
 

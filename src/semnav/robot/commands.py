@@ -116,12 +116,15 @@ class PathTracker:
     def __init__(self, limits: VelocityLimits = VelocityLimits()) -> None:
         self.limits = limits
 
-    def twist(self, pose: Pose2D, path: Sequence[tuple[float, float]], dt: float) -> Twist:
+    def twist(self, pose: Pose2D, path: Sequence[tuple[float, float]], dt: float,
+              max_steer_rad: float | None = None) -> Twist:
         """The velocity toward ``path`` (odom (x, y) metres, from near the robot to its end) from ``pose``.
 
-        Turns in place while the lookahead point is more than ``rotate_in_place_rad`` off the heading,
-        else drives with pure pursuit's curvature, slowing to stop at the path's end. An empty path:
-        zero.
+        Without ``max_steer_rad``: turns in place while the lookahead point is more than
+        ``rotate_in_place_rad`` off the heading, else drives with pure pursuit's curvature, slowing to
+        stop at the path's end. With it: never turns in place, and steers toward the lookahead point as
+        if it were at most ``max_steer_rad`` off the heading (a step forward the agent checked along its
+        heading stays near that heading). An empty path: zero.
         """
         if not path:
             return Twist()
@@ -133,8 +136,15 @@ class PathTracker:
                 target = p
                 break
         to_end = math.hypot(end[0] - pose.x, end[1] - pose.y)
+        if max_steer_rad is not None:
+            alpha = wrap_angle(math.atan2(target[1] - pose.y, target[0] - pose.x) - pose.yaw)
+            alpha = max(-max_steer_rad, min(max_steer_rad, alpha))
+            dist = max(math.hypot(target[0] - pose.x, target[1] - pose.y), 4.0 * lim.lookahead_m)  # gentle arcs
+            target = (pose.x + dist * math.cos(pose.yaw + alpha), pose.y + dist * math.sin(pose.yaw + alpha))
+            to_end = max(to_end, dist)
         v, w = pursuit_twist(pose.x, pose.y, pose.yaw, target, to_end, lim.max_linear_mps, lim.max_angular_rps,
-                             lim.decel_mps2, lim.angular_decel_rps2, lim.rotate_in_place_rad, dt)
+                             lim.decel_mps2, lim.angular_decel_rps2,
+                             lim.rotate_in_place_rad if max_steer_rad is None else math.pi, dt)
         return Twist(v, w)
 
 

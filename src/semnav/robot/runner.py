@@ -66,6 +66,8 @@ class RobotConfig:
         max_linear_mps, max_angular_rps: speed limits, m/s and rad/s.
         decel_mps2, angular_decel_rps2: the braking our velocity controllers plan with.
         lookahead_m: the path tracker's lookahead, metres.
+        rotate_in_place_deg: the path tracker turns in place while its lookahead point is farther off the
+            heading than this, degrees.
         forward_step_m, turn_deg: the agent's step (metres) and turn (degrees).
         agent_radius_m: the robot's radius, metres.
         max_steps: decisions per search before it gives up.
@@ -88,6 +90,7 @@ class RobotConfig:
     decel_mps2: float = 0.8
     angular_decel_rps2: float = 2.5
     lookahead_m: float = 0.3
+    rotate_in_place_deg: float = 25.0
     forward_step_m: float = 0.25
     turn_deg: float = 30.0
     agent_radius_m: float = 0.18
@@ -127,7 +130,7 @@ class RobotConfig:
     def limits(self) -> VelocityLimits:
         """The speed limits of our controllers."""
         return VelocityLimits(self.max_linear_mps, self.max_angular_rps, self.decel_mps2, self.angular_decel_rps2,
-                              self.lookahead_m)
+                              self.lookahead_m, math.radians(self.rotate_in_place_deg))
 
     @property
     def rule(self) -> SegmentRule:

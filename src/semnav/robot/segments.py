@@ -7,7 +7,9 @@ runner executes it as a segment until the next decision is due:
   sent to the robot as the action); the next decision is due when the motion is done.
 * ``cmd_vel``: while the agent follows a path (explore, approach) and steps forward, our
   :class:`~semnav.robot.commands.PathTracker` drives toward the path's next point without stopping
-  (an arc, not the step's straight line); its turns (the agent turns where its map says the way ahead
+  (an arc, not the step's straight line; steering as if the point were at most half a turn off the
+  heading, since the agent checked the step along its heading), never faster than it can brake to a stop by the step's end
+  (the agent checked one step ahead on its map, and its next decision may be a turn); its turns (the agent turns where its map says the way ahead
   is not free) and the steps and turns of its other behaviours (spin, escape) are relative motions.
   The next decision is due once the robot has moved a step (``forward_step_m``), turned a turn
   (``turn_rad``, when the action was a turn), stalled (no motion for ``stall_s``: blocked), or after
@@ -129,7 +131,15 @@ class Segment:
     def twist(self, pose: Pose2D, now: float, dt: float) -> Twist:
         """The velocity to hold now (cmd_vel and discrete via cmd_vel)."""
         if self.follows_path:
-            return self.tracker.twist(pose, self.path, dt)
+            steer = None if self.action != Action.MOVE_FORWARD else self.rule.turn_rad / 2.0
+            tw = self.tracker.twist(pose, self.path, dt, steer)
+            # able to stop by the step's end: the agent checked one step ahead, and may turn next
+            left = self.rule.forward_step_m - self.start.distance_to(pose)
+            cap = math.sqrt(2.0 * self.tracker.limits.decel_mps2 * max(left, 0.0))
+            if tw.linear_x > cap:
+                k = cap / tw.linear_x
+                return Twist(cap, tw.angular_z * k)
+            return tw
         return self.motion.twist(pose, now, dt)
 
     def progressed(self, pose: Pose2D, now: float, closed_loop: bool = True) -> bool:

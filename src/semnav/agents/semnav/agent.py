@@ -177,7 +177,8 @@ class SemNavAgent(AgentBase):
     def episode_facts(self) -> dict[str, Any]:
         """``confusions_reported`` by the detector (when any), the scorer's ``vlm_model`` (when named) and,
         when scores are fused, ``scoring_min_answered`` (``agent.scoring.min_answered``: the summary's
-        share of answered frames below which it warns)."""
+        share of answered frames below which it warns); ``target_undetectable`` when the detector has
+        no class for the target (the robot interface warns)."""
         facts: dict[str, Any] = {}
         if self.config.use_values:
             facts["scoring_min_answered"] = float(self.config.scoring.min_answered)
@@ -187,6 +188,8 @@ class SemNavAgent(AgentBase):
         model = self.scorer.vlm_model
         if model is not None:
             facts["vlm_model"] = model
+        if not self.detector.knows(self.episode.target):
+            facts["target_undetectable"] = True
         return facts
 
     @property

@@ -54,6 +54,7 @@ class SegmentRule:
         stall_s: a segment whose robot has not moved (1 cm, 1 degree) for this long is over (blocked).
         goal_change_m, goal_change_rad: a goal pose is re-issued when it moves more than this.
         approach_offset_m: a goal pose toward a found object stops this far before it, facing it.
+        max_steer_rad: a step forward steers as if the path's next point were at most this off the heading.
     """
 
     forward_step_m: float
@@ -63,6 +64,7 @@ class SegmentRule:
     goal_change_m: float = 0.3
     goal_change_rad: float = math.radians(20.0)
     approach_offset_m: float = 0.6
+    max_steer_rad: float = 0.0
 
 
 class Segment:
@@ -131,7 +133,7 @@ class Segment:
     def twist(self, pose: Pose2D, now: float, dt: float) -> Twist:
         """The velocity to hold now (cmd_vel and discrete via cmd_vel)."""
         if self.follows_path:
-            steer = None if self.action != Action.MOVE_FORWARD else self.rule.turn_rad / 2.0
+            steer = None if self.action != Action.MOVE_FORWARD else self.rule.max_steer_rad
             tw = self.tracker.twist(pose, self.path, dt, steer)
             # able to stop by the step's end: the agent checked one step ahead, and may turn next
             left = self.rule.forward_step_m - self.start.distance_to(pose)

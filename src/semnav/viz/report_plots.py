@@ -1,8 +1,8 @@
 """Bar charts of a run summary (see :func:`semnav.eval.report.build_summary`), written as PNG.
 
 * ``metrics.png``: SR, SPL and SoftSPL per agent, bars at the mean, whiskers at the bootstrap interval.
-* ``categories.png``: SR and SPL per target category and agent, with intervals (horizontal bars, sorted by
-  the first agent's SR, when there are more than :data:`MAX_UPRIGHT` categories: open-vocabulary runs).
+* ``categories.png``: SR and SPL per target category and agent, with intervals (horizontal bars, best mean SR
+  first, when there are more than :data:`MAX_UPRIGHT` categories: open-vocabulary runs).
 * ``splits.png``: SR and SPL per OVON-style split and agent, when the summary has ``per_split``.
 * ``failure_modes.png``: the share of each outcome per agent, stacked.
 """
@@ -88,17 +88,23 @@ def _per_group_figure(agents: Mapping[str, Any], key: str, what: str, path: Path
         return None
     nan = {"mean": None, "lo": None, "hi": None}
     metrics = (("success_rate", "SR"), ("spl", "SPL"))
-    if len(groups) > MAX_UPRIGHT:
-        first = agents[names[0]].get(key) or {}
-        groups.sort(key=lambda c: (-(first.get(c, {}).get("success_rate", nan)["mean"] or 0.0), c))
+    if len(groups) > MAX_UPRIGHT:  # best first, by the agents' mean SR
+        def mean_sr(c: str) -> float:
+            return float(np.mean([((agents[a].get(key) or {}).get(c, {}).get("success_rate", nan)["mean"] or 0.0)
+                                  for a in names]))
+
+        groups.sort(key=lambda c: (-mean_sr(c), c))
         fig, axes = _figure(9.0, 1.0 + 0.16 * len(groups) * max(1, len(names)) ** 0.5, ncols=2)
         draw = _hbars
     else:
-        fig, axes = _figure(3.0 + 1.2 * len(groups), 4.0, ncols=2)
+        per_group = max(1.2, 0.11 * max(len(g) for g in groups))  # room for long names ("ovon-val-unseen")
+        fig, axes = _figure(3.0 + per_group * len(groups), 4.0, ncols=2)
         draw = _bars
     for ax, (k, lab) in strict_zip(axes, metrics):
         draw(ax, groups, [(a, [(agents[a].get(key) or {}).get(c, {}).get(k, nan) for c in groups]) for a in names])
         ax.set_title(f"{lab} per {what}")
+    if draw is _hbars:
+        axes[1].set_yticklabels([])  # the rows are the left panel's
     axes[0].legend(fontsize=8)
     _save(fig, path)
     return path

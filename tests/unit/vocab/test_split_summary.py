@@ -31,3 +31,16 @@ def test_runs_on_the_six_have_no_split_table() -> None:
     s = build_summary(rows)["agents"]["semnav"]
     assert "per_split" not in s and set(s["per_category"]) == {"sofa", "bed"}
     assert "## Per split" not in summary_markdown(build_summary(rows))
+
+
+def test_plots_of_an_open_vocabulary_run(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    from semnav.viz.report_plots import MAX_UPRIGHT, save_report_plots
+
+    cats = ["sofa", "kettle", "laptop", "pen", "mug", "bowl", "book", "pillow", "vase", "lamp", "toilet", "bed", "cart",
+            "box"]
+    assert len(cats) > MAX_UPRIGHT
+    written = save_report_plots(build_summary([_row(i, c, i % 2 == 0) for i, c in enumerate(cats)]), tmp_path)
+    assert {p.name for p in written} == {"metrics.png", "categories.png", "splits.png", "failure_modes.png"}
+    assert all(p.stat().st_size > 0 for p in written)
+    six = save_report_plots(build_summary([_row(0, "sofa", True)]), tmp_path / "six")
+    assert "splits.png" not in {p.name for p in six}

@@ -1,4 +1,4 @@
-"""Command line: ``semnav demo | eval | sweep | report | show-house | export-habitat-dataset | bench``.
+"""Command line: ``semnav demo | eval | sweep | report | show-house | export-habitat-dataset | bench | ros2``.
 
 Every error a user can cause (bad option, bad setting, bad file, an output folder that is read-only,
 full, a file or another run's, a missing optional package, no EGL) ends in one clear line on stderr
@@ -15,7 +15,8 @@ written. Exit statuses:
   first, the records written so far are kept and re-running the same command resumes.
 
 The commands live in :mod:`semnav.cli.run` (``eval``, ``sweep``, ``demo``, ``export-habitat-dataset``)
-and :mod:`semnav.cli.report` (``report``, ``show-house``, ``bench``); what they share in
+and :mod:`semnav.cli.report` (``report``, ``show-house``, ``bench``), :mod:`semnav.cli.ros2` (``ros2 run | sim |
+bench | record | replay``); what they share in
 :mod:`semnav.cli.common`.
 """
 
@@ -39,6 +40,7 @@ from semnav.cli.common import (
     termination_signal,
 )
 from semnav.cli.report import cmd_bench, cmd_report, cmd_show_house
+from semnav.cli.ros2 import add_ros2
 from semnav.cli.run import (
     add_run_options,
     add_view_options,
@@ -57,6 +59,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True, parser_class=Parser)
     _add_runs(sub)
     _add_tools(sub)
+    add_ros2(sub)
     return p
 
 

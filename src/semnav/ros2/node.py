@@ -1,0 +1,177 @@
+"""``semnav ros2 run``: the rclpy node around :class:`~semnav.ros2.core.NodeCore`.
+
+The node subscribes the cameras, their CameraInfo and the odometry with sensor-data QoS (best effort:
+reliable publishers match too) and the target with reliable QoS; it publishes the command of its mode,
+the status, the maps and the frontiers (:mod:`semnav.ros2.qos`). Every callback hands its message to the
+core and publishes what the core returns; a 10 Hz wall-clock timer lets the core notice an odometry gap
+when nothing arrives (with ``use_sim_time`` it only repeats the status: the sim's clock stands still between
+its ticks, and a step at a wall-clock moment would make runs differ). On shutdown (Ctrl-C, SIGTERM) it publishes zero velocity and, in goal_pose mode,
+cancels the navigation goal (``action_msgs/srv/CancelGoal`` on the navigation action's cancel service;
+where no such service answers, a goal at the robot's own pose).
+
+It imports only ``rclpy`` and the standard message packages, so it runs on a sourced system ROS 2
+(Humble, Jazzy) as on the ``semnav[ros2]`` wheels.
+"""
+
+from __future__ import annotations
+
+import logging
+from typing import Any
+
+from semnav.ros2 import qos
+from semnav.ros2._require import require_rclpy
+from semnav.ros2.core import NodeCore, Out
+from semnav.ros2.kit import RclpyKit
+from semnav.ros2.settings import NodeSettings
+
+log = logging.getLogger("semnav.ros2")
+
+OUTPUT_TYPES: dict[str, tuple[str, str]] = {
+    "goal_pose": ("geometry_msgs/msg/PoseStamped", "command"), "cmd_vel": ("geometry_msgs/msg/Twist", "command"),
+    "action": ("std_msgs/msg/String", "command"), "status": ("std_msgs/msg/String", "command"),
+    "map": ("nav_msgs/msg/OccupancyGrid", "latched"), "value_map": ("nav_msgs/msg/OccupancyGrid", "latched"),
+    "frontiers": ("visualization_msgs/msg/MarkerArray", "latched"),
+    "object_pose": ("geometry_msgs/msg/PoseStamped", "latched"),
+}
+"""Output key -> (message type, QoS kind)."""
+
+TIMER_PERIOD_S = 0.1
+"""Wall seconds between the core's periodic steps (odometry-gap detection)."""
+
+
+def qos_of(kind: str) -> Any:
+    """The QoS profile of a kind: ``sensor``, ``command``, ``latched``."""
+    return {"sensor": qos.sensor_qos, "command": qos.command_qos, "latched": qos.latched_qos}[kind]()
+
+
+class SemnavNode:
+    """The ROS 2 node (see the module docstring).
+
+    Args:
+        settings: the node's settings.
+        name: the node's name.
+        namespace: its namespace (relative topic names resolve in it); None: the default.
+        context: an rclpy context (None: the global one, initialised by the caller).
+        use_sim_time: take the time from ``/clock`` (``semnav ros2 sim``).
+    """
+
+    def __init__(self, settings: NodeSettings, name: str = "semnav", namespace: str | None = None,
+                 context: Any = None, use_sim_time: bool = False) -> None:
+        rclpy = require_rclpy()
+        from rclpy.clock import Clock, ClockType
+        from rclpy.parameter import Parameter
+
+        self.kit = RclpyKit()
+        self.use_sim_time = use_sim_time
+        overrides = [Parameter("use_sim_time", Parameter.Type.BOOL, True)] if use_sim_time else []
+        self.node = rclpy.create_node(name, namespace=namespace, context=context, parameter_overrides=overrides)
+        self.core = NodeCore(settings, self.kit)
+        topics = settings.node.topics
+        self.publishers: dict[str, Any] = {}
+        for key, (typename, kind) in OUTPUT_TYPES.items():
+            topic = getattr(topics, key)
+            if topic:
+                self.publishers[key] = self.node.create_publisher(self.kit.cls(typename), topic, qos_of(kind))
+        self._subscribe(topics)
+        self.cancel_client = None
+        if topics.cancel_goal:
+            from action_msgs.srv import CancelGoal
+
+            self.cancel_client = self.node.create_client(CancelGoal, topics.cancel_goal)
+        self.timer = self.node.create_timer(TIMER_PERIOD_S, self._on_timer, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        log.info("semnav node up: mode %s, agent %s, target %r", settings.robot.mode, settings.agent, settings.target)
+
+    def _subscribe(self, topics: Any) -> None:
+        core, k = self.core, self.kit
+        inputs = [("rgb", "sensor_msgs/msg/Image", core.on_rgb, "sensor"),
+                  ("depth", "sensor_msgs/msg/Image", core.on_depth, "sensor"),
+                  ("rgb_info", "sensor_msgs/msg/CameraInfo", lambda msg: core.on_camera_info("rgb", msg), "sensor"),
+                  ("depth_info", "sensor_msgs/msg/CameraInfo", lambda msg: core.on_camera_info("depth", msg), "sensor"),
+                  ("odom", "nav_msgs/msg/Odometry", core.on_odometry, "sensor"),
+                  ("target", "std_msgs/msg/String", core.on_target, "command")]
+        if core.needs_labels:
+            inputs += [("labels", "sensor_msgs/msg/Image", core.on_labels, "sensor"),
+                       ("room_types", "std_msgs/msg/String", core.on_room_types, "command")]
+        self.subscriptions = []
+        for key, typename, handler, kind in inputs:
+            topic = getattr(topics, key)
+            if topic:
+                self.subscriptions.append(self.node.create_subscription(
+                    k.cls(typename), topic, self._callback(handler, key), qos_of(kind)))
+
+    def _callback(self, handler: Any, trigger: str) -> Any:
+        def on_message(msg: Any) -> None:
+            handler(msg)
+            self.publish(self.core.step(self.now(), trigger))
+
+        return on_message
+
+    def _on_timer(self) -> None:
+        if self.use_sim_time:  # sim time stands still between the sim's ticks: no step, the status only
+            self.publish(self.core.heartbeat(self.now()))
+        else:
+            self.publish(self.core.step(self.now(), "timer"))
+
+    def now(self) -> float:
+        """The node's ROS time in seconds. With use_sim_time: ``/clock``, or the newest input stamp when that is
+        later (the clock's message may come after the tick's inputs: the decision must not depend on it)."""
+        t = self.node.get_clock().now().nanoseconds * 1e-9
+        return max(t, self.core.latest_stamp) if self.use_sim_time else t
+
+    def publish(self, outs: list[Out]) -> None:
+        """Publish the core's outputs (a ``cancel_goal`` calls the cancel service)."""
+        for o in outs:
+            if o.key == "cancel_goal":
+                self._cancel_goal()
+                continue
+            pub = self.publishers.get(o.key)
+            if pub is not None:
+                pub.publish(o.msg)
+
+    def _cancel_goal(self) -> None:
+        client = self.cancel_client
+        if client is not None and client.service_is_ready():
+            from action_msgs.srv import CancelGoal
+
+            client.call_async(CancelGoal.Request())  # an empty goal_info: cancel every goal
+            log.info("navigation goal cancelled (%s)", self.core.topics.cancel_goal)
+            return
+        held = self.core.hold_goal(self.now())
+        if held is not None:
+            self.publish([held])
+            log.info("no cancel service (%s): sent a goal at the robot's own pose instead", self.core.topics.cancel_goal)
+
+    def shutdown(self) -> None:
+        """Publish zero velocity / cancel the goal, then destroy the node."""
+        try:
+            self.publish(self.core.shutdown(self.now()))
+        finally:
+            self.core.close()
+            self.node.destroy_node()
+
+
+def run_node(settings: NodeSettings, namespace: str | None = None, use_sim_time: bool = False,
+             ros_args: list[str] | None = None) -> int:
+    """Run the node until Ctrl-C / SIGTERM (``semnav ros2 run``); 0 on a clean stop."""
+    rclpy = require_rclpy()
+    rclpy.init(args=["semnav", *(ros_args or [])], signal_handler_options=_no_signal_handlers())
+    node = SemnavNode(settings, namespace=namespace, use_sim_time=use_sim_time)
+    try:
+        rclpy.spin(node.node)
+    except KeyboardInterrupt:
+        log.info("stopping: zero velocity%s", ", goal cancelled" if settings.robot.mode == "goal_pose" else "")
+    finally:
+        node.shutdown()
+        if rclpy.ok():
+            rclpy.shutdown()
+    return 0
+
+
+def _no_signal_handlers() -> Any:
+    """rclpy's option to leave SIGINT / SIGTERM to semnav's CLI (they raise KeyboardInterrupt there)."""
+    from rclpy.signals import SignalHandlerOptions
+
+    return SignalHandlerOptions.NO
+
+
+__all__ = ["OUTPUT_TYPES", "SemnavNode", "qos_of", "run_node"]

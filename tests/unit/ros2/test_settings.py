@@ -1,0 +1,50 @@
+"""The node's settings (semnav.ros2.settings): a params file (plain or ROS 2's), --set, --target, --agent."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from semnav.errors import ConfigError
+from semnav.ros2.settings import load_settings
+
+
+def test_defaults() -> None:
+    s = load_settings()
+    assert (s.target, s.agent, s.robot.mode) == ("", "semnav", "cmd_vel")
+    assert s.node.topics.goal_pose == "goal_pose" and s.node.topics.status == "semnav/status"
+
+
+def test_a_ros2_params_file_with_dotted_keys(tmp_path: Path) -> None:
+    p = tmp_path / "robot.yaml"
+    p.write_text("semnav:\n  ros__parameters:\n    target: bed\n    robot.mode: goal_pose\n"
+                 "    node.topics.rgb: /cam/color/image_raw\n    node:\n      rgb_mount: {x: 0.1, z: 1.2, pitch: 0.3}\n"
+                 "    agent: {name: semnav-greedy}\n", encoding="utf-8")
+    s = load_settings(p)
+    assert (s.target, s.agent, s.robot.mode) == ("bed", "semnav-greedy", "goal_pose")
+    assert s.node.topics.rgb == "/cam/color/image_raw" and s.node.rgb_mount.pitch == 0.3
+    assert s.node.rgb_mount.z == 1.2
+
+
+def test_set_and_options_win_over_the_file(tmp_path: Path) -> None:
+    p = tmp_path / "p.yaml"
+    p.write_text("target: bed\nrobot: {mode: goal_pose}\nagent: {planner: {name: greedy}}\n", encoding="utf-8")
+    s = load_settings(p, ["robot.mode=discrete", "agent.planner.name=nearest"], target="chair", agent="semnav")
+    assert (s.target, s.robot.mode, s.agent) == ("chair", "discrete", "semnav")
+    assert s.agent_overrides == {"planner": {"name": "nearest"}}
+    assert load_settings(None, [], None).to_tree()["agent"] == {"name": "semnav"}
+
+
+@pytest.mark.parametrize(("sets", "match"), [
+    (["robot.mdoe=goal_pose"], "mode"),
+    (["node.topics.rbg=/x"], "rgb"),
+    (["colour=1"], "unknown setting 'colour'"),
+    (["robot.mode=fly"], "mode must be one of"),
+    (["agent.planner.name=nope"], "nope"),
+    (["node.map_every=0"], "map_every"),
+])
+def test_bad_settings_are_one_line_errors(sets: list[str], match: str) -> None:
+    with pytest.raises(ConfigError, match=match) as e:
+        load_settings(None, sets)
+    assert "\n" not in str(e.value)

@@ -286,7 +286,7 @@ class NodeCore:
         if not self._cameras_set:
             missing = [self._info_topic(w) for w in ("rgb", "depth") if w not in self._infos]
             if missing:
-                self.throttle.warn("camera_info", f"waiting for camera_info on {' and '.join(missing)}")
+                self._note_waiting(f"camera_info on {' and '.join(missing)}", "waiting for ")
             return [self._status(now, None)]
         t0 = time.thread_time()
         rs = self.runner.step(now)
@@ -299,7 +299,7 @@ class NodeCore:
         outs.append(self._status(now, rs))
         return outs
 
-    def _note_waiting(self, waiting: str | None) -> None:
+    def _note_waiting(self, waiting: str | None, prefix: str = "waiting: ") -> None:
         """Warn (throttled) about a wait that lasts: a frame waiting a moment for its odometry is normal."""
         if waiting is None:
             self._waiting_since.clear()
@@ -307,7 +307,7 @@ class NodeCore:
         key = "waiting:" + re.sub(r"[-+0-9.e]+", "#", waiting)
         since = self._waiting_since.setdefault(key, time.monotonic())
         if time.monotonic() - since >= WAIT_WARN_S:
-            self.throttle.warn(key, f"waiting: {waiting}")
+            self.throttle.warn(key, f"{prefix}{waiting}")
 
     def _commands(self, rs: RobotStep, now: float, trigger: str) -> list[Out]:
         cmd: Command = rs.command

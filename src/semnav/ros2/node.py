@@ -35,6 +35,9 @@ OUTPUT_TYPES: dict[str, tuple[str, str]] = {
 }
 """Output key -> (message type, QoS kind)."""
 
+SHUTDOWN_FLUSH_S = 2.0
+"""Wall seconds the node waits at shutdown for its zero velocity / goal cancel to be delivered."""
+
 TIMER_PERIOD_S = 0.1
 """Wall seconds between the core's periodic steps (odometry-gap detection)."""
 
@@ -74,12 +77,14 @@ class SemnavNode:
                 self.publishers[key] = self.node.create_publisher(self.kit.cls(typename), topic, qos_of(kind))
         self._subscribe(topics)
         self.cancel_client = None
+        self._cancel_future: Any = None
         if topics.cancel_goal:
             from action_msgs.srv import CancelGoal
 
             self.cancel_client = self.node.create_client(CancelGoal, topics.cancel_goal)
         self.timer = self.node.create_timer(TIMER_PERIOD_S, self._on_timer, clock=Clock(clock_type=ClockType.STEADY_TIME))
         log.info("semnav node up: mode %s, agent %s, target %r", settings.robot.mode, settings.agent, settings.target)
+        self.publish(self.core.heartbeat(self.now()))  # the first status: the node is up
 
     def _subscribe(self, topics: Any) -> None:
         core, k = self.core, self.kit
@@ -133,7 +138,7 @@ class SemnavNode:
         if client is not None and client.service_is_ready():
             from action_msgs.srv import CancelGoal
 
-            client.call_async(CancelGoal.Request())  # an empty goal_info: cancel every goal
+            self._cancel_future = client.call_async(CancelGoal.Request())  # an empty goal_info: cancel every goal
             log.info("navigation goal cancelled (%s)", self.core.topics.cancel_goal)
             return
         held = self.core.hold_goal(self.now())
@@ -142,12 +147,48 @@ class SemnavNode:
             log.info("no cancel service (%s): sent a goal at the robot's own pose instead", self.core.topics.cancel_goal)
 
     def shutdown(self) -> None:
-        """Publish zero velocity / cancel the goal, then destroy the node."""
+        """Publish zero velocity / cancel the goal (and wait until they are delivered), then destroy the node."""
         try:
-            self.publish(self.core.shutdown(self.now()))
+            outs = self.core.shutdown(self.now())
+            self._await_peers([o.key for o in outs])
+            self.publish(outs)
+            self._flush([o.key for o in outs])
         finally:
             self.core.close()
             self.node.destroy_node()
+
+
+    def _await_peers(self, keys: list[str], timeout_s: float = SHUTDOWN_FLUSH_S) -> None:
+        """Before the last messages: wait (a little) for subscribers the graph shows but this node has not matched
+        yet, and for the cancel service — a base or a navigation stack that has only just come up."""
+        import time
+
+        deadline = time.monotonic() + timeout_s
+        for key in keys:
+            pub = self.publishers.get(key)
+            if pub is None:
+                continue
+            topic = pub.topic_name
+            while (self.node.count_subscribers(topic) > pub.get_subscription_count() and time.monotonic() < deadline):
+                time.sleep(0.02)
+        if self.cancel_client is not None and "cancel_goal" in keys:
+            self.cancel_client.wait_for_service(timeout_sec=max(0.0, deadline - time.monotonic()))
+        log.debug("shutdown: cmd_vel matched %s, cancel service %s",
+                  self.publishers["cmd_vel"].get_subscription_count() if "cmd_vel" in self.publishers else None,
+                  self.cancel_client.service_is_ready() if self.cancel_client is not None else None)
+
+    def _flush(self, keys: list[str], timeout_s: float = SHUTDOWN_FLUSH_S) -> None:
+        """Wait until the subscribers acknowledged the last messages of ``keys`` (and a cancel call answered)."""
+        from rclpy.duration import Duration
+
+        for key in keys:
+            pub = self.publishers.get(key)
+            if pub is not None and pub.get_subscription_count() > 0:
+                pub.wait_for_all_acked(Duration(seconds=timeout_s))
+        if self._cancel_future is not None:
+            import rclpy
+
+            rclpy.spin_until_future_complete(self.node, self._cancel_future, timeout_sec=timeout_s)
 
 
 def run_node(settings: NodeSettings, namespace: str | None = None, use_sim_time: bool = False,
@@ -155,13 +196,15 @@ def run_node(settings: NodeSettings, namespace: str | None = None, use_sim_time:
     """Run the node until Ctrl-C / SIGTERM (``semnav ros2 run``); 0 on a clean stop."""
     rclpy = require_rclpy()
     rclpy.init(args=["semnav", *(ros_args or [])], signal_handler_options=_no_signal_handlers())
-    node = SemnavNode(settings, namespace=namespace, use_sim_time=use_sim_time)
+    node = None
     try:
+        node = SemnavNode(settings, namespace=namespace, use_sim_time=use_sim_time)
         rclpy.spin(node.node)
     except KeyboardInterrupt:
         log.info("stopping: zero velocity%s", ", goal cancelled" if settings.robot.mode == "goal_pose" else "")
     finally:
-        node.shutdown()
+        if node is not None:
+            node.shutdown()
         if rclpy.ok():
             rclpy.shutdown()
     return 0

@@ -50,6 +50,9 @@ def test_no_camera_info_waits_naming_the_topics(caplog: pytest.LogCaptureFixture
     core.on_odometry(m.odometry_msg(KIT, 1.0, 0.0, 0.0, 0.0))
     with caplog.at_level(logging.WARNING, "semnav.ros2"):
         outs = core.step(1.0, "odom")
+        assert "camera_info" not in caplog.text  # a moment's wait is normal
+        core._waiting_since = {k: v - 2.0 for k, v in core._waiting_since.items()}  # ... a lasting one is warned
+        outs = core.step(1.0, "odom")
     assert [o.key for o in outs] == ["status"] and last_status(outs)["cameras"] is False
     assert "waiting for camera_info on camera/color/camera_info and camera/aligned_depth_to_color/camera_info" in caplog.text
 

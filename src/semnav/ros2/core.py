@@ -18,7 +18,7 @@ import logging
 import math
 import re
 import time
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -28,7 +28,7 @@ from numpy.typing import NDArray
 from semnav.datatypes import Action, LabelFrames
 from semnav.robot.commands import Command, CommandMode
 from semnav.robot.runner import MapView, RobotRunner, RobotStep
-from semnav.robot.sensors import CameraInfo, RobotInputError, camera_spec
+from semnav.robot.sensors import CameraInfo, Mount, RobotInputError, camera_spec
 from semnav.robot.timing import Odometry
 from semnav.ros2 import messages as m
 from semnav.ros2.kit import MessageKit
@@ -122,6 +122,8 @@ class NodeCore:
         self._sent: str | None = None
         self._decision: dict[str, Any] = {}
         self._waiting_since: dict[str, float] = {}
+        self.base_frame = ""
+        self.mount_lookup: Callable[[str, str], Mount | None] | None = None
         self.target = ""
         self.frame_stats: list[dict[str, float]] = []
         if settings.target:
@@ -174,10 +176,13 @@ class NodeCore:
         if rgb is None or depth is None:
             return
         cfg = self.settings.node
+        rgb_mount, depth_mount = self._mount(rgb, cfg.rgb_mount), self._mount(depth, cfg.depth_mount)
+        if rgb_mount is None or depth_mount is None:
+            return
         try:
-            dspec = camera_spec(depth, cfg.depth_mount, cfg.depth_range, cfg.rectified, name="depth")
-            aligned = _same_camera(rgb, depth) and cfg.rgb_mount == cfg.depth_mount
-            rspec = None if aligned else camera_spec(rgb, cfg.rgb_mount, cfg.depth_range, cfg.rectified, name="rgb")
+            dspec = camera_spec(depth, depth_mount, cfg.depth_range, cfg.rectified, name="depth")
+            aligned = _same_camera(rgb, depth) and rgb_mount == depth_mount
+            rspec = None if aligned else camera_spec(rgb, rgb_mount, cfg.depth_range, cfg.rectified, name="rgb")
             self.runner.set_cameras(dspec, rspec)
         except (RobotInputError, ValueError) as e:
             self.throttle.warn("cameras", f"camera_info on {self.topics.depth_info} / {self.topics.rgb_info}: {e}")
@@ -185,6 +190,20 @@ class NodeCore:
         self._cameras_set = True
         log.info("cameras: depth %dx%d, rgb %s", depth.width, depth.height,
                  "the same (aligned depth)" if rspec is None else f"{rgb.width}x{rgb.height}")
+
+    def _mount(self, info: CameraInfo, fallback: Mount) -> Mount | None:
+        """The camera's mount: from tf (``mount_lookup``: base frame -> the CameraInfo's frame) when there is one,
+        else the settings'; None while tf has no transform yet (and odometry has not named the base frame)."""
+        if self.mount_lookup is None or not info.frame_id:
+            return fallback
+        if not self.base_frame:
+            self.throttle.warn("tf-base", f"tf: waiting for odometry on {self.topics.odom} to name the base frame")
+            return None
+        mount = self.mount_lookup(self.base_frame, info.frame_id)
+        if mount is None:
+            self.throttle.warn(f"tf-{info.frame_id}", f"tf: no transform {self.base_frame} -> {info.frame_id} yet "
+                               "(set node.use_tf=false to use node.rgb_mount / depth_mount)")
+        return mount
 
     def on_rgb(self, msg: Any) -> None:
         """A colour ``sensor_msgs/Image`` (rgb8, bgr8, rgba8, bgra8, mono8)."""
@@ -270,6 +289,10 @@ class NodeCore:
             return
         if not self.frame_id:
             self.frame_id = pose.frame_id or "odom"
+        if not self.base_frame and str(msg.child_frame_id):
+            self.base_frame = str(msg.child_frame_id)
+            if not self._cameras_set:
+                self._try_cameras()
         v, w = m.twist(msg.twist)
         odom = Odometry(pose.t, pose.x, pose.y, pose.yaw, v, w)
         self._last_pose = odom
@@ -379,7 +402,8 @@ class NodeCore:
         occ[view.explored] = 0
         occ[view.obstacles] = 100
         val = np.full(view.explored.shape, -1, dtype=np.int8)
-        val[view.explored] = np.clip(np.rint(100.0 * view.value[view.explored]), 0, 100).astype(np.int8)
+        if view.value is not None:
+            val[view.explored] = np.clip(np.rint(100.0 * view.value[view.explored]), 0, 100).astype(np.int8)
         outs = [Out("map", m.grid_msg(k, occ, view.resolution, origin, t, frame)),
                 Out("value_map", m.grid_msg(k, val, view.resolution, origin, t, frame))]
         markers = [m.marker_msg(k, t, frame, "", 0, m.MARKER_SPHERE, 0.0, m.p_colour(k, 0.0), action=m.MARKER_DELETEALL)]

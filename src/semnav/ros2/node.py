@@ -82,9 +82,35 @@ class SemnavNode:
             from action_msgs.srv import CancelGoal
 
             self.cancel_client = self.node.create_client(CancelGoal, topics.cancel_goal)
+        if settings.node.use_tf:
+            self.core.mount_lookup = self._tf_lookup()
         self.timer = self.node.create_timer(TIMER_PERIOD_S, self._on_timer, clock=Clock(clock_type=ClockType.STEADY_TIME))
         log.info("semnav node up: mode %s, agent %s, target %r", settings.robot.mode, settings.agent, settings.target)
         self.publish(self.core.heartbeat(self.now()))  # the first status: the node is up
+
+    def _tf_lookup(self) -> Any:
+        """A base -> camera lookup in tf2 (``Mount.from_optical`` of the optical frame), or None without tf2_ros."""
+        try:
+            import tf2_ros
+        except ImportError:
+            log.info("tf2_ros is not installed: the camera mounts come from node.rgb_mount / node.depth_mount")
+            return None
+        from rclpy.time import Time
+
+        from semnav.robot.sensors import Mount
+
+        self._tf_buffer = tf2_ros.Buffer()
+        self._tf_listener = tf2_ros.TransformListener(self._tf_buffer, self.node)
+
+        def lookup(base: str, camera: str) -> Mount | None:
+            try:
+                tf = self._tf_buffer.lookup_transform(base, camera, Time())
+            except Exception:  # tf2's LookupException, ExtrapolationException, ...: not there yet
+                return None
+            t, q = tf.transform.translation, tf.transform.rotation
+            return Mount.from_optical(t.x, t.y, t.z, q.x, q.y, q.z, q.w)
+
+        return lookup
 
     def _subscribe(self, topics: Any) -> None:
         core, k = self.core, self.kit

@@ -55,7 +55,7 @@ def _panel(layer: NDArray[np.uint8], view: MapView, goals: list[tuple[float, flo
         cv2.drawMarker(img, px(*g), (255, 0, 255), cv2.MARKER_CROSS, 10, 2)
     if view.found is not None:
         cv2.circle(img, px(view.found.x, view.found.y), 9, (0, 200, 255), 2)
-    return img
+    return np.asarray(img, dtype=np.uint8)
 
 
 def draw_view(view: MapView, goals: list[tuple[float, float]]) -> NDArray[np.uint8]:
@@ -63,11 +63,14 @@ def draw_view(view: MapView, goals: list[tuple[float, float]]) -> NDArray[np.uin
     occ = np.full(view.explored.shape + (3,), 90, dtype=np.uint8)
     occ[view.explored] = 235
     occ[view.obstacles] = 20
-    v = np.clip(view.value * 255.0, 0, 255).astype(np.uint8)
+    value = view.value if view.value is not None else np.zeros(view.explored.shape, np.float32)
+    v = np.clip(value * 255.0, 0, 255).astype(np.uint8)
     val = cv2.cvtColor(cv2.applyColorMap(v, cv2.COLORMAP_VIRIDIS), cv2.COLOR_BGR2RGB)
     val[~view.explored] = 40
-    flip = (lambda a: np.ascontiguousarray(a[::-1]))  # rows along +y: draw them upward
-    return np.concatenate([_panel(flip(occ), view, goals), _panel(flip(val), view, goals)], axis=1)
+    def flip(a):
+        return (np.ascontiguousarray(a[::-1]))  # rows along +y: draw them upward
+    out: NDArray[np.uint8] = np.concatenate([_panel(flip(occ), view, goals), _panel(flip(val), view, goals)], axis=1)
+    return out
 
 
 def replay_command(args: argparse.Namespace) -> int:
@@ -107,7 +110,8 @@ def replay_command(args: argparse.Namespace) -> int:
         h = max(fr.shape[0] for fr in frames)
         w = max(fr.shape[1] for fr in frames)
         w += w % 2
-        with imageio.get_writer(out / "replay.mp4", fps=5, macro_block_size=1) as writer:
+        writer: Any = imageio.get_writer(out / "replay.mp4", fps=5, macro_block_size=1)
+        with writer:
             for fr in frames:
                 canvas = np.zeros((h + h % 2, w, 3), dtype=np.uint8)
                 canvas[: fr.shape[0], : fr.shape[1]] = fr

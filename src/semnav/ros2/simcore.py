@@ -34,7 +34,6 @@ from semnav.robot.commands import CommandMode
 from semnav.ros2 import messages as m
 from semnav.ros2.core import Out
 from semnav.ros2.kit import MessageKit
-from semnav.ros2.settings import TopicsConfig
 from semnav.sim.continuous import ContinuousSim
 from semnav.sim.episodes import EpisodeSpec
 
@@ -239,7 +238,7 @@ class EpisodeDriver:
         return self.log
 
     def _wait(self, done: Callable[[], bool], what: str, outs: list[Out]) -> None:
-        for attempt in range(self.config.retries):
+        for _attempt in range(self.config.retries):
             if self.transport.wait(done, self.config.wait_s):
                 return
             self.log.resends += 1

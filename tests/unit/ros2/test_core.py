@@ -119,3 +119,19 @@ def test_an_empty_target_cancels_the_search() -> None:
     outs = feed_frame(core, 1.5, x=0.1)
     st = last_status(outs)
     assert st["target"] == "" and st["search"] == 2 and st["decision"]["image_stamp"] == 1.0  # no new decision
+
+
+def test_mounts_come_from_tf_when_it_has_them() -> None:
+    from semnav.robot.sensors import Mount
+
+    core = node()
+    asked: list[tuple[str, str]] = []
+    core.mount_lookup = lambda base, cam: (asked.append((base, cam)), Mount(0.2, 0.0, 1.1, 0.0, 0.3, 0.0))[1]
+    info = m.camera_info_msg(KIT, W, H, 40.0, 40.0, W / 2, H / 2, 1.0, "cam_optical")
+    core.on_camera_info("rgb", info)
+    core.on_camera_info("depth", info)
+    assert core.runner.agent is None  # the base frame is not known before odometry names it
+    core.on_odometry(m.odometry_msg(KIT, 1.0, 0.0, 0.0, 0.0, child_frame_id="base_footprint"))
+    assert asked and asked[0] == ("base_footprint", "cam_optical")
+    cam = core.runner.embodiment.camera
+    assert (cam.pitch, cam.height_m) == pytest.approx((0.3, 1.1))

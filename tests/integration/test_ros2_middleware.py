@@ -96,7 +96,7 @@ def test_the_node_stops_the_robot_when_it_is_stopped(ros: Any, mode: str) -> Non
     node = rclpy.create_node("robot", namespace=ns, context=ctx)
     twists: list[tuple[float, float]] = []
     cancels: list[int] = []
-    sub = node.create_subscription(kit.cls("geometry_msgs/msg/Twist"), "cmd_vel",
+    node.create_subscription(kit.cls("geometry_msgs/msg/Twist"), "cmd_vel",
                                    lambda msg: twists.append(twist(msg)), qos.command_qos())
 
     def cancel(req: Any, resp: Any) -> Any:
@@ -110,7 +110,11 @@ def test_the_node_stops_the_robot_when_it_is_stopped(ros: Any, mode: str) -> Non
     proc = subprocess.Popen([sys.executable, "-m", "semnav.cli", "ros2", "run", "--target", "chair", "--mode", mode,
                              "--namespace", ns], env=ros_env(), stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
     try:
-        spin_until(rclpy, ctx, node, lambda: statuses and sub.get_publisher_count() > 0, "the node's first status")
+        def peers() -> dict[str, Any]:
+            return json.loads(statuses[-1]).get("peers", {}) if statuses else {}
+
+        spin_until(rclpy, ctx, node, lambda: peers().get("cmd_vel", 0) > 0 and
+                   (mode != "goal_pose" or peers().get("cancel_goal")), "the node seeing this robot")
         assert not udp_sockets([proc.pid]), "the node opened UDP sockets"
         proc.send_signal(signal.SIGINT)
         spin_until(rclpy, ctx, node, lambda: proc.poll() is not None or ((0.0, 0.0) in twists and
@@ -118,7 +122,7 @@ def test_the_node_stops_the_robot_when_it_is_stopped(ros: Any, mode: str) -> Non
         out, _ = proc.communicate(timeout=60)
         assert proc.returncode == 0, out.decode()
         spin_until(rclpy, ctx, node, lambda: (0.0, 0.0) in twists and (mode != "goal_pose" or cancels),
-                   "zero velocity" + (" and the goal cancelled" if mode == "goal_pose" else "") + ": " + out.decode()[-800:],
+                   "zero velocity" + (" and the goal cancelled" if mode == "goal_pose" else "") + ": " + out.decode()[-3000:],
                    hang_guard_s=10.0)
     finally:
         if proc.poll() is None:

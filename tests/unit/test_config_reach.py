@@ -34,6 +34,10 @@ OUTSIDE_THE_TREE: dict[str, str] = {
     "RobotConfig": "in RobotBenchConfig (--set robot.* of `semnav bench robot`; the ROS node's parameters)",
     "KinematicsConfig": "in RobotBenchConfig (--set kinematics.* of `semnav bench robot`)",
     "GoalFollowerConfig": "in RobotBenchConfig (--set kinematics.goal.* of `semnav bench robot`)",
+    "NodeConfig": "the ROS 2 node's settings: --params FILE / --set node.* of `semnav ros2 run`; "
+                  "tests/unit/ros2/test_settings.py checks that each of its fields has a key",
+    "TopicsConfig": "in NodeConfig (--set node.topics.* of `semnav ros2 run`)",
+    "SimBridgeConfig": "`semnav ros2 sim | bench | record`'s --mode and --camera-hz",
 }
 """Config classes no run sets, by class name, with the reason."""
 

@@ -14,6 +14,8 @@ transitive closure); units of one layer may not import each other, except in the
 * ``semnav.outcomes`` (records, metrics, failure modes) is a leaf that measures, viz and eval import;
 * ``semnav.datasets`` (ProcTHOR, semantic maps, habitat export, house sources) is below both
   ``semnav.envs`` and ``semnav.eval``, which never import each other; ``semnav.viz`` never imports eval;
+* ``semnav.ros2`` (the ROS 2 node, the sim as a ROS 2 robot, the bench, bags) sits on eval (its run folders)
+  and so on the robot interface and the simulator; rclpy and rosbags are imported nowhere else;
 * ``semnav.cli`` is on top.
 
 Every import counts, anywhere in a file (function-local imports and ``if TYPE_CHECKING:`` imports too).
@@ -56,6 +58,7 @@ LAYERS: dict[str, tuple[str, ...]] = {
     "viz": ("viz",),
     "envs": ("envs",),
     "eval": ("eval",),
+    "ros2": ("ros2",),
     "cli": ("cli",),
 }
 """Layer -> its units: top-level modules and packages of ``semnav`` (``"semnav"``: the package's own ``__init__``)."""
@@ -77,7 +80,8 @@ BELOW: dict[str, tuple[str, ...]] = {
     "viz": ("datasets", "mapping"),
     "envs": ("agents", "datasets"),
     "eval": ("robot", "datasets", "viz"),
-    "cli": ("envs", "eval"),
+    "ros2": ("eval",),
+    "cli": ("envs", "ros2"),
 }
 """Layer -> the layers directly below it: it may import them and everything below them."""
 

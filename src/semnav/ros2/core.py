@@ -124,6 +124,7 @@ class NodeCore:
         self._waiting_since: dict[str, float] = {}
         self.base_frame = ""
         self.mount_lookup: Callable[[str, str], Mount | None] | None = None
+        self.peers: Callable[[], dict[str, Any]] | None = None
         self.target = ""
         self.frame_stats: list[dict[str, float]] = []
         if settings.target:
@@ -423,6 +424,8 @@ class NodeCore:
                               "mode": self.mode.value, "cameras": self._cameras_set, "room_house": self.room_house,
                               "seen": dict(self._seen), "decision": self._decision,
                               "labels": bool(self.needs_labels)}
+        if self.peers is not None:
+            st["peers"] = self.peers()
         if rs is not None:
             s = rs.status
             st.update({"step": s.step, "found": s.found, "stopped": s.stopped,

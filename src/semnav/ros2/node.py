@@ -35,7 +35,7 @@ OUTPUT_TYPES: dict[str, tuple[str, str]] = {
 }
 """Output key -> (message type, QoS kind)."""
 
-SHUTDOWN_FLUSH_S = 2.0
+SHUTDOWN_FLUSH_S = 5.0
 """Wall seconds the node waits at shutdown for its zero velocity / goal cancel to be delivered."""
 
 TIMER_PERIOD_S = 0.1
@@ -84,9 +84,17 @@ class SemnavNode:
             self.cancel_client = self.node.create_client(CancelGoal, topics.cancel_goal)
         if settings.node.use_tf:
             self.core.mount_lookup = self._tf_lookup()
+        self.core.peers = self._peers
         self.timer = self.node.create_timer(TIMER_PERIOD_S, self._on_timer, clock=Clock(clock_type=ClockType.STEADY_TIME))
         log.info("semnav node up: mode %s, agent %s, target %r", settings.robot.mode, settings.agent, settings.target)
-        self.publish(self.core.heartbeat(self.now()))  # the first status: the node is up
+
+    def _peers(self) -> dict[str, Any]:
+        """Who listens (for the status): subscribers matched per command topic, the cancel service's readiness."""
+        out: dict[str, Any] = {k: self.publishers[k].get_subscription_count()
+                               for k in ("goal_pose", "cmd_vel", "action") if k in self.publishers}
+        if self.cancel_client is not None:
+            out["cancel_goal"] = bool(self.cancel_client.service_is_ready())
+        return out
 
     def _tf_lookup(self) -> Any:
         """A base -> camera lookup in tf2 (``Mount.from_optical`` of the optical frame), or None without tf2_ros."""
@@ -121,7 +129,7 @@ class SemnavNode:
                   ("odom", "nav_msgs/msg/Odometry", core.on_odometry, "sensor"),
                   ("target", "std_msgs/msg/String", core.on_target, "command")]
         if core.needs_labels:
-            inputs += [("labels", "sensor_msgs/msg/Image", core.on_labels, "sensor"),
+            inputs += [("labels", "sensor_msgs/msg/Image", core.on_labels, "command"),  # only the sim: reliable
                        ("room_types", "std_msgs/msg/String", core.on_room_types, "command")]
         self.subscriptions = []
         for key, typename, handler, kind in inputs:

@@ -52,19 +52,23 @@ class SimBridgeConfig:
         mode: the command mode the node runs in (discrete: one tick per decision).
         camera_hz: images per simulated second in the continuous modes (odometry comes at the sim's
             ``control_hz``).
-        labels: publish the label image and room types (ground-truth perception).
-        wait_s: wall seconds to wait for the node's answer to a tick before sending it again.
-        retries: sends of a tick before the episode is given up as an error.
-        max_idle_frames: frames in a row the node may leave without a decision (waiting) before the
-            episode is given up.
     """
 
     mode: str = "discrete"
     camera_hz: float = 5.0
-    labels: bool = True
-    wait_s: float = 20.0
-    retries: int = 3
-    max_idle_frames: int = 200
+
+    def __post_init__(self) -> None:
+        CommandMode(self.mode)
+        if not self.camera_hz > 0:
+            raise ValueError(f"camera_hz must be > 0, got {self.camera_hz}")
+
+
+WAIT_S = 20.0
+"""Wall seconds the sim waits for the node's answer to a tick before sending it again."""
+RETRIES = 3
+"""Sends of a tick before the episode is given up as an error."""
+MAX_IDLE_FRAMES = 200
+"""Frames in a row the node may leave without a decision before the episode is given up."""
 
 
 class Transport(Protocol):
@@ -238,14 +242,15 @@ class EpisodeDriver:
         return self.log
 
     def _wait(self, done: Callable[[], bool], what: str, outs: list[Out]) -> None:
-        for _attempt in range(self.config.retries):
-            if self.transport.wait(done, self.config.wait_s):
+        for _attempt in range(RETRIES):
+            if self.transport.wait(done, WAIT_S):
                 return
             self.log.resends += 1
-            log.warning("the node did not answer (%s) in %.0f s; sending again", what, self.config.wait_s)
+            log.warning("the node did not answer (%s) in %.0f s; sending again", what, WAIT_S)
             self.transport.send(outs)
-        raise NodeLost(f"the node did not answer ({what}) after {self.config.retries} sends of "
-                       f"{self.config.wait_s:.0f} s each: is `semnav ros2 run` running on the same topics?")
+        raise NodeLost(f"the node did not answer ({what}) after {RETRIES} sends of {WAIT_S:.0f} s each "
+                       f"(its last status had seen {self.status.get('seen')}): is `semnav ros2 run` running on the "
+                       "same topics?")
 
     def _seen_all(self, t: float, keys: list[str]) -> bool:
         st = self.status
@@ -296,7 +301,7 @@ class EpisodeDriver:
     def _idle(self, st: dict[str, Any]) -> None:
         self.log.idle_frames += 1
         self._idle_run += 1
-        if self._idle_run > self.config.max_idle_frames:
+        if self._idle_run > MAX_IDLE_FRAMES:
             raise NodeLost(f"the node made no decision for {self._idle_run} frames in a row "
                            f"(waiting: {st.get('waiting')})")
 

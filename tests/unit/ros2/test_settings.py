@@ -48,3 +48,20 @@ def test_bad_settings_are_one_line_errors(sets: list[str], match: str) -> None:
     with pytest.raises(ConfigError, match=match) as e:
         load_settings(None, sets)
     assert "\n" not in str(e.value)
+
+
+def test_every_node_setting_has_a_key() -> None:
+    import dataclasses
+
+    from semnav.ros2.settings import NodeConfig, TopicsConfig
+
+    for f in dataclasses.fields(TopicsConfig):
+        assert getattr(load_settings(None, [f"node.topics.{f.name}=/x/{f.name}"]).node.topics, f.name) == f"/x/{f.name}"
+    values = {"rgb_mount": "node.rgb_mount.pitch=0.2", "depth_mount": "node.depth_mount.z=1.5",
+              "depth_range": "node.depth_range.max_m=3.5", "rectified": "node.rectified=true", "map_every": "node.map_every=3",
+              "odom_frame": "node.odom_frame=odom2", "use_tf": "node.use_tf=false", "warn_period_s": "node.warn_period_s=1"}
+    for f in dataclasses.fields(NodeConfig):
+        if f.name == "topics":
+            continue
+        got = load_settings(None, [values[f.name]]).node
+        assert getattr(got, f.name) != getattr(NodeConfig(), f.name), f.name

@@ -89,7 +89,7 @@ def _plan(args: argparse.Namespace) -> Any:
 
         houses, ident, episodes, _ = _semmap_plan(args, cfg)
     else:
-        houses, ident, episodes = sampled(args, cfg, args.episodes or 10)
+        houses, ident, episodes, _ = sampled(args, cfg, args.episodes or 10)
     variant, overrides = label_overrides(labels[0], cfg)
     if not args.camera_hz > 0:
         raise SemNavError(f"--camera-hz must be > 0, got {args.camera_hz}")

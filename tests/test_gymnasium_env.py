@@ -424,3 +424,28 @@ def test_procthor_houses_through_the_houses_path(env, where, monkeypatch: pytest
         e.close()
     with pytest.raises(SemNavError, match="asset"):
         ObjectNavGymEnv(houses=str(PROCTHOR_DIR / where))
+
+
+@pytest.mark.egl
+def test_open_vocabulary_episodes_widen_the_objectgoal_space() -> None:
+    """Episodes for a category outside the six carry its semantic id (above 5): the declared space holds it."""
+    from semnav.categories import object_goal
+    from semnav.errors import RendererUnavailable
+    from semnav.sim.house import HouseObject
+
+    base = two_room_house()
+    house = replace(base, objects=base.objects + (HouseObject(3, "dresser", (1.0, 3.5, 0.4), (1.0, 0.5, 0.8),
+                                                              yaw=0.0, room_id="west"),))
+    e = ObjectNavGymEnv(houses=HouseList([house]), sim=SIM, episodes=[spec(cat="dresser")])
+    try:
+        assert e.observation_space["objectgoal"].high[0] == object_goal("dresser") > 5
+        try:
+            obs, _ = e.reset(seed=0)
+        except RendererUnavailable as err:
+            pytest.skip(str(err))
+        assert obs["objectgoal"][0] == object_goal("dresser") and e.observation_space.contains(obs)
+    finally:
+        e.close()
+    six = ObjectNavGymEnv(houses=houses(), sim=SIM, episodes=[spec()])
+    assert six.observation_space["objectgoal"].high[0] == 5  # Habitat's space for the six
+    six.close()

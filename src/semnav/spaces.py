@@ -45,15 +45,18 @@ ObservationSpace = Mapping[str, BoxSpace]
 """Observation key -> its box."""
 
 
-def objectnav_observation_space(camera: CameraSpec) -> dict[str, BoxSpace]:
-    """Habitat's ObjectNav observations of a camera.
+def objectnav_observation_space(camera: CameraSpec, max_goal: int | None = None) -> dict[str, BoxSpace]:
+    """Habitat's ObjectNav observations of a camera (``max_goal``: the largest ``objectgoal`` id the
+    episodes may carry; None: HM3D's six targets, 5; open-vocabulary episodes carry semantic ids above).
 
     * ``rgb``: [0, 255], (H, W, 3) uint8;
     * ``depth``: [0, 1], (H, W, 1) float32, normalised over [min_depth, max_depth];
     * ``gps``: all finite float32, (2,), [forward, right] metres from the start;
     * ``compass``: [-pi, pi] rounded to float32, (1,) float32, radians, left positive;
-    * ``objectgoal``: [0, 5], (1,) int64, the goal id (index in ``TARGET_CATEGORIES``).
+    * ``objectgoal``: [0, 5] (or [0, ``max_goal``]), (1,) int64, the goal id (index in
+      ``TARGET_CATEGORIES``; :func:`semnav.categories.object_goal` for any other category).
     """
+    top = len(TARGET_CATEGORIES) - 1 if max_goal is None else max(int(max_goal), len(TARGET_CATEGORIES) - 1)
     h, w = camera.height, camera.width
     f32 = np.finfo(np.float32)
     pi = float(np.float32(math.pi))
@@ -62,7 +65,7 @@ def objectnav_observation_space(camera: CameraSpec) -> dict[str, BoxSpace]:
         "depth": BoxSpace(0.0, 1.0, (h, w, 1), "float32"),
         "gps": BoxSpace(float(f32.min), float(f32.max), (2,), "float32"),
         "compass": BoxSpace(-pi, pi, (1,), "float32"),
-        "objectgoal": BoxSpace(0, len(TARGET_CATEGORIES) - 1, (1,), "int64"),
+        "objectgoal": BoxSpace(0, top, (1,), "int64"),
     }
 
 

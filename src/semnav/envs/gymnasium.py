@@ -41,6 +41,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from semnav.categories import object_goal
 from semnav.datatypes import Action, Embodiment
 from semnav.errors import ConfigError, DependencyNotInstalled
 from semnav.sim.env import ObjectNavEnv, SimConfig
@@ -97,7 +98,7 @@ def box(space: BoxSpace) -> spaces.Box:
     return spaces.Box(dtype.type(space.low), dtype.type(space.high), space.shape, dtype)
 
 
-def observation_space(config: SimConfig) -> spaces.Dict:
+def observation_space(config: SimConfig, max_goal: int | None = None) -> spaces.Dict:
     """The observation space of a simulator with these settings
     (:func:`~semnav.spaces.objectnav_observation_space`):
 
@@ -107,9 +108,11 @@ def observation_space(config: SimConfig) -> spaces.Dict:
       EpisodicGPSSensor bounds, finite so that no check warns of infinite bounds);
     * ``compass``: Box(-pi, pi, (1,), float32), radians, left positive (the bounds are pi rounded
       to float32, so a heading wrapped to [-pi, pi) stays inside once cast);
-    * ``objectgoal``: Box(0, 5, (1,), int64), the goal id (index in ``TARGET_CATEGORIES``).
+    * ``objectgoal``: Box(0, 5, (1,), int64), the goal id (index in ``TARGET_CATEGORIES``); up to
+      ``max_goal`` for open-vocabulary episodes (their categories' semantic ids,
+      :func:`semnav.categories.object_goal`).
     """
-    return spaces.Dict({k: box(v) for k, v in objectnav_observation_space(config.camera).items()})
+    return spaces.Dict({k: box(v) for k, v in objectnav_observation_space(config.camera, max_goal).items()})
 
 
 def episode_from_info(info: Mapping[str, Any]) -> EpisodeSpec:
@@ -238,7 +241,8 @@ class ObjectNavGymEnv(gymnasium.Env[dict[str, Any], np.int64]):
         self.render_mode = render_mode
         self.sim = ObjectNavEnv(self.houses, self.config)
         self.embodiment: Embodiment = self.config.embodiment
-        self.observation_space = observation_space(self.config)
+        goals = None if self._episodes is None else max(object_goal(e.object_category) for e in self._episodes)
+        self.observation_space = observation_space(self.config, goals)
         self.action_space = spaces.Discrete(ACTION_SPACE.n)
         self.episode: EpisodeSpec | None = None
         self.sim_info: dict[str, Any] | None = None

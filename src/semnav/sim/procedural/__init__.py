@@ -22,7 +22,21 @@ and turned into the world frame at the end):
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any
+
 from semnav.sim.procedural.config import ProceduralConfig
-from semnav.sim.procedural.generate import generate_house
+
+if TYPE_CHECKING:
+    from semnav.sim.procedural.generate import generate_house
 
 __all__ = ["ProceduralConfig", "generate_house"]
+
+
+def __getattr__(name: str) -> Any:
+    """``generate_house`` on first use: the generator pulls scipy.cluster and shapely (about 0.5 s), which a
+    command that only reads :class:`ProceduralConfig` (every CLI start) should not pay."""
+    if name == "generate_house":
+        from semnav.sim.procedural.generate import generate_house
+
+        return generate_house
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

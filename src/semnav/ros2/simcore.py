@@ -319,6 +319,7 @@ class EpisodeDriver:
                 log.warning("the action received (%s) is not the status's (%s)", self.last_action, action.name)
             if action == Action.STOP:
                 sim.stop()
+                sim.world.move(Action.STOP)  # no motion; the trajectory gets the STOP's pose, as semnav eval's does
             else:
                 sim.apply_discrete(action)
             sim.end_step(action, None)

@@ -250,8 +250,7 @@ def sampled(args: argparse.Namespace, cfg: RunConfig,
     from semnav.datasets.sources import house_source
 
     cfg.limits.check_episodes(count)  # before anything is read: every episode is drawn up front
-    selection = target_selection(getattr(args, "targets", None), getattr(args, "split", None),
-                                 getattr(args, "strict", True))
+    selection = target_selection(args.targets, args.split, args.strict)
     houses, ident = house_source(args.houses or "procedural", args.asset_sizes, cfg.procedural, cfg.procthor, cfg.limits)
     sim = cfg.sim
     episodes, census = sample_selection(selection, houses, count, args.seed, cfg.sampler, sim.occupancy,

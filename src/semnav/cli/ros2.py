@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from semnav.agents import DEFAULT_AGENT
-from semnav.cli.common import check_counts, run_config, sampled, with_agents
+from semnav.cli.common import add_target_options, check_counts, run_config, sampled, with_agents
 from semnav.errors import SemNavError
 
 MODES = ("goal_pose", "cmd_vel", "discrete")
@@ -64,6 +64,7 @@ def _episode_options(p: argparse.ArgumentParser, name: str) -> None:
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="config override, e.g. sim.width=320")
     p.add_argument("--mode", choices=MODES, default="discrete", help="command mode (default discrete)")
     p.add_argument("--camera-hz", type=float, default=5.0, help="images per sim second in goal_pose / cmd_vel (default 5)")
+    add_target_options(p)
     if name == "record":
         p.add_argument("--out", required=True, help="the bag folder (must not exist)")
         return

@@ -142,6 +142,8 @@ def _folder(args: argparse.Namespace, plan: Any, command: str) -> Any:
 def _finish(folder: Any, records: list[Any]) -> int:
     from semnav.outcomes.metrics import spl as spl_of
 
+    if folder is not None:
+        records = folder.all_records(records)
     n = len(records)
     sr = sum(r.success for r in records) / n if n else 0.0
     spl = sum(spl_of(r) for r in records) / n if n else 0.0

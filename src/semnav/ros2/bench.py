@@ -94,7 +94,8 @@ def episode_record(sim: ContinuousSim, spec: EpisodeSpec, label: str, tick_log: 
                              "sim_time_s": round(float(sim.time), 3)}
     if tick_log is not None:
         extra["ros2"] = {"decisions": len(tick_log.decisions), "latency_ms": [round(1000 * x, 3) for x in tick_log.latency_s],
-                         "frame_cpu_ms": tick_log.frame_cpu_ms, "resends": tick_log.resends,
+                         "frame_cpu_ms": tick_log.frame_cpu_ms, "step_cpu_ms": tick_log.step_cpu_ms,
+                         "resends": tick_log.resends,
                          "idle_frames": tick_log.idle_frames}
     return record_of(spec, label, sim.info, extra)
 
@@ -102,7 +103,10 @@ def episode_record(sim: ContinuousSim, spec: EpisodeSpec, label: str, tick_log: 
 def run_episodes(plan: Ros2Plan, driver: EpisodeDriver, sim: ContinuousSim, folder: RunFolder | None) -> list[EpisodeRecord]:
     """Every episode of the plan through ``driver``; records into ``folder`` (an error record for a lost node)."""
     out = []
+    done = folder.done if folder is not None else set()
     for i, spec in enumerate(plan.episodes):
+        if spec.episode_id in done:
+            continue
         try:
             tick_log = driver.run(spec)
         except NodeLost as e:

@@ -5,12 +5,18 @@
 ``summary.md`` / ``plots/`` (:func:`semnav.eval.report.write_report`, so ``semnav report DIR`` works), plus
 ``ros2.json``: the middleware figures (latency from a frame's publication to the command it caused, wall
 seconds; the node's CPU per frame) over all episodes.
+
+Re-running the same command (the same ``config.json`` but for its time and episode count) resumes the folder: its episode
+records are kept (error records are dropped, so those episodes run again) and only the missing episodes run;
+``ros2.json`` is rebuilt from every record's ``extra["ros2"]``. A folder of another command or config starts
+afresh.
 """
 
 from __future__ import annotations
 
 import datetime
 import json
+import logging
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -24,8 +30,14 @@ from semnav.outcomes.metrics import EpisodeRecord
 from semnav.ros2.simcore import TickLog, finite, percentile
 from semnav.sim.episodes import EpisodeSpec, save_episodes
 
+log = logging.getLogger("semnav.ros2")
+
 ROS2_JSON = "ros2.json"
 """The middleware figures of a run folder."""
+
+FREE = ("updated", "episodes")
+"""``config.json`` keys a resumed folder may differ in (its time; its episode count: with more episodes of the same
+sampling the earlier ones are kept)."""
 
 
 class RunFolder:
@@ -51,13 +63,42 @@ class RunFolder:
                 "agent_specs": dict(specs or {}), "episodes": len(episodes), "workers": 1, "backend": "ros2",
                 "save_videos": 0, "updated": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
                 **dict(extra or {})}
-        with folder_errors(self.out):
-            self.out.mkdir(parents=True, exist_ok=True)
-            (self.out / RECORDS_FILENAME).unlink(missing_ok=True)  # a bench always starts afresh
-            save_episodes(list(episodes), self.out / EPISODES_FILENAME)
-            write_json(self.out / CONFIG_JSON, json.loads(json.dumps(data)))
+        data = json.loads(json.dumps(data))
         self.records = RecordFile(self.out / RECORDS_FILENAME)
         self.logs: list[TickLog] = []
+        self.kept: list[EpisodeRecord] = []
+        with folder_errors(self.out):
+            self.out.mkdir(parents=True, exist_ok=True)
+            self.kept = self._resumed(data, {e.episode_id: e for e in episodes})
+            save_episodes(list(episodes), self.out / EPISODES_FILENAME)
+            write_json(self.out / CONFIG_JSON, data)
+        self.logs = [tick_log_of(r) for r in self.kept]
+
+    @property
+    def done(self) -> set[str]:
+        """The episode ids this folder already has a record of (they are not run again)."""
+        return {r.episode_id for r in self.kept}
+
+    def _resumed(self, data: Mapping[str, Any], ids: Mapping[str, EpisodeSpec]) -> list[EpisodeRecord]:
+        """The records kept from an earlier run of the same command and config (the file rewritten with them)."""
+        path, old = self.out / CONFIG_JSON, None
+        if path.exists():
+            try:
+                old = json.loads(path.read_text(encoding="utf-8"))
+            except (OSError, ValueError):
+                old = None
+        same = isinstance(old, dict) and {k: v for k, v in old.items() if k not in FREE} == \
+            {k: v for k, v in data.items() if k not in FREE}
+        kept = [r for r in self.records.load().episodes if r.agent == self.label and same_episode(r, ids.get(r.episode_id))] if same else []
+        kept = list({r.episode_id: r for r in kept}.values())
+        self.records.rewrite(to_jsonable(r.to_json()) for r in kept)
+        if kept:
+            log.info("%s: resuming, %d of %d episodes already done", self.out, len(kept), len(ids))
+        return kept
+
+    def all_records(self, new: Sequence[EpisodeRecord]) -> list[EpisodeRecord]:
+        """The kept records and ``new`` ones: the folder's episodes."""
+        return [*self.kept, *new]
 
     def add(self, record: EpisodeRecord, tick_log: TickLog | None) -> None:
         """Append one episode's record (and keep its middleware figures)."""
@@ -82,6 +123,26 @@ class RunFolder:
         return figures
 
 
+def same_episode(record: EpisodeRecord, spec: EpisodeSpec | None) -> bool:
+    """``record`` is of the episode ``spec`` (its house, target and start: the trajectory's first pose)."""
+    if spec is None or (record.house_id, record.object_category) != (spec.house_id, spec.object_category):
+        return False
+    traj = (record.extra or {}).get("trajectory") or []
+    return bool(traj) and abs(float(traj[0][0]) - spec.start_position[0]) < 1e-3 and \
+        abs(float(traj[0][1]) - spec.start_position[1]) < 1e-3
+
+
+def tick_log_of(record: EpisodeRecord) -> TickLog:
+    """The middleware figures of one record (its ``extra["ros2"]``, as :func:`~semnav.ros2.bench.episode_record`
+    writes it), for ``ros2.json`` of a resumed folder."""
+    r = dict((record.extra or {}).get("ros2") or {})
+    return TickLog(latency_s=[float(x) / 1000.0 for x in r.get("latency_ms", [])],
+                   frame_cpu_ms=[float(x) for x in r.get("frame_cpu_ms", [])],
+                   step_cpu_ms=[float(x) for x in r.get("step_cpu_ms", [])],
+                   resends=int(r.get("resends", 0)), idle_frames=int(r.get("idle_frames", 0)),
+                   decisions=["?"] * int(r.get("decisions", 0)))
+
+
 def middleware_figures(logs: Sequence[TickLog]) -> dict[str, Any]:
     """Median / p95 of latency (ms, wall) and node CPU per frame (ms), over every decision of ``logs``."""
     lat = [1000.0 * x for lg in logs for x in lg.latency_s]
@@ -102,4 +163,4 @@ def middleware_figures(logs: Sequence[TickLog]) -> dict[str, Any]:
     }
 
 
-__all__ = ["ROS2_JSON", "RunFolder", "middleware_figures"]
+__all__ = ["ROS2_JSON", "RunFolder", "middleware_figures", "tick_log_of"]

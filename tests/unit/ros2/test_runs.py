@@ -1,0 +1,55 @@
+"""Run folders of `semnav ros2 bench`: re-running the same command resumes (records kept, errors run again, the
+middleware figures rebuilt from the records); another config starts afresh."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from pathlib import Path
+
+from semnav.eval.run_config import RunConfig
+from semnav.outcomes.metrics import EpisodeRecord
+from semnav.ros2.runs import RunFolder
+from semnav.ros2.simcore import TickLog
+from semnav.sim.episodes import EpisodeSpec
+
+SPECS = [EpisodeSpec(f"e{i}", "two-room", (1.0, 1.0), 0.0, "bed", 3.0) for i in range(3)]
+
+
+def record(i: int, latency_ms: list[float]) -> EpisodeRecord:
+    return EpisodeRecord(f"e{i}", "two-room", "bed", "semnav", 3.0, 4.0, 0.0, True, True, 10, 0,
+                         {"ros2": {"decisions": 10, "latency_ms": latency_ms, "frame_cpu_ms": [5.0, 7.0],
+                                   "step_cpu_ms": [2.0], "resends": 1, "idle_frames": 0},
+                          "trajectory": [[1.0, 1.0, 0.0], [1.25, 1.0, 0.0]]})
+
+
+def folder(out: Path, cfg: RunConfig) -> RunFolder:
+    return RunFolder(out, "ros2-bench", cfg, "semnav", SPECS, {"houses": "procedural", "seed": 0},
+                     {"ros2": {"mode": "discrete", "camera_hz": 5.0}})
+
+
+def test_the_same_command_resumes_and_another_config_starts_afresh(tmp_path: Path) -> None:
+    cfg = RunConfig()
+    first = folder(tmp_path, cfg)
+    assert first.done == set()
+    first.add(record(0, [10.0, 30.0]), TickLog(latency_s=[0.01, 0.03], frame_cpu_ms=[5.0, 7.0], step_cpu_ms=[2.0]))
+    first.add_error(SPECS[1], "NodeLost: gone")
+    assert folder(tmp_path, cfg).done == {"e0"}
+
+    again = folder(tmp_path, cfg)
+    assert again.done == {"e0"}  # the error's episode runs again
+    rows = [json.loads(x) for x in (tmp_path / "episodes.jsonl").read_text().splitlines()]
+    assert [r["episode_id"] for r in rows] == ["e0"]
+    again.add(record(1, [50.0]), TickLog(latency_s=[0.05], frame_cpu_ms=[9.0], step_cpu_ms=[3.0]))
+    assert [r.episode_id for r in again.all_records([])] == ["e0"]
+    figures = again.finish()
+    assert figures["latency_ms"]["n"] == 3 and figures["node_cpu_ms_per_frame"]["n"] == 3
+    assert figures["decisions"] == 10 and figures["resends"] == 1
+
+    moved = [dataclasses.replace(SPECS[0], start_position=(2.0, 1.0)), *SPECS[1:]]  # another episode under that id
+    assert RunFolder(tmp_path, "ros2-bench", cfg, "semnav", moved, {"houses": "procedural", "seed": 0},
+                     {"ros2": {"mode": "discrete", "camera_hz": 5.0}}).done == {"e1"}
+
+    other = folder(tmp_path, dataclasses.replace(cfg, sim=dataclasses.replace(cfg.sim, width=96)))
+    assert other.done == set()
+    assert (tmp_path / "episodes.jsonl").read_text() == ""

@@ -65,3 +65,19 @@ def test_every_node_setting_has_a_key() -> None:
             continue
         got = load_settings(None, [values[f.name]]).node
         assert getattr(got, f.name) != getattr(NodeConfig(), f.name), f.name
+
+
+def test_the_examples_of_docs_robot_md_load(tmp_path: Path) -> None:
+    import re
+
+    doc = (Path(__file__).resolve().parents[3] / "docs" / "robot.md").read_text(encoding="utf-8")
+    blocks = re.findall(r"```yaml\n(.*?)```", doc, re.S)
+    assert len(blocks) >= 2, "the Nav2 + RealSense and the cmd_vel examples"
+    modes = []
+    for i, block in enumerate(blocks):
+        p = tmp_path / f"example{i}.yaml"
+        p.write_text(block, encoding="utf-8")
+        s = load_settings(p)
+        assert s.target and s.node.topics.odom.startswith("/")
+        modes.append(s.robot.mode)
+    assert {"goal_pose", "cmd_vel"} <= set(modes)

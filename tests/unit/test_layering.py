@@ -11,6 +11,8 @@ transitive closure); units of one layer may not import each other, except in the
   imports an agent;
 * ``semnav.vlm`` (the VLM client, its cache, prompts, parsing and redaction) sits on the core alone:
   scorers and verifiers use it, and config redacts endpoints with it;
+* ``semnav.pixels`` (the shipped ONNX network of the learned detector and scorer, onnxruntime) sits on the
+  core alone: the detector (perception) and the scorer (scoring) share it;
 * ``semnav.outcomes`` (records, metrics, failure modes) is a leaf that measures, viz and eval import;
 * ``semnav.datasets`` (ProcTHOR, semantic maps, habitat export, house sources) is below both
   ``semnav.envs`` and ``semnav.eval``, which never import each other; ``semnav.viz`` never imports eval;
@@ -45,6 +47,7 @@ LAYERS: dict[str, tuple[str, ...]] = {
              "interfaces", "limits", "bounded", "atomic"),
     "geometry": ("geometry",),
     "vlm": ("vlm",),
+    "pixels": ("pixels",),
     "outcomes": ("outcomes",),
     "config": ("config", "registry"),
     "mapping": ("mapping",),
@@ -67,11 +70,12 @@ BELOW: dict[str, tuple[str, ...]] = {
     "core": (),
     "geometry": ("core",),
     "vlm": ("core",),
+    "pixels": ("core",),
     "outcomes": ("core",),
     "config": ("vlm",),
     "mapping": ("config", "geometry"),
     "planning": ("mapping",),
-    "parts": ("planning", "vlm"),
+    "parts": ("planning", "vlm", "pixels"),
     "agents": ("parts",),
     "robot": ("agents",),
     "measures": ("outcomes",),

@@ -118,7 +118,7 @@ class SimCore:
         """``/clock`` and odometry at the present; with ``images`` the camera frames (and labels)."""
         k, t = self.kit, self.t
         self._last_t = t
-        pose, (v, w) = self.sim.pose, self.sim.velocity
+        pose, (v, w) = self.sim.odometry_pose, self.sim.velocity  # drifts with sim.noise.odometry
         outs = [Out("clock", k.msg("rosgraph_msgs/msg/Clock", clock=m.time_msg(k, t))),
                 Out("odom", m.odometry_msg(k, t, pose.x, pose.y, pose.yaw, v, w, ODOM_FRAME, BASE_FRAME))]
         if not images:

@@ -125,7 +125,7 @@ class ContinuousSim:
         truth = self.world.house_task(spec.house_id)
         goal = truth.goal(spec.object_category)
         start = Pose2D(spec.start_position[0], spec.start_position[1], wrap_angle(spec.start_yaw))
-        self.world.place(truth, start)
+        self.world.place(truth, start, spec.episode_id)
         self.time = 0.0
         self._v = self._w = 0.0
         self._cmd: tuple[float, float, float] | None = None  # (v, w, time)
@@ -146,6 +146,12 @@ class ContinuousSim:
         return self.world.pose
 
     @property
+    def odometry_pose(self) -> Pose2D:
+        """The pose the robot's odometry reports, world frame: the truth unless ``sim.noise.odometry``
+        drifts it (:mod:`semnav.sim.noise`)."""
+        return self.world.odometry_pose
+
+    @property
     def velocity(self) -> tuple[float, float]:
         """The executed (forward m/s, yaw rate rad/s) now."""
         return self._v, self._w
@@ -156,7 +162,11 @@ class ContinuousSim:
         self._labels = labels
         assert labels.depth_m is not None
         rgb = np.asarray(obs["rgb"], dtype=np.uint8)  # World.sense gives (H, W, 3) uint8 (no copy)
-        return SimFrame(self.time, rgb, labels.depth_m, labels, self.world.pose)
+        depth_m = labels.depth_m
+        noise = self.config.noise
+        if noise.active and (noise.depth > 0.0 or noise.frames > 0.0):  # the camera's noisy reading
+            depth_m = self.camera.denormalize_depth(np.asarray(obs["depth"])[..., 0])
+        return SimFrame(self.time, rgb, depth_m, labels, self.world.pose)
 
     # ------------------------------------------------------------------ commands
     def set_twist(self, v: float, w: float) -> None:

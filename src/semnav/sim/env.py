@@ -47,6 +47,7 @@ from semnav.datatypes import (
 from semnav.measures.base import StepFacts
 from semnav.sim.episodes import EpisodeSpec, HouseTask, SamplerConfig, sample_episodes
 from semnav.sim.houses import HouseSource
+from semnav.sim.noise import NoiseConfig, noise_field
 from semnav.sim.occupancy import OccupancyConfig
 from semnav.sim.render import RenderConfig
 from semnav.sim.task import ObjectNavTask
@@ -89,6 +90,9 @@ class SimConfig:
         render: the renderer's lighting, background and clip planes (``sim.render.ambient=...``).
         visibility: the view-point test of success regions (``sim.visibility.max_samples=...``), the
             one episodes are sampled and scored with; its camera is at ``camera_height``.
+        noise: actuation, odometry, depth, RGB and frame noise (:mod:`semnav.sim.noise`, docs/noise.md;
+            off by default): ``sim.noise=robot`` or ``sim.noise.preset=robot`` picks a preset,
+            ``sim.noise.depth=2`` one multiplier.
 
     Raises:
         ValueError: a setting out of its range (the message starts with the setting's name;
@@ -109,6 +113,7 @@ class SimConfig:
     grid_resolution: float = 0.05
     render: RenderConfig = field(default_factory=RenderConfig)
     visibility: VisibilityConfig = field(default_factory=VisibilityConfig)
+    noise: NoiseConfig = noise_field()
 
     def __post_init__(self) -> None:
         for name, v in (("width", self.width), ("height", self.height), ("max_steps", self.max_steps)):
@@ -220,7 +225,7 @@ class ObjectNavEnv:
         goal = truth.goal(spec.object_category)  # fail early if the target has no view point
         start = Pose2D(spec.start_position[0], spec.start_position[1], wrap_angle(spec.start_yaw))
         self._steps, self._stopped, self._done, self._started, self._closed = 0, False, False, True, False
-        self.world.place(truth, start)
+        self.world.place(truth, start, spec.episode_id)
         obs, facts = self._sense(None, False, 0.0)
         self.task.reset(spec, goal, facts)
         obs.update(self.task.observation())
@@ -268,8 +273,10 @@ class ObjectNavEnv:
         return self.world.trajectory if self._started else []
 
     def record_extra(self) -> dict[str, Any]:
-        """What this env adds to an episode record's ``extra`` at the end: nothing."""
-        return {}
+        """What this env adds to an episode record's ``extra`` at the end: nothing without noise; with
+        ``sim.noise`` on, ``noise``: frames late and dropped, and the odometer's final error (metres,
+        degrees) when odometry drifts."""
+        return self.world.noise_extra()
 
     def gps_compass(self, pose: Pose2D) -> tuple[NDArray[np.float32], NDArray[np.float32]]:
         """Habitat GPS ``[forward, right]`` and compass (left positive) of a world pose."""

@@ -9,6 +9,7 @@ goal), spin, explore. All per-episode state is one :class:`~.state.EpisodeState`
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 from collections.abc import Mapping
@@ -39,6 +40,9 @@ from semnav.datatypes import (
 from semnav.interfaces import AgentBase, Detector, FrontierScorer, GoalPointExtractor, Planner, Verifier
 from semnav.mapping.episode_map import EpisodeMap
 from semnav.mapping.explored import ViewWedge
+from semnav.mapping.localization import ScanMatcher
+from semnav.mapping.obstacle import obstacle_points
+from semnav.mapping.projection import DepthProjector
 from semnav.mapping.registration import register_depth
 from semnav.navigation.controller import Controller
 from semnav.perception.goal_point import GoalTracker
@@ -84,6 +88,8 @@ class SemNavAgent(AgentBase):
         self.verifier: Verifier = build("verifier", cfg.verifier)
         follower: Controller = build("controller", cfg.controller, embodiment)
         self.map = EpisodeMap(self.camera, cfg.map, agent_radius_m=embodiment.agent_radius_m)
+        self.localizer = ScanMatcher(cfg.scan_match) if cfg.localization == "scan_match" else None
+        self._scan_projector = DepthProjector(self.camera, cfg.map.depth_stride) if self.localizer else None
         self.tracker = GoalTracker(cfg.tracker)
         self.selector = FrontierSelector(cfg.selection)
         sc = cfg.scoring
@@ -133,6 +139,8 @@ class SemNavAgent(AgentBase):
         if target not in TARGET_CATEGORIES:
             log.info("target %r is not one of the six ObjectNav targets %s", target, TARGET_CATEGORIES)
         self.map.reset()
+        if self.localizer is not None:
+            self.localizer.reset()
         self.follower.start_episode()
         self.tracker.reset()
         self.detector.reset()
@@ -146,6 +154,8 @@ class SemNavAgent(AgentBase):
         """One step: sense, then decide (see the module docstring)."""
         ep = self.episode
         obs = observation if isinstance(observation, Observation) else Observation.from_dict(observation)
+        if self.localizer is not None:
+            obs = self._localize(obs)
         pose = obs.pose
         labels = privileged.labels if privileged is not None else None
         self.escape.check_collision(ep.escape, pose, ep.last_action, ep.last_pose)
@@ -198,6 +208,16 @@ class SemNavAgent(AgentBase):
         return self.episode.counters.as_dict()
 
     # ------------------------------------------------------------------ sensing
+    def _localize(self, obs: Observation) -> Observation:
+        """The observation with its GPS and compass corrected by the scan matcher (``localization=scan_match``)."""
+        assert self.localizer is not None and self._scan_projector is not None
+        projected = self._scan_projector.project(obs.depth, Pose2D(0.0, 0.0, 0.0))
+        band = obstacle_points(projected, self.config.map.obstacles)
+        points = np.stack([projected.x[band], projected.y[band]], axis=-1).astype(np.float64)
+        pose = self.localizer.correct(obs.pose, points, self.map.obstacles, self.map.frame, obs.depth)
+        return dataclasses.replace(obs, gps=np.array([pose.x, -pose.y], dtype=np.float32),
+                                   compass=np.array([pose.yaw], dtype=np.float32))
+
     def _score(self, ep: EpisodeState, obs: Observation, labels: Any) -> float | None:
         """Ask the scorer about this frame if the rule says so; fuse every answer due now into the
         view it is about. Returns the last answer fused (None: none)."""

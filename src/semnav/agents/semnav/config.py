@@ -9,12 +9,14 @@ from dataclasses import dataclass, field
 
 from semnav.config import Choice
 from semnav.mapping.episode_map import MapConfig
+from semnav.mapping.localization import ScanMatchConfig
 from semnav.perception.goal_point import TrackerConfig
 from semnav.planning.selection import SelectionConfig
 from semnav.registry import choice_field
 from semnav.scoring.schedule import ScoringConfig
 
 STOP_RULES = ("confirmed", "distance")
+LOCALIZATIONS = ("odometry", "scan_match")
 
 
 @dataclass(frozen=True)
@@ -78,6 +80,10 @@ class SemNavConfig:
         score_every: only every k-th frame may be scored (1: any; with ``scoring.rule=every``, every
             k-th frame is, and 1 is the paper's every frame).
         unreachable_retry_steps: a frontier unreachable on the current map is set aside this many steps.
+        localization: where the agent's pose comes from: ``odometry`` (GPS and compass as given) or
+            ``scan_match`` (each depth frame matched against the agent's own obstacle map to correct a
+            drifting odometry, :mod:`semnav.mapping.localization`; docs/noise.md).
+        scan_match: the scan matcher's settings (with ``localization=scan_match``).
     """
 
     scorer: Choice = choice_field("scorer", "sim")
@@ -109,6 +115,8 @@ class SemNavConfig:
     escape_after_collisions: int = 3
     score_every: int = 1
     unreachable_retry_steps: int = 25
+    localization: str = "odometry"
+    scan_match: ScanMatchConfig = field(default_factory=ScanMatchConfig)
 
     def __post_init__(self) -> None:
         if not (self.stop_radius_m > 0 and self.grid_cell_m > 0 and self.waypoint_tolerance_m > 0):
@@ -123,8 +131,10 @@ class SemNavConfig:
             raise ValueError("bridge_cells, unreachable_retry_steps and approach_open_radius_m must be >= 0")
         if self.stop_rule not in STOP_RULES:
             raise ValueError(f"stop_rule must be one of {STOP_RULES}, got {self.stop_rule!r}")
+        if self.localization not in LOCALIZATIONS:
+            raise ValueError(f"localization must be one of {LOCALIZATIONS}, got {self.localization!r}")
         if not (self.margin_cost >= 1.0 and self.comfort_m >= 0):
             raise ValueError(f"need margin_cost >= 1 and comfort_m >= 0, got {self.margin_cost}, {self.comfort_m}")
 
 
-__all__ = ["STOP_RULES", "SemNavConfig"]
+__all__ = ["LOCALIZATIONS", "STOP_RULES", "SemNavConfig"]

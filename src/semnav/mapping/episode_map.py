@@ -290,7 +290,7 @@ class EpisodeMap:
         near, far = band_in_view(self.camera, cfg.obstacles.min_height_m, cfg.obstacles.max_height_m)
         win = through.window
         # Only obstacle cells can be cleared: measure the distance of those alone.
-        rc = np.argwhere(through.mask & self._obstacles.obstacles[win.slices]) + np.array([win.r0, win.c0])
+        rc = np.argwhere(through.mask & self._obstacles.evidence[win.slices]) + np.array([win.r0, win.c0])
         if rc.shape[0] == 0:
             return Window.none()
         c = self._frame.cell_to_world(rc)

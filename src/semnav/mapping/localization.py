@@ -6,8 +6,8 @@ odometry frame) to a predicted pose; the depth frame's obstacle points (the map'
 base frame) are then matched against the obstacle layer the map holds so far, and the pose that fits
 best replaces the prediction. The search is correlative (Olson 2009, "Real-time correlative scan
 matching"): every hypothesis of a grid around the prediction is scored at once with numpy, coarse
-first (``coarse_m`` x ``coarse_deg`` steps within ``search_m`` / ``search_deg``, nearest cell), then
-fine around the best (``fine_m`` x ``fine_deg``, bilinear). A hypothesis' score is the mean over the
+first (one map cell x ``coarse_deg`` steps within ``search_m`` / ``search_deg``), then fine around
+the best (a quarter cell x ``fine_deg``, on the bilinearly upsampled field). A hypothesis' score is the mean over the
 points of a Gaussian likelihood field of the map's obstacles (``exp(-d^2 / 2 sigma_m^2)``, d the distance
 to the nearest obstacle cell, metres), times a Gaussian prior on its offset from the prediction
 (``prior_m``, ``prior_deg``) so that a featureless direction (a corridor) keeps the odometry.
@@ -39,8 +39,9 @@ class ScanMatchConfig:
     Attributes:
         search_m: half-width of the translation search around the prediction, metres.
         search_deg: half-width of the heading search, degrees.
-        coarse_m, coarse_deg: steps of the coarse search (metres, degrees).
-        fine_m, fine_deg: steps of the fine search around the coarse best (one coarse step each way).
+        coarse_deg: heading step of the coarse search, degrees (its translation step is the map's cell).
+        fine_deg: heading step of the fine search around the coarse best (one coarse step each way; its
+            translation step is a quarter cell, on the bilinearly upsampled likelihood field).
         sigma_m: width of the likelihood field, metres.
         prior_m, prior_deg: standard deviations of the Gaussian prior on the offset from the prediction.
         max_points: at most this many scan points are matched (a fixed subsample).
@@ -51,9 +52,7 @@ class ScanMatchConfig:
 
     search_m: float = 0.3
     search_deg: float = 20.0
-    coarse_m: float = 0.05
     coarse_deg: float = 2.0
-    fine_m: float = 0.0125
     fine_deg: float = 0.5
     sigma_m: float = 0.05
     prior_m: float = 0.5
@@ -64,7 +63,7 @@ class ScanMatchConfig:
     min_score: float = 0.3
 
     def __post_init__(self) -> None:
-        for name in ("search_m", "search_deg", "coarse_m", "coarse_deg", "fine_m", "fine_deg", "sigma_m",
+        for name in ("search_m", "search_deg", "coarse_deg", "fine_deg", "sigma_m",
                      "prior_m", "prior_deg"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0.0):
@@ -154,29 +153,40 @@ class ScanMatcher:
         r0, c0, sub = win[0], win[1], obstacles[win[2]]
         if not sub.any():
             return None
-        field = likelihood_field(sub, frame.res, c.sigma_m)
-        origin = ((frame.col0 + c0) * frame.res, (frame.row0 + r0) * frame.res)  # world xy of the window corner
+        res = frame.res
+        field = likelihood_field(sub, res, c.sigma_m)
+        origin = ((frame.col0 + c0) * res, (frame.row0 + r0) * res)  # world xy of the window's corner
+        n = max(1, int(math.ceil(c.search_m / res - 1e-9)))
         dth = np.radians(_offsets(c.search_deg, c.coarse_deg))
-        dxy = _offsets(c.search_m, c.coarse_m)
-        b0, s0 = self._best(field, origin, frame.res, pts, pred, dth, dxy, dxy, bilinear=False)
-        fth = b0[2] + np.radians(_offsets(c.coarse_deg, c.fine_deg))
-        fx, fy = b0[0] + _offsets(c.coarse_m, c.fine_m), b0[1] + _offsets(c.coarse_m, c.fine_m)
-        b1, s1 = self._best(field, origin, frame.res, pts, pred, fth, fx, fy, bilinear=True)
-        here = float(_scores(field, origin, frame.res, pts, pred, np.zeros(1), np.zeros(1), np.zeros(1), True).max())
-        if s1 < c.min_score or s1 <= here:
+        s0 = _scores(field, origin, res, pts, pred, dth, n)
+        k, i, j = self._best(s0, dth, n, res)
+        fine = np.asarray(cv2.resize(field, (field.shape[1] * FINE, field.shape[0] * FINE),
+                                     interpolation=cv2.INTER_LINEAR), dtype=np.float32)
+        centre = Pose2D(pred.x + (j - n) * res, pred.y + (i - n) * res, pred.yaw)
+        fth = dth[k] + np.radians(_offsets(c.coarse_deg, c.fine_deg))
+        s1 = _scores(fine, origin, res / FINE, pts, centre, fth, FINE)
+        k1, i1, j1 = self._best(s1, fth, FINE, res / FINE, ((j - n) * res, (i - n) * res))
+        here = float(_scores(fine, origin, res / FINE, pts, pred, np.zeros(1), 0)[0, 0, 0])
+        best = float(s1[k1, i1, j1])
+        if best < c.min_score or best <= here:
             return None
-        return Pose2D(pred.x + b1[0], pred.y + b1[1], wrap_angle(pred.yaw + b1[2]))
+        return Pose2D(centre.x + (j1 - FINE) * res / FINE, centre.y + (i1 - FINE) * res / FINE,
+                      wrap_angle(pred.yaw + float(fth[k1])))
 
-    def _best(self, field: NDArray[np.float32], origin: tuple[float, float], res: float, pts: NDArray[np.float64],
-              pred: Pose2D, dth: NDArray[np.float64], dx: NDArray[np.float64], dy: NDArray[np.float64],
-              bilinear: bool) -> tuple[tuple[float, float, float], float]:
-        """The (dx, dy, dtheta) of the best prior-weighted hypothesis and its mean likelihood."""
+    def _best(self, s: NDArray[np.float64], dth: NDArray[np.float64], n: int, step: float,
+              shift: tuple[float, float] = (0.0, 0.0)) -> tuple[int, int, int]:
+        """(angle, row offset, column offset) indices of the best prior-weighted hypothesis of ``s``."""
         c = self.config
-        s = _scores(field, origin, res, pts, pred, dth, dx, dy, bilinear)  # (K, X, Y)
-        prior = (np.exp(-0.5 * (np.degrees(dth) / c.prior_deg) ** 2)[:, None, None]
-                 * np.exp(-0.5 * (dx / c.prior_m) ** 2)[None, :, None] * np.exp(-0.5 * (dy / c.prior_m) ** 2)[None, None, :])
+        off = np.arange(-n, n + 1) * step
+        px = np.exp(-0.5 * ((off + shift[0]) / c.prior_m) ** 2)
+        py = np.exp(-0.5 * ((off + shift[1]) / c.prior_m) ** 2)
+        prior = np.exp(-0.5 * (np.degrees(dth) / c.prior_deg) ** 2)[:, None, None] * py[None, :, None] * px[None, None, :]
         k, i, j = np.unravel_index(int(np.argmax(s * prior)), s.shape)
-        return (float(dx[i]), float(dy[j]), float(dth[k])), float(s[k, i, j])
+        return int(k), int(i), int(j)
+
+
+FINE = 4
+"""The fine search works on the likelihood field upsampled this many times (bilinear): quarter cells."""
 
 
 def _window(frame: GridFrame, pose: Pose2D, reach: float) -> tuple[int, int, tuple[slice, slice]] | None:
@@ -192,36 +202,29 @@ def _window(frame: GridFrame, pose: Pose2D, reach: float) -> tuple[int, int, tup
 
 
 def _scores(field: NDArray[np.float32], origin: tuple[float, float], res: float, pts: NDArray[np.float64],
-            pred: Pose2D, dth: NDArray[np.float64], dx: NDArray[np.float64], dy: NDArray[np.float64],
-            bilinear: bool) -> NDArray[np.float64]:
-    """(K, X, Y) mean likelihood of the scan at pred + (dx, dy, dtheta) for every combination.
+            pred: Pose2D, dth: NDArray[np.float64], n: int) -> NDArray[np.float64]:
+    """(K, 2n+1, 2n+1) mean likelihood of the scan at ``pred`` turned by ``dth[k]`` and moved by
+    (col - n, row - n) cells of ``field`` (cells of ``res`` metres whose corner is at ``origin``).
 
-    ``field`` is padded with one zero cell all round here; points beyond it score 0. Nearest cell
-    (``bilinear`` False) or bilinear interpolation between the four cell centres around a point.
+    One gather: the field is padded by 2n + 1 zero cells, a point outside it is sent to a padding cell
+    whose whole (2n+1)^2 neighbourhood is padding (it scores 0 under every offset).
     """
-    rows, cols = field.shape[0] + 2, field.shape[1] + 2
-    flat = np.pad(field, 1).ravel()
+    pad = 2 * n + 1
+    f = np.pad(field, pad)
+    rows, cols = f.shape
     yaw = pred.yaw + dth  # (K,)
     cy, sy = np.cos(yaw)[:, None], np.sin(yaw)[:, None]
-    # (K, N) cell-centre units of the padded field, before the translation offsets
-    u = (cy * pts[None, :, 0] - sy * pts[None, :, 1] + (pred.x - origin[0])) / res + 0.5
-    v = (sy * pts[None, :, 0] + cy * pts[None, :, 1] + (pred.y - origin[1])) / res + 0.5
-    uu = u[:, None, None, :] + (dx / res)[None, :, None, None]  # (K, X, 1, N)
-    vv = v[:, None, None, :] + (dy / res)[None, None, :, None]  # (K, 1, Y, N)
-    if not bilinear:
-        ci = np.clip(np.rint(uu), 0, cols - 1).astype(np.int32)
-        ri = np.clip(np.rint(vv), 0, rows - 1).astype(np.int32)
-        out: NDArray[np.float64] = flat[ri * cols + ci].mean(axis=-1, dtype=np.float64)
-        return out
-    uu = np.clip(uu, 0.0, cols - 1.001)
-    vv = np.clip(vv, 0.0, rows - 1.001)
-    u0, v0 = np.floor(uu), np.floor(vv)
-    fu, fv = (uu - u0).astype(np.float32), (vv - v0).astype(np.float32)
-    i00 = v0.astype(np.int32) * cols + u0.astype(np.int32)  # (K, X, Y, N)
-    total = ((1 - fu) * (1 - fv) * flat[i00] + fu * (1 - fv) * flat[i00 + 1]
-             + (1 - fu) * fv * flat[i00 + cols] + fu * fv * flat[i00 + cols + 1])
-    res_: NDArray[np.float64] = total.mean(axis=-1, dtype=np.float64)
-    return res_
+    wx = cy * pts[None, :, 0] - sy * pts[None, :, 1] + (pred.x - origin[0])  # (K, N) metres from the corner
+    wy = sy * pts[None, :, 0] + cy * pts[None, :, 1] + (pred.y - origin[1])
+    col = np.floor(wx / res).astype(np.int64) + pad
+    row = np.floor(wy / res).astype(np.int64) + pad
+    ok = (col >= n) & (col < cols - n) & (row >= n) & (row < rows - n)
+    base = np.where(ok, row * cols + col, n * cols + n)  # (K, N)
+    r = np.arange(-n, n + 1)
+    off = (r[:, None] * cols + r[None, :]).ravel()  # (rows offset, cols offset) -> flat
+    vals = f.ravel()[base[:, None, :] + off[None, :, None]]  # (K, (2n+1)^2, N)
+    out: NDArray[np.float64] = vals.mean(axis=-1, dtype=np.float64).reshape(len(dth), 2 * n + 1, 2 * n + 1)
+    return out
 
 
 def compose(a: Pose2D, b: Pose2D) -> Pose2D:

@@ -28,6 +28,14 @@ the first obstacle point of its image column, far enough that the whole height b
 ``clear_after`` times since its last hit is free again (:meth:`ObstacleMap.clear_cells`). That is
 how a collision mark in a doorway, or a point of a door leaf that moved, stops blocking a way that
 is open.
+
+Evidence (``min_hits``, for noisy depth; docs/noise.md): with ``min_hits`` > 1 a cell becomes an
+obstacle only once it has been hit in ``min_hits`` views (each view counts a cell once), and a view that
+sees through a cell that is not yet an obstacle takes one hit back (hits minus passes, a count form of
+log-odds with equal weights). A spurious return (a late frame at the
+wrong pose, a flying pixel) then leaves no wall, while a real wall, hit by every view that sees it,
+stays; an obstacle is still cleared only by ``clear_after`` views through it. ``min_hits = 1`` (the
+default) is the rule above exactly.
 """
 
 from __future__ import annotations
@@ -52,17 +60,21 @@ class ObstacleConfig:
         max_height_m: highest obstacle point above the floor, metres.
         clear_after: views that see through an obstacle cell, since its last hit, that clear it
             (module docstring); 0 never clears (a cumulative layer).
+        min_hits: views that must hit a cell before it is an obstacle (module docstring; 1: the first).
     """
 
     min_height_m: float = 0.15
     max_height_m: float = 1.0
     clear_after: int = 3
+    min_hits: int = 1
 
     def __post_init__(self) -> None:
         if not self.min_height_m < self.max_height_m:
             raise ValueError(f"need min_height_m < max_height_m, got {self.min_height_m}, {self.max_height_m}")
         if not 0 <= self.clear_after <= 250:
             raise ValueError(f"clear_after must be in [0, 250], got {self.clear_after}")
+        if not 1 <= self.min_hits <= 250:
+            raise ValueError(f"min_hits must be in [1, 250], got {self.min_hits}")
 
 
 def obstacle_points(projected: ProjectedDepth, config: ObstacleConfig) -> NDArray[np.bool_]:
@@ -104,6 +116,7 @@ class ObstacleMap:
         self.obstacles: NDArray[np.bool_] = np.zeros(frame.shape, dtype=np.bool_)
         self.inflated: NDArray[np.bool_] = np.zeros(frame.shape, dtype=np.bool_)
         self._seen_through = np.zeros(frame.shape, dtype=np.uint8)  # views through each cell since its last hit
+        self._hits = np.zeros(frame.shape, dtype=np.uint8) if config.min_hits > 1 else None  # views that hit it
 
     @property
     def navigable(self) -> NDArray[np.bool_]:
@@ -115,7 +128,17 @@ class ObstacleMap:
         self.obstacles = padding.apply(self.obstacles, False)
         self.inflated = padding.apply(self.inflated, False)
         self._seen_through = padding.apply(self._seen_through, 0)
+        if self._hits is not None:
+            self._hits = padding.apply(self._hits, 0)
         self.frame = frame
+
+    @property
+    def evidence(self) -> NDArray[np.bool_]:
+        """(rows, cols) bool: obstacle cells and, with ``min_hits`` > 1, cells hit but not yet obstacles
+        (the cells a view through can clear)."""
+        if self._hits is None:
+            return self.obstacles
+        return self.obstacles | (self._hits > 0)
 
     def near(self, distance_m: float) -> NDArray[np.bool_]:
         """(rows, cols) bool: the non-navigable cells grown by ``distance_m`` metres (a disk)."""
@@ -152,6 +175,13 @@ class ObstacleMap:
         flat = rc[:, 0] * self.frame.cols + rc[:, 1]  # 1-D indexing: several times faster than (rows, cols)
         flat_view(self._seen_through)[flat] = 0
         obstacles = flat_view(self.obstacles)
+        if self._hits is not None:  # evidence: a cell counts once per view; obstacles from min_hits views
+            flat, first = np.unique(flat, return_index=True)
+            rc = rc[first]
+            hits = flat_view(self._hits)
+            hits[flat] = np.minimum(hits[flat].astype(np.int64) + 1, 250).astype(np.uint8)
+            enough = hits[flat] >= self.config.min_hits
+            flat, rc = flat[enough], rc[enough]
         new = ~obstacles[flat]
         if not new.any():
             return Window.none()
@@ -175,6 +205,10 @@ class ObstacleMap:
         flat = rc[:, 0] * self.frame.cols + rc[:, 1]
         obstacles = flat_view(self.obstacles)
         hit = obstacles[flat]
+        if self._hits is not None:  # a view through a cell not yet an obstacle takes one hit back
+            hits = flat_view(self._hits)
+            cand = flat[~hit]
+            hits[cand] = np.maximum(hits[cand].astype(np.int64) - 1, 0).astype(np.uint8)
         if not hit.any():
             return Window.none()
         flat, rc = flat[hit], rc[hit]
@@ -187,6 +221,8 @@ class ObstacleMap:
         rc = rc[gone]
         obstacles[flat[gone]] = False
         counts[flat[gone]] = 0
+        if self._hits is not None:
+            flat_view(self._hits)[flat[gone]] = 0
         win = Window.around_cells(rc, self._k + 1, self.frame)
         src = win.expanded(self._k + 1, self.frame)  # the obstacles that can reach into ``win``
         grown = cv2.dilate(self.obstacles[src.slices].view(np.uint8), self._kernel).view(np.bool_)

@@ -19,6 +19,7 @@ def _room() -> tuple[GridFrame, np.ndarray, np.ndarray]:
     segs = [((-3, -2), (3, -2)), ((3, -2), (3, 2)), ((3, 2), (-3, 2)), ((-3, 2), (-3, -2)),
             ((1, 0.5), (1.6, 0.5)), ((1.6, 0.5), (1.6, 1.2)), ((-1.5, -1.0), (-1.5, 0.0))]
     pts = np.concatenate([np.stack([a[0] + (b[0] - a[0]) * t, a[1] + (b[1] - a[1]) * t], axis=-1) for a, b in segs])
+    pts += 0.025  # on cell centres: the map's cells carry no half-cell bias
     obstacles = np.zeros(frame.shape, dtype=np.bool_)
     rc = frame.world_to_cell(pts)
     ok = frame.contains(rc)
@@ -45,7 +46,7 @@ def test_scan_matcher_recovers_an_injected_offset(offset: tuple[float, float, fl
     m = ScanMatcher(ScanMatchConfig())
     got = m.correct(drifted, scan, obstacles, frame)
     assert m.matches == 1
-    assert got.distance_to(truth) < 0.05, (got, truth)  # the map's cells are 5 cm
+    assert got.distance_to(truth) < 0.03, (got, truth)  # the map's cells are 5 cm
     assert abs(math.degrees(got.yaw - truth.yaw)) < 1.0, (got, truth)
     # the correction carries the next odometry pose too
     nxt = m.predict(compose(drifted, Pose2D(0.25, 0.0, 0.0)))

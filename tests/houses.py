@@ -57,20 +57,23 @@ def dead_end_house() -> House:
     return House("dead-end", rooms, walls, objects, source="test").validate()
 
 
-def narrow_door_house(door_m: float = 0.6) -> House:
+def narrow_door_house(door_m: float = 0.6, door_lo: float | None = None) -> House:
     """A 3 m x 3 m start room (x in [0, 3], y in [0, 3]) whose only way out is a ``door_m`` wide door
     (centred at y = 1.5 in the wall x = 3) into a 4 m x 3 m bedroom (x in [3, 7]).
 
     The bedroom has a bed and a tv mounted high on its east wall (bottom 1.25 m above the floor,
     above the view of a 0.88 m camera closer than about 0.6 m). In the simulator a 0.6 m door leaves
     the robot's centre (0.18 m radius) a lane about 0.15 m wide, a 0.55 m door one about 0.1 m wide.
+    ``door_lo``: the door's lower edge (y, metres) instead of centring it on y = 1.5 (the simulator's
+    5 cm grid passes a 0.46 m door only in some alignments: ``door_lo=1.29`` leaves a one-cell lane).
     """
     rooms = (
         Room("start", "living_room", ((0.0, 0.0), (3.0, 0.0), (3.0, 3.0), (0.0, 3.0))),
         Room("bedroom", "bedroom", ((3.0, 0.0), (7.0, 0.0), (7.0, 3.0), (3.0, 3.0))),
     )
     t = 0.1
-    lo, hi = 1.5 - door_m / 2, 1.5 + door_m / 2
+    lo = 1.5 - door_m / 2 if door_lo is None else door_lo
+    hi = lo + door_m
     walls = (
         Wall("south", (-0.05, 0.0), (7.05, 0.0), t, 2.5, rooms=("start", "bedroom")),
         Wall("north", (-0.05, 3.0), (7.05, 3.0), t, 2.5, rooms=("start", "bedroom")),

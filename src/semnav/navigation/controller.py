@@ -12,7 +12,12 @@ the follower can reach). Each step it
    the :class:`~semnav.datatypes.Embodiment` along each reachable heading) on the map's navigable
    cells and on the field, and moves forward when the current heading's free move descends the
    field as well as any other (within 2 cm), else turns toward the best heading and keeps turning
-   toward it at that spot (no dithering).
+   toward it at that spot (no dithering);
+3. where that greedy choice fails (a forward move collided, no free heading descends, or the robot
+   stayed within ``cycle_radius_m`` for ``cycle_window`` steps, whatever its goals), it searches the
+   robot's own moves instead (:func:`semnav.navigation.lattice.thread`: the lattice of poses its step
+   and turn reach, at the simulator's clearance first) for a way ``thread_progress_m`` down the field,
+   and sends that plan's actions while its moves stay free; a second cycle reports the goal STUCK.
 
 :meth:`PathFollower.wants_field` tells the agent when to hand it a fresh field (new goal, after a
 collision, or every ``replan_every`` steps).
@@ -23,6 +28,7 @@ from __future__ import annotations
 import enum
 import logging
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, Protocol, runtime_checkable
 
@@ -32,9 +38,25 @@ from numpy.typing import NDArray
 from semnav.datatypes import Action, Embodiment, Pose2D, wrap_angle
 from semnav.interfaces import Part, PartBase
 from semnav.mapping.grid import GridFrame
+from semnav.navigation.lattice import MoveCheck, clearance_mask, thread
 from semnav.planning.fields import DistanceField
 
 log = logging.getLogger(__name__)
+
+
+def field_lookup(field: DistanceField) -> Callable[[float, float], float]:
+    """``(x, y) -> metres`` of ``field`` at a point (inf off its grid): :meth:`DistanceField.value` for one point, fast."""
+    fr = field.grid.frame
+    dist = field.dist
+    res, r0, c0 = fr.res, fr.row0, fr.col0
+    rows, cols = dist.shape
+
+    def value(x: float, y: float) -> float:
+        r = math.floor(y / res) - r0
+        c = math.floor(x / res) - c0
+        return float(dist[r, c]) if 0 <= r < rows and 0 <= c < cols else math.inf
+
+    return value
 
 
 class NavStatus(enum.Enum):
@@ -115,18 +137,34 @@ class ControllerConfig:
         replan_every: ask for a fresh field at least every this many steps.
         stuck_window: steps over which the geodesic distance to the goal must drop ...
         stuck_progress_m: ... by at least this many metres, else the goal is reported STUCK.
+        thread_budget: poses the lattice search (:func:`semnav.navigation.lattice.thread`) may
+            expand when the greedy heading fails (after a collision, with no free descending heading,
+            or in a cycle); 0: never search.
+        thread_progress_m: the search ends at a pose this much closer to the goal on the field (or in it).
+        cycle_window: steps over which ...
+        cycle_radius_m: ... a robot that never left a disk of this radius (while following a field,
+            whatever its goal) is in a cycle: the first time it searches its way out, the second
+            time the goal is reported STUCK.
     """
 
     lookahead_m: float = 0.6
     replan_every: int = 5
     stuck_window: int = 25
     stuck_progress_m: float = 0.5
+    thread_budget: int = 3000
+    thread_progress_m: float = 0.75
+    cycle_window: int = 40
+    cycle_radius_m: float = 0.5
 
     def __post_init__(self) -> None:
-        if self.replan_every < 1 or self.stuck_window < 2:
-            raise ValueError("replan_every must be >= 1, stuck_window >= 2")
-        if not (self.lookahead_m >= 0 and self.stuck_progress_m >= 0):
-            raise ValueError("lookahead_m and stuck_progress_m must be >= 0 metres")
+        if self.replan_every < 1 or self.stuck_window < 2 or self.cycle_window < 2:
+            raise ValueError("replan_every must be >= 1, stuck_window and cycle_window >= 2")
+        if not (self.lookahead_m >= 0 and self.stuck_progress_m >= 0 and self.thread_progress_m > 0
+                and self.cycle_radius_m >= 0):
+            raise ValueError("lookahead_m, stuck_progress_m and cycle_radius_m must be >= 0 metres, "
+                             "thread_progress_m > 0")
+        if self.thread_budget < 0:
+            raise ValueError(f"thread_budget must be >= 0, got {self.thread_budget}")
 
 
 class PathFollower(ControllerBase):
@@ -147,6 +185,8 @@ class PathFollower(ControllerBase):
     def start_episode(self) -> None:
         """Forget everything, the failed moves too (:meth:`reset` keeps those)."""
         self._failed: list[tuple[float, float, float]] = []  # (x, y, yaw) of forward moves that collided
+        self._trail: list[tuple[float, float]] = []  # positions of the last cycle_window steps, any goal
+        self._cycles = 0
         self.reset()
 
     def note_collision(self, pose: Pose2D) -> None:
@@ -158,6 +198,8 @@ class PathFollower(ControllerBase):
         radius) shuts such a doorway for good.
         """
         self._failed.append((pose.x, pose.y, pose.yaw))
+        self._trouble = True
+        self._plan.clear()
         self.invalidate()
 
     @classmethod
@@ -174,6 +216,8 @@ class PathFollower(ControllerBase):
         self._path: NDArray[np.float64] = np.zeros((0, 2))
         self._force = False
         self._commit: tuple[float, float, float] | None = None  # (x, y, yaw): turning toward yaw at x, y
+        self._plan: list[Action] = []  # actions of a lattice search still to send
+        self._trouble = False  # search before the next greedy choice
 
     @property
     def path(self) -> NDArray[np.float64]:
@@ -200,6 +244,7 @@ class PathFollower(ControllerBase):
             self._goal_key = goal_key
             self._history = []
             self._commit = None
+            self._plan = []
         self._field = field
         self._age = 0
         self._force = False
@@ -238,7 +283,63 @@ class PathFollower(ControllerBase):
                 return None, NavStatus.STUCK
         n = max(2, int(math.ceil(cfg.lookahead_m * 2.0 / self._field.grid.frame.res)))
         self._path = self._field.descend(pose.xy, n)
-        return self._choose_heading(frame, navigable, pose), NavStatus.MOVING
+        if self._in_cycle(pose):
+            self._cycles += 1
+            if self._cycles >= 2:
+                self._cycles = 0
+                return None, NavStatus.STUCK
+            self._trouble = True
+        action = self._next_planned(frame, navigable, pose)
+        if action is None:
+            action = self._choose_heading(frame, navigable, pose)
+        return action, NavStatus.MOVING
+
+    def _in_cycle(self, pose: Pose2D) -> bool:
+        """Whether the robot has stayed within ``cycle_radius_m`` for ``cycle_window`` steps (any goal)."""
+        cfg = self.config
+        self._trail = (self._trail + [(pose.x, pose.y)])[-cfg.cycle_window:]
+        if len(self._trail) < cfg.cycle_window:
+            return False
+        pts = np.array(self._trail)
+        if float(np.max(np.linalg.norm(pts - pts.mean(axis=0), axis=1))) > cfg.cycle_radius_m:
+            return False
+        self._trail = []
+        return True
+
+    def _next_planned(self, frame: GridFrame, navigable: NDArray[np.bool_], pose: Pose2D) -> Action | None:
+        """The next action of a lattice plan (searching one first when in trouble), or None (greedy)."""
+        if self._trouble and self.config.thread_budget > 0:
+            self._trouble = False
+            self._plan = self._search(frame, navigable, pose) or []
+        while self._plan:
+            action = self._plan.pop(0)
+            if action != Action.MOVE_FORWARD or MoveCheck(frame, self._near_free(frame, navigable, pose),
+                                                           self.embodiment, self._failed)(pose.x, pose.y, pose.yaw):
+                self._commit = None
+                return action
+            self._plan = []  # the map changed under the plan
+        return None
+
+    def _near_free(self, frame: GridFrame, free: NDArray[np.bool_], pose: Pose2D) -> NDArray[np.bool_]:
+        """``free`` with the cells within 5 cm of the robot set: where it stands is passable."""
+        out = np.array(free, dtype=bool, copy=True)
+        win, m = frame.disk(pose.xy, 0.05)
+        if not win.empty:
+            out[win.slices] |= m
+        return out
+
+    def _search(self, frame: GridFrame, navigable: NDArray[np.bool_], pose: Pose2D) -> list[Action] | None:
+        """A lattice search toward the field's goal: at the simulator's clearance first, then on the map's."""
+        assert self._field is not None
+        cfg = self.config
+        value = field_lookup(self._field)
+        for free in (clearance_mask(frame, navigable), navigable):
+            check = MoveCheck(frame, self._near_free(frame, free, pose), self.embodiment, self._failed)
+            plan = thread(pose, self.embodiment, check, value, cfg.thread_progress_m, cfg.thread_budget)
+            if plan:
+                log.debug("lattice plan of %d actions from %s", len(plan), pose)
+                return plan
+        return None
 
     def _choose_heading(self, frame: GridFrame, navigable: NDArray[np.bool_], pose: Pose2D) -> Action:
         """Forward if the move is free and no other heading descends the field clearly faster, else turn."""
@@ -270,6 +371,10 @@ class PathFollower(ControllerBase):
                 best_k, best_v = int(k), v
         if best_k is None or not math.isfinite(best_v):
             self._force = True
+            if self.config.thread_budget > 0 and not self._plan:
+                self._plan = self._search(frame, navigable, pose) or []
+                if self._plan:
+                    return self._plan.pop(0)
             return Action.TURN_LEFT
         if best_k == 0:
             return Action.MOVE_FORWARD

@@ -29,7 +29,8 @@ def env():
     pytest.importorskip("moderngl")
     from semnav.errors import RendererUnavailable
 
-    e = ObjectNavEnv(HouseList([narrow_door_house(0.6), replace(narrow_door_house(0.55), id="narrow-door-55")]), SIM)
+    e = ObjectNavEnv(HouseList([narrow_door_house(0.6), replace(narrow_door_house(0.55), id="narrow-door-55"),
+                                replace(narrow_door_house(0.46, door_lo=1.29), id="narrow-door-46")]), SIM)
     try:
         e.reset(options={"episode": EpisodeSpec("x", "narrow-door", (1.5, 1.5), 0.0, "bed", 4.0)})
     except RendererUnavailable as err:
@@ -64,6 +65,18 @@ def test_a_door_with_a_lane_of_10_cm_needs_the_margin_cost(env) -> None:
     rec = run_episode(env, make_agent("semnav", SIM.embodiment, {**LOWRES, "margin_cost": 2.0}), spec, "semnav")
     assert max(p[0] for p in rec.extra["trajectory"]) > 3.2
     assert rec.success
+
+
+@pytest.mark.parametrize("xy, yaw_deg", [((1.692, 2.438), 15.7), ((1.139, 2.254), -169.8)])
+def test_a_door_0_1_m_wider_than_the_robot_is_passed(env, xy, yaw_deg) -> None:
+    """A 0.46 m door (0.1 m wider than the 0.36 m robot), aligned so that the simulator's 5 cm grid leaves
+    the robot's centre a one-cell lane, from starts whose headings are all about 15 degrees off its axis:
+    the follower's lattice search threads it (without it, both starts were lost at the door)."""
+    spec = episode(env, xy, math.radians(yaw_deg), "bed", house="narrow-door-46")
+    assert math.isfinite(spec.geodesic_distance), "the simulator must pass the door in this alignment"
+    rec = run_episode(env, make_agent("semnav", SIM.embodiment, LOWRES), spec, "semnav")
+    assert max(p[0] for p in rec.extra["trajectory"]) > 3.2, "never went through the door"
+    assert rec.success, rec.extra.get("final_reason")
 
 
 def test_a_high_wall_mounted_tv_is_approached_and_stopped_at(env) -> None:

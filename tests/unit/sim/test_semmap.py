@@ -542,3 +542,55 @@ def test_separators_mark_strips_between_floor_not_faces_or_corners() -> None:
     nav[:, 24:26] = False  # a 10 cm strip parting the room
     sep = separators(nav)
     assert sep[12:28, 24:26].all() and not (sep & nav).any()
+
+
+# --------------------------------------------------------------------------- starts the navigation mesh allowed
+def _navmesh_floor(seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """A cluttered floor whose navigation mesh was built for a 0.1 m agent: two rooms parted by a 10 cm wall
+    with a 0.8 m door, a bed 0.35 m from a wall, a table with three chairs 0.25-0.3 m from it and a
+    refrigerator against the wall; returns (the (16, h, w) map, channel 0 the mesh point-sampled at 85 %,
+    the (h, w) mesh)."""
+    h, w = 90, 130
+    solid = np.zeros((h, w), dtype=bool)
+    solid[:2] = solid[-2:] = True
+    solid[:, :2] = solid[:, -2:] = True
+    solid[:, 64:66] = True
+    solid[60:76, 64:66] = False
+    sem = np.zeros((16, h, w))
+    sem[4, 9:41, 90:118] = 1.0  # bed
+    sem[7, 30:46, 20:40] = 1.0  # dining table
+    sem[1, 24:29, 24:29] = sem[1, 47:52, 30:35] = sem[1, 36:41, 13:18] = 1.0  # chairs
+    sem[10, 2:20, 50:64] = 1.0  # refrigerator
+    occ = solid | (sem[1:].sum(axis=0) > 0)
+    mesh = ndimage.distance_transform_edt(~occ) * CELL_M > 0.1
+    sem[0] = mesh & (np.random.default_rng(seed).random((h, w)) < 0.85)
+    return sem, mesh
+
+
+def test_every_start_the_navigation_mesh_allowed_is_kept(tmp_path: Path) -> None:
+    """400 starts drawn anywhere on a 0.1 m agent's navigation mesh, clutter included: at most 1 % refused,
+    each with its reason. The mesh lets a start lie 0.1 m from a chair, where our 0.18 m robot cannot stand;
+    the clearance rule snaps it by up to ``agent_radius - navmesh_radius + 0.05`` (0.13 m). A mesh built for
+    our own radius (``navmesh_radius=0.18``: the 0.1 m snap of before) refuses more than 1 % of these
+    starts, as the real Gibson maps lost 4.5 % of theirs."""
+    origin = (-200, -150)
+    sem, mesh = _navmesh_floor()
+    cells = np.argwhere(mesh)
+    rng = np.random.default_rng(1)
+    eps = []
+    for i, (r, c) in enumerate(cells[rng.choice(len(cells), 400, replace=False)]):
+        ep = episode(i, (int(r), int(c)))
+        ep["start_position"][0] += float(rng.uniform(-0.024, 0.024))  # anywhere in the cell
+        ep["start_position"][2] += float(rng.uniform(-0.024, 0.024))
+        eps.append(ep)
+    path = write_split(tmp_path, {"S": {0: floor_entry(sem, origin)}}, {"S": eps})
+    assert SemMapConfig().snap_radius == pytest.approx(0.13)
+    result = import_episodes(SemMapHouses(path), tmp_path / "content")
+    assert len(result.skipped) <= 4, [s.reason for s in result.skipped][:5]
+    assert all(s.reason for s in result.skipped) and result.snapped > 0
+    given = {f"S-{ep['episode_id']:04d}": habitat_to_world(ep["start_position"]) for ep in eps}
+    for e in result.episodes:  # a snap moves a start by the rule's radius at most
+        assert math.dist(e.start_position, given[e.episode_id]) <= 0.13 + 1e-9
+    tight = import_episodes(SemMapHouses(path, SemMapConfig(navmesh_radius=0.18)), tmp_path / "content")
+    refused = [s for s in tight.skipped if s.reason.startswith("start not navigable")]
+    assert len(refused) > 4 and "within 0.10 m" in refused[0].reason

@@ -95,8 +95,12 @@ class SemMapConfig:
             channel 0 (thin walls, pillars).
         wall_height: metres; walls and the ceiling.
         margin: metres of solid border kept around the floor's cells.
-        snap_start: metres; an episode start off our navigable cells moves to the nearest navigable cell
-            centre within this distance (counted in ``import.json``), else the episode is skipped.
+        snap_start: metres; the least snap (see :attr:`snap_radius`).
+        navmesh_radius: metres, the agent radius the navigation mesh was built with that drew channel 0 and
+            the episode starts (habitat-sim's default ``NavMeshSettings.agent_radius``, 0.1 m, unless the
+            split's meshes were recomputed for another): a start lies at least this far from every wall
+            and object the mesh saw, and so at most ``agent_radius - navmesh_radius`` nearer to one than
+            our robot may stand.
         floor_tolerance: metres; an episode whose start height differs from its floor's ``floor_height``
             by more is skipped.
 
@@ -113,11 +117,23 @@ class SemMapConfig:
     wall_height: float = 2.5
     margin: float = 0.5
     snap_start: float = 0.10
+    navmesh_radius: float = 0.10
     floor_tolerance: float = 1.0
+
+    @property
+    def snap_radius(self) -> float:
+        """Metres: an episode start off our navigable cells moves to the nearest navigable cell centre within
+        this distance (counted in ``import.json``), else the episode is skipped. The clearance rule: the
+        navigation mesh let the start lie ``navmesh_radius`` from a wall or object, our robot needs
+        ``agent_radius``, so the nearest place it may stand is at most ``agent_radius - navmesh_radius``
+        away, plus a cell of our grid's rounding: ``max(snap_start, agent_radius - navmesh_radius + 0.05)``
+        (0.13 m with the defaults)."""
+        return max(self.snap_start, self.agent_radius - self.navmesh_radius + CELL_M)
 
     def __post_init__(self) -> None:
         lengths = {"agent_radius": self.agent_radius, "object_clearance": self.object_clearance, "margin": self.margin,
-                   "snap_start": self.snap_start, "floor_tolerance": self.floor_tolerance}
+                   "snap_start": self.snap_start, "navmesh_radius": self.navmesh_radius,
+                   "floor_tolerance": self.floor_tolerance}
         for name, v in lengths.items():
             if not (math.isfinite(v) and v >= 0):
                 raise ConfigError(f"SemMapConfig.{name} must be a finite number >= 0 metres, got {v}")

@@ -62,7 +62,7 @@ class ImportResult:
         episodes: the imported episodes, scenes by name, each file's episodes in file order.
         skipped: the episodes left out, each with its reason.
         total: episodes read from the files.
-        snapped: imported episodes whose start was moved onto a navigable cell (at most ``snap_start`` metres).
+        snapped: imported episodes whose start was moved onto a navigable cell (at most ``snap_radius`` metres).
         missing_files: scenes of the info file without an episode file.
         at_goal: ids of imported episodes whose start already lies in the success region (a STOP succeeds).
     """
@@ -248,13 +248,14 @@ class _Importer:
         self.episodes.append(EpisodeSpec(label, hid, (float(xy[0]), float(xy[1])), yaw, category, float(dist)))
 
     def start(self, task: HouseTask, xy: tuple[float, float], floor: int) -> tuple[float, float]:
-        """The start (world x, y metres), snapped onto a navigable cell within ``snap_start`` if it is not on one."""
+        """The start (world x, y metres), snapped onto a navigable cell within ``snap_radius`` if it is not on one."""
         if bool(task.grid.is_navigable(np.array(xy))):
             return xy
-        near = _snap(task.grid, xy, self.houses.config.snap_start)
+        radius = self.houses.config.snap_radius
+        near = _snap(task.grid, xy, radius)
         if near is None:
             raise _Skip(f"start not navigable: ({xy[0]:.2f}, {xy[1]:.2f}) m has no navigable cell within "
-                        f"{self.houses.config.snap_start} m", floor)
+                        f"{radius:.2f} m", floor)
         self.snapped += 1
         return near
 
@@ -281,7 +282,7 @@ def import_episodes(houses: SemMapHouses, content_dir: str | Path, occupancy: Oc
     geodesic distance is measured by our simulator, as for every house. An episode is skipped, with its
     reason, when a field is missing or malformed, its category is not one of SemExp's six (or disagrees
     with its ``object_id``), its floor has no map, its start height is off its floor, its start is not
-    navigable (after a snap of at most ``snap_start``), its target has no view point on the floor, the
+    navigable (after a snap of at most ``snap_radius``), its target has no view point on the floor, the
     target is unreachable from the start, or its id repeats. An episode whose start already lies in the
     success region is imported (geodesic distance 0) and listed in :attr:`ImportResult.at_goal`.
 

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import logging
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -37,9 +37,22 @@ class ApproachState:
 
     Attributes:
         redetect: re-detect turns made at the approach's end.
+        goal_id: the goal the approach cells below were for.
+        avoid: (2,) episode-frame metres where the way to this goal's approach cells failed (the
+            follower stuck or in a cycle): the cells within ``AVOID_M`` of them are not approached
+            again, so the next try aims at the goal's view points on another side of the clutter.
     """
 
     redetect: int = 0
+    goal_id: int | None = None
+    avoid: list[NDArray[np.float64]] = field(default_factory=list)
+
+
+AVOID_M = 0.6
+"""Metres around a failed approach's aim within which the goal's approach cells are given up."""
+
+APPROACH_TRIES = 3
+"""Ways to one goal tried (each from other approach cells) before the goal is rejected."""
 
 
 def _approach(action: Action, reason: str) -> Decision:
@@ -71,10 +84,20 @@ class Approach:
                 return close
         frame = sh.map.frame
         nav = sh.map.navigable
-        key = ("goal", sh.tracker.goal_id)
+        st = ep.approach
+        if st.goal_id != sh.tracker.goal_id:
+            st.goal_id, st.avoid = sh.tracker.goal_id, []
+        key = ("goal", sh.tracker.goal_id, len(st.avoid))
         if sh.follower.wants_field(key):
-            self._hand_field(goal, pose, nav, key)
+            self._hand_field(goal, pose, nav, key, st.avoid)
         action, status = sh.follower.step(frame, nav, pose)
+        if status == NavStatus.STUCK and len(st.avoid) + 1 < APPROACH_TRIES:
+            path = sh.follower.path
+            st.avoid.append(np.array(path[-1] if len(path) else pose.xy, dtype=np.float64))
+            log.debug("goal %s: the way to %s failed, trying other approach cells", goal, st.avoid[-1])
+            key = ("goal", sh.tracker.goal_id, len(st.avoid))
+            self._hand_field(goal, pose, nav, key, st.avoid)
+            action, status = sh.follower.step(frame, nav, pose)
         if action is not None:
             return _approach(action, f"approach ({dist:.2f} m)")
         if status == NavStatus.REACHED:
@@ -115,14 +138,21 @@ class Approach:
             return True, _approach(Action.TURN_LEFT if bearing > 0 else Action.TURN_RIGHT, "turn toward the goal")
         return False, None
 
-    def _hand_field(self, goal: NDArray[np.float64], pose: Pose2D, nav: NDArray[np.bool_], key: object) -> None:
+    def _hand_field(self, goal: NDArray[np.float64], pose: Pose2D, nav: NDArray[np.bool_], key: object,
+                    avoid: list[NDArray[np.float64]] | None = None) -> None:
         """Hand the controller a field to the first reachable set of :meth:`cells` (else the last:
-        the controller then says unreachable)."""
+        the controller then says unreachable); cells within :data:`AVOID_M` of ``avoid`` points are
+        left out of every set that keeps some other cell."""
         sh = self.shared
         cfg = sh.config
         frame = sh.map.frame
         traversable = sh.map.free | (frame.disk_mask(goal, cfg.approach_open_radius_m) & nav)
         options = self.cells(goal, sh.tracker.heights, nav)
+        if avoid:
+            near = np.zeros(frame.shape, dtype=np.bool_)
+            for p in avoid:
+                near |= frame.disk_mask(p, AVOID_M)
+            options = [c & ~near if (c & ~near).any() else c for c in options]
         grid = sh.grid(traversable, frame.disk_mask(goal, cfg.stop_radius_m), pose)
         for cells in options:
             fld = grid.field(grid.coarse_mask(cells))

@@ -114,7 +114,7 @@ def cmd_show_house(args: argparse.Namespace) -> int:
             starts = floor_starts(content, fm, cfg.limits) if content.is_dir() else []
             with folder_errors(out):
                 written.append(save_semmap_floor(out / f"{fm.scene}_floor{fm.floor}.png", fm, build, grid, agreement,
-                                                 starts))
+                                                 starts, snap_radius=houses.config.snap_radius))
             print(f"{hid}: {len(build.house.walls)} wall boxes, {len(build.house.objects)} objects, built in "
                   f"{build.build_s:.2f} s; navigable IoU {agreement.iou:.3f}; {len(starts)} episode starts",
                   file=sys.stderr)

@@ -6,13 +6,16 @@ object or an episode start sits at the same place in both:
 
 * left, the map: channel 0 as stored (speckled, mid grey) and what its closing adds (light grey), the
   object channels by category (targets in :data:`~semnav.viz.house_plot.TARGET_COLOURS`, others brown), the
-  cells made walls (dark) and the free band between (white);
+  cells made walls (dark) and the free band between (white); the cells of the closed channel 0 (where the
+  navigation mesh's smaller agent stood) that our robot may not stand on are orange: the difference the
+  clearance rule (``SemMapConfig.snap_radius``) bridges for the episode starts;
 * right, the built world (:func:`~semnav.viz.house_plot.plot_house_topdown`: walls, object boxes with a
   tick towards their front) under our simulator's navigable cells (green), with the agreement (IoU)
   against the closed channel 0 in the title.
 
 Episode starts, when given, are arrows (heading) on both panels, coloured by target; a start off our
-navigable cells is a red cross. Matplotlib's object API with the Agg canvas (no pyplot state, no window).
+navigable cells is an orange cross with a line to the cell it snaps to (within the snap radius, when
+given), else a red cross (refused), and the right panel's title counts them. Matplotlib's object API with the Agg canvas (no pyplot state, no window).
 """
 
 from __future__ import annotations
@@ -47,6 +50,7 @@ _NAV_CLOSED = (0.86, 0.86, 0.86)
 _SOLID = (0.20, 0.20, 0.20)
 _EMPTY = (1.0, 1.0, 1.0)
 _OTHER = (0.55, 0.45, 0.35)
+_LOST = (1.0, 0.55, 0.1)
 
 
 def _rgb(hex_colour: str) -> tuple[float, float, float]:
@@ -54,14 +58,17 @@ def _rgb(hex_colour: str) -> tuple[float, float, float]:
     return int(h[0:2], 16) / 255.0, int(h[2:4], 16) / 255.0, int(h[4:6], 16) / 255.0
 
 
-def map_image(fm: FloorMap, build: FloorBuild) -> NDArray[np.float64]:
-    """(H, W, 3) RGB in [0, 1] of the map's channels, row 0 the lowest y (draw with ``origin="lower"``)."""
+def map_image(fm: FloorMap, build: FloorBuild, ours: NDArray[np.bool_] | None = None) -> NDArray[np.float64]:
+    """(H, W, 3) RGB in [0, 1] of the map's channels, row 0 the lowest y (draw with ``origin="lower"``);
+    ``ours``: (H, W) bool, our navigability at each map cell: the closed channel 0's cells off it are orange."""
     h, w = fm.shape
     img = np.empty((h, w, 3))
     img[:] = _EMPTY
     img[build.solid] = _SOLID
     img[build.navigable] = _NAV_CLOSED
     img[fm.sem_map[0]] = _NAV_RAW
+    if ours is not None:
+        img[build.navigable & ~ours] = _LOST
     for ch in range(1, N_CHANNELS):
         cat = CHANNEL_CATEGORY[ch]
         img[fm.sem_map[ch]] = _rgb(TARGET_COLOURS[cat]) if cat in TARGET_COLOURS else _OTHER
@@ -74,19 +81,45 @@ def _extent(fm: FloorMap) -> tuple[float, float, float, float]:
     return ox, ox + w * CELL_M, oy, oy + h * CELL_M
 
 
-def _starts(ax: Axes, starts: Sequence[StartPose], grid: OccupancyGrid | None) -> None:
+def _nearest_navigable(grid: OccupancyGrid, x: float, y: float, radius: float) -> NDArray[np.float64] | None:
+    """The nearest navigable cell centre of ``grid`` within ``radius`` metres of (x, y), or None."""
+    cell = grid.to_cell(np.array([x, y]))
+    k = int(np.ceil(radius / grid.resolution)) + 1
+    r0, c0 = max(int(cell[0]) - k, 0), max(int(cell[1]) - k, 0)
+    cells = np.argwhere(grid.navigable[r0: int(cell[0]) + k + 1, c0: int(cell[1]) + k + 1]) + np.array([r0, c0])
+    if len(cells) == 0:
+        return None
+    centres = grid.to_world(cells)
+    d = np.hypot(centres[:, 0] - x, centres[:, 1] - y)
+    i = int(np.argmin(d))
+    return centres[i] if d[i] <= radius + 1e-9 else None
+
+
+def _starts(ax: Axes, starts: Sequence[StartPose], grid: OccupancyGrid | None,
+            snap_radius: float | None = None) -> tuple[int, int, int]:
+    """Draw the starts; (on our cells, snapped, refused) counts (all on our cells without a grid)."""
+    counts = [0, 0, 0]
     for x, y, yaw, cat in starts:
         ok = grid is None or bool(grid.is_navigable(np.array([x, y])))
         colour = TARGET_COLOURS.get(cat, "#000000")
         if ok:
+            counts[0] += 1
             ax.arrow(x, y, 0.35 * np.cos(yaw), 0.35 * np.sin(yaw), width=0.04, head_width=0.16, head_length=0.14,
                      length_includes_head=True, fc=colour, ec="white", lw=0.5, zorder=9)
+            continue
+        near = _nearest_navigable(grid, x, y, snap_radius) if grid is not None and snap_radius else None
+        if near is not None:
+            counts[1] += 1
+            ax.plot([x, near[0]], [y, near[1]], color=_LOST, lw=1.5, zorder=9)
+            ax.plot([x], [y], marker="x", color=_LOST, ms=7, mew=2, zorder=9)
         else:
+            counts[2] += 1
             ax.plot([x], [y], marker="x", color="#d62728", ms=7, mew=2, zorder=9)
+    return counts[0], counts[1], counts[2]
 
 
 def plot_semmap_floor(fm: FloorMap, build: FloorBuild, grid: OccupancyGrid, agreement: Agreement | None = None,
-                      starts: Sequence[StartPose] = ()) -> Figure:
+                      starts: Sequence[StartPose] = (), snap_radius: float | None = None) -> Figure:
     """The two-panel figure of one floor (see the module docstring).
 
     Args:
@@ -95,6 +128,7 @@ def plot_semmap_floor(fm: FloorMap, build: FloorBuild, grid: OccupancyGrid, agre
         grid: our occupancy grid of ``build.house`` (its navigable cells are drawn).
         agreement: the navigable agreement to print in the title (None: not printed).
         starts: episode starts to draw (world frame).
+        snap_radius: metres a start off our cells may move (``SemMapConfig.snap_radius``; None: not drawn).
 
     Returns:
         The figure (Agg canvas attached): ``fig.savefig(path)``.
@@ -106,12 +140,16 @@ def plot_semmap_floor(fm: FloorMap, build: FloorBuild, grid: OccupancyGrid, agre
     fig = Figure(figsize=(2 * side + 2.0, max(3.5, 0.5 * (y1 - y0)) + 1.6), dpi=110)
     FigureCanvasAgg(fig)
     left, right = fig.subplots(1, 2, sharex=True, sharey=True)
-    left.imshow(map_image(fm, build), origin="lower", extent=_extent(fm), interpolation="nearest", zorder=1)
+    h, w = fm.shape
+    rr, cc = np.meshgrid(np.arange(h), np.arange(w), indexing="ij")
+    ours = grid.is_navigable(fm.cell_centres(np.stack([rr, cc], axis=-1)))
+    left.imshow(map_image(fm, build, ours), origin="lower", extent=_extent(fm), interpolation="nearest", zorder=1)
     _starts(left, starts, None)
     present = [ch for ch in range(1, N_CHANNELS) if fm.sem_map[ch].any()]
     names = SEMEXP_GOALS + SEMEXP_OTHERS
     handles = [Patch(fc=_NAV_RAW, label="channel 0"), Patch(fc=_NAV_CLOSED, label="closing adds"),
-               Patch(fc=_EMPTY, ec="#999999", label="free, not navigable"), Patch(fc=_SOLID, label="walls")]
+               Patch(fc=_EMPTY, ec="#999999", label="free, not navigable"), Patch(fc=_SOLID, label="walls"),
+               Patch(fc=_LOST, label="channel 0 our robot may not stand on")]
     handles += [Patch(fc=_rgb(TARGET_COLOURS[CHANNEL_CATEGORY[ch]]) if CHANNEL_CATEGORY[ch] in TARGET_COLOURS else _OTHER,
                       label=f"{ch}: {names[ch - 1]}") for ch in present]
     left.legend(handles=handles, loc="upper left", bbox_to_anchor=(0.0, -0.13), ncol=4, fontsize=7, frameon=False)
@@ -124,9 +162,11 @@ def plot_semmap_floor(fm: FloorMap, build: FloorBuild, grid: OccupancyGrid, agre
     overlay[grid.navigable] = (0.1, 0.7, 0.2, 0.35)
     right.imshow(overlay, origin="lower", extent=(gx, gx + gw * grid.resolution, gy, gy + gh * grid.resolution),
                  interpolation="nearest", zorder=8)
-    _starts(right, starts, grid)
-    h = build.house
-    title = f"built: {len(h.walls)} wall boxes, {len(h.objects)} objects; green: our navigable cells"
+    kept, snapped, refused = _starts(right, starts, grid, snap_radius)
+    house = build.house
+    title = f"built: {len(house.walls)} wall boxes, {len(house.objects)} objects; green: our navigable cells"
+    if starts and snap_radius is not None:
+        title += f"\nstarts: {kept} on our cells, {snapped} snapped (<= {snap_radius:.2f} m), {refused} refused"
     if agreement is not None:
         title += f"\nIoU with the closed channel 0: {agreement.iou:.3f} (precision {agreement.precision:.3f}, " \
                  f"recall {agreement.recall:.3f})"
@@ -141,11 +181,12 @@ def plot_semmap_floor(fm: FloorMap, build: FloorBuild, grid: OccupancyGrid, agre
 
 
 def save_semmap_floor(path: str | Path, fm: FloorMap, build: FloorBuild, grid: OccupancyGrid,
-                      agreement: Agreement | None = None, starts: Sequence[StartPose] = (), dpi: int = 110) -> Path:
+                      agreement: Agreement | None = None, starts: Sequence[StartPose] = (), dpi: int = 110,
+                      snap_radius: float | None = None) -> Path:
     """Write :func:`plot_semmap_floor` to a PNG at ``path`` (folders are created); return the path."""
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)
-    fig = plot_semmap_floor(fm, build, grid, agreement, starts)
+    fig = plot_semmap_floor(fm, build, grid, agreement, starts, snap_radius)
     fig.savefig(out, dpi=dpi, bbox_inches="tight")
     return out
 

@@ -594,3 +594,22 @@ def test_every_start_the_navigation_mesh_allowed_is_kept(tmp_path: Path) -> None
     tight = import_episodes(SemMapHouses(path, SemMapConfig(navmesh_radius=0.18)), tmp_path / "content")
     refused = [s for s in tight.skipped if s.reason.startswith("start not navigable")]
     assert len(refused) > 4 and "within 0.10 m" in refused[0].reason
+
+
+def test_show_house_marks_the_mesh_floor_our_robot_may_not_stand_on() -> None:
+    """The picture's difference: the closed channel 0 of a 0.1 m agent's mesh around the chairs is orange on
+    the map panel (our 0.18 m robot's grid does not keep it); the sample, whose channel 0 keeps 0.2 m, has none."""
+    from semnav.viz.semmap_plot import _LOST, map_image
+
+    sem, _ = _navmesh_floor()
+    fm = FloorMap("S", 0, 0.0, sem > 0, (-200.0, -150.0))
+    b = build_floor(fm)
+    ours = navigable_on_map(fm, build_occupancy(b.house))
+    img = map_image(fm, b, ours)
+    lost = np.all(np.isclose(img, _LOST), axis=-1)
+    assert lost.any() and not (lost & ours).any()
+    assert lost[22:32, 22:31].any()  # round the first chair (rows 24-28, cols 24-28)
+    sample_like = FloorMap("S", 0, 0.0, room_map() > 0, (-200.0, -150.0))
+    b2 = build_floor(sample_like)
+    ours2 = navigable_on_map(sample_like, build_occupancy(b2.house))
+    assert not np.all(np.isclose(map_image(sample_like, b2, ours2), _LOST), axis=-1).any()

@@ -13,7 +13,8 @@ the follower can reach). Each step it
    cells and on the field, and moves forward when the current heading's free move descends the
    field as well as any other (within 2 cm), else turns toward the best heading and keeps turning
    toward it at that spot (no dithering);
-3. where that greedy choice fails (a forward move collided, no free heading descends, or the robot
+3. where that greedy choice fails (two forward moves collided without the robot moving between them,
+   no free heading descends, or the robot
    stayed within ``cycle_radius_m`` for ``cycle_window`` steps, whatever its goals), it searches the
    robot's own moves instead (:func:`semnav.navigation.lattice.thread`: the lattice of poses its step
    and turn reach, at the simulator's clearance first) for a way ``thread_progress_m`` down the field,
@@ -138,8 +139,11 @@ class ControllerConfig:
         stuck_window: steps over which the geodesic distance to the goal must drop ...
         stuck_progress_m: ... by at least this many metres, else the goal is reported STUCK.
         thread_budget: poses the lattice search (:func:`semnav.navigation.lattice.thread`) may
-            expand when the greedy heading fails (after a collision, with no free descending heading,
-            or in a cycle); 0: never search.
+            expand when the greedy heading fails (after ``thread_after_collisions`` collisions without
+            moving, with no free descending heading, or in a cycle); 0: never search.
+        thread_after_collisions: collisions in a row (the robot not moving between them) before the
+            search takes over from the greedy choice (one collision: the greedy choice tries the
+            next heading, as before; searching after every one made paths longer).
         thread_progress_m: the search ends at a pose this much closer to the goal on the field (or in it).
         cycle_window: steps over which ...
         cycle_radius_m: ... a robot that never left a disk of this radius (while following a field,
@@ -153,6 +157,7 @@ class ControllerConfig:
     stuck_progress_m: float = 0.5
     thread_budget: int = 3000
     thread_progress_m: float = 0.75
+    thread_after_collisions: int = 2
     cycle_window: int = 40
     cycle_radius_m: float = 0.5
 
@@ -163,8 +168,9 @@ class ControllerConfig:
                 and self.cycle_radius_m >= 0):
             raise ValueError("lookahead_m, stuck_progress_m and cycle_radius_m must be >= 0 metres, "
                              "thread_progress_m > 0")
-        if self.thread_budget < 0:
-            raise ValueError(f"thread_budget must be >= 0, got {self.thread_budget}")
+        if self.thread_budget < 0 or self.thread_after_collisions < 1:
+            raise ValueError(f"need thread_budget >= 0 and thread_after_collisions >= 1, got {self.thread_budget}, "
+                             f"{self.thread_after_collisions}")
 
 
 class PathFollower(ControllerBase):
@@ -187,6 +193,7 @@ class PathFollower(ControllerBase):
         self._failed: list[tuple[float, float, float]] = []  # (x, y, yaw) of forward moves that collided
         self._trail: list[tuple[float, float]] = []  # positions of the last cycle_window steps, any goal
         self._cycles = 0
+        self._streak = 0  # collisions since the robot last moved
         self.reset()
 
     def note_collision(self, pose: Pose2D) -> None:
@@ -198,7 +205,9 @@ class PathFollower(ControllerBase):
         radius) shuts such a doorway for good.
         """
         self._failed.append((pose.x, pose.y, pose.yaw))
-        self._trouble = True
+        self._streak += 1
+        if self._streak >= self.config.thread_after_collisions:
+            self._trouble = True
         self._plan.clear()
         self.invalidate()
 
@@ -283,6 +292,8 @@ class PathFollower(ControllerBase):
                 return None, NavStatus.STUCK
         n = max(2, int(math.ceil(cfg.lookahead_m * 2.0 / self._field.grid.frame.res)))
         self._path = self._field.descend(pose.xy, n)
+        if self._trail and math.hypot(pose.x - self._trail[-1][0], pose.y - self._trail[-1][1]) > 0.05:
+            self._streak = 0
         if self._in_cycle(pose):
             self._cycles += 1
             if self._cycles >= 2:

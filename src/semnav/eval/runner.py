@@ -173,6 +173,9 @@ def run_episode(env: Env, agent: Agent, spec: EpisodeSpec, agent_name: str,
     share = facts.get("scoring_min_answered")
     if isinstance(share, (int, float)) and not isinstance(share, bool):
         extra["scoring_min_answered"] = float(share)  # the summary's rule (semnav.eval.report)
+    loc = facts.get("localization")
+    if isinstance(loc, dict):  # the pose correction's counts (agent.localization=scan_match)
+        extra["localization"] = loc
     if seed is not None:
         extra["seed"] = seed
     if spec.target_name:

@@ -13,7 +13,8 @@ generators differ between settings; the simulated scorer draws its noise from it
 
 Only ``agent.*`` keys can be swept: a ``sim.*`` or ``sampler.*`` value changes the environment or the
 episodes themselves, which one evaluation (one env, one episode set) cannot hold; run one ``eval``
-per value instead. Every agent of a sweep must take every grid key, and neither ``--set`` nor the
+per value instead (``tools/compare_runs.py`` pairs the folders and plots SR and SPL against the value;
+docs/noise.md shows the loop for the ``sim.noise.*`` multipliers). Every agent of a sweep must take every grid key, and neither ``--set`` nor the
 agent's own overrides may set a swept key (the grid would silently win).
 
 The folder gets, besides an evaluation's files:
@@ -106,7 +107,8 @@ def parse_grid(text: str) -> GridAxis:
     if parts[0] in _ENV_SECTIONS:
         raise ConfigError(f"{where}: only agent.* settings can be swept; {parts[0]}.* changes "
                           f"{_ENV_SECTIONS[parts[0]]}, and a sweep runs every setting on the same episodes in the "
-                          "same simulator (run one `semnav eval` per value instead)")
+                          "same simulator (run one `semnav eval` per value instead; tools/compare_runs.py pairs the folders, "
+                          "docs/noise.md shows the loop)")
     if parts[0] != "agent" or len(parts) < 2:
         raise ConfigError(f"{where}: the key must be an agent setting, agent.KEY (e.g. agent.scorer.noise_sigma)")
     bad = [p for p in parts[1:] if not _PART.match(p)]

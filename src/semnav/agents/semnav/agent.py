@@ -12,6 +12,7 @@ from __future__ import annotations
 import dataclasses
 import logging
 import math
+import time
 from collections.abc import Mapping
 from typing import Any, ClassVar
 
@@ -141,6 +142,7 @@ class SemNavAgent(AgentBase):
         self.map.reset()
         if self.localizer is not None:
             self.localizer.reset()
+        self._loc_cpu_s = 0.0
         self.follower.start_episode()
         self.tracker.reset()
         self.detector.reset()
@@ -155,7 +157,9 @@ class SemNavAgent(AgentBase):
         ep = self.episode
         obs = observation if isinstance(observation, Observation) else Observation.from_dict(observation)
         if self.localizer is not None:
+            t0 = time.thread_time()
             obs = self._localize(obs)
+            self._loc_cpu_s += time.thread_time() - t0
         pose = obs.pose
         labels = privileged.labels if privileged is not None else None
         self.escape.check_collision(ep.escape, pose, ep.last_action, ep.last_pose)
@@ -188,7 +192,8 @@ class SemNavAgent(AgentBase):
         """``confusions_reported`` by the detector (when any), the scorer's ``vlm_model`` (when named) and,
         when scores are fused, ``scoring_min_answered`` (``agent.scoring.min_answered``: the summary's
         share of answered frames below which it warns); ``target_undetectable`` when the detector has
-        no class for the target (the robot interface warns)."""
+        no class for the target (the robot interface warns); with ``localization=scan_match``,
+        ``localization``: the scan matcher's tries and matches and its CPU (thread) milliseconds per step."""
         facts: dict[str, Any] = {}
         if self.config.use_values:
             facts["scoring_min_answered"] = float(self.config.scoring.min_answered)
@@ -200,6 +205,9 @@ class SemNavAgent(AgentBase):
             facts["vlm_model"] = model
         if not self.detector.knows(self.episode.target):
             facts["target_undetectable"] = True
+        if self.localizer is not None:
+            facts["localization"] = {"tries": self.localizer.tries, "matches": self.localizer.matches,
+                                     "cpu_ms_per_step": round(1000.0 * self._loc_cpu_s / max(1, self.episode.steps), 3)}
         return facts
 
     @property

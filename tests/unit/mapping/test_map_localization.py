@@ -71,3 +71,32 @@ def test_compose_and_invert_are_inverse() -> None:
     a = Pose2D(1.0, -2.0, 0.7)
     b = compose(a, invert(a))
     assert abs(b.x) < 1e-12 and abs(b.y) < 1e-12 and abs(b.yaw) < 1e-12
+
+
+def test_a_rendered_room_corrects_a_drifted_turn_through_the_map() -> None:
+    """Depth of a box room -> the agent's map at the start; the next frame, after a 30 deg turn that the
+    odometry reports as 36 deg and 8 cm off, is matched back to the truth."""
+    from tests.synthetic import Box, BoxScene, render_depth
+
+    from semnav.datatypes import CameraSpec
+    from semnav.mapping.episode_map import EpisodeMap
+    from semnav.mapping.obstacle import ObstacleConfig, obstacle_points
+    from semnav.mapping.projection import DepthProjector
+
+    cam = CameraSpec(160, 120, math.radians(79), 0.88, 0.5, 5.0)
+    walls = (Box(-2.0, -2.1, 4.0, -2.0), Box(-2.0, 2.0, 4.0, 2.1), Box(4.0, -2.1, 4.1, 2.1), Box(-2.1, -2.1, -2.0, 2.1),
+             Box(1.5, 0.8, 2.2, 1.3, 0.0, 0.9), Box(2.5, -1.4, 3.0, -0.6, 0.0, 0.7))
+    scene = BoxScene(walls)
+    emap = EpisodeMap(cam)
+    start = Pose2D(0.0, 0.0, 0.0)
+    for yaw in (0.0, math.radians(-40), math.radians(40)):  # look around once at the start
+        emap.integrate(render_depth(scene, cam, Pose2D(0.0, 0.0, yaw)), Pose2D(0.0, 0.0, yaw))
+    truth = Pose2D(0.0, 0.0, math.radians(30))
+    odometry = Pose2D(0.05, -0.06, math.radians(36))
+    depth = render_depth(scene, cam, truth)
+    proj = DepthProjector(cam, 2).project(depth, start)
+    band = obstacle_points(proj, ObstacleConfig())
+    pts = np.stack([proj.x[band], proj.y[band]], axis=-1).astype(np.float64)
+    got = ScanMatcher(ScanMatchConfig()).correct(odometry, pts, np.asarray(emap.obstacles), emap.frame)
+    assert got.distance_to(truth) < 0.04, got
+    assert abs(math.degrees(got.yaw - truth.yaw)) < 1.0, got

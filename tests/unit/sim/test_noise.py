@@ -223,3 +223,21 @@ def test_noise_off_changes_nothing_and_noise_on_is_reproducible() -> None:
     truth_gps = np.array([end.x - 2.0, -(end.y - 2.0)])  # start (2, 2) facing +x: gps = [forward, right]
     # robot-drift: the GPS integrates the commands (0.25 m forward), not the noisy truth
     assert not np.allclose(n1[-1][1], truth_gps, atol=1e-3)
+
+
+def test_the_ros2_simulator_gets_the_same_noise() -> None:
+    from semnav.sim.continuous import ContinuousSim
+
+    cfg = replace(SimConfig(), width=40, height=30, noise=NoiseConfig.preset_named("robot-drift"))
+    sim = ContinuousSim(HouseList([two_room_house()]), cfg, renderer=_FlatRenderer())
+    sim.reset(EpisodeSpec("t", "two-room", (2.0, 2.0), 0.0, "bed", 4.0))
+    for a in (Action.MOVE_FORWARD, Action.TURN_LEFT, Action.MOVE_FORWARD):
+        sim.apply_discrete(a)
+    assert sim.odometry_pose != sim.pose  # /odom drifts from the truth
+    frame = sim.sense()
+    assert (frame.depth_m[:, :5] == 0).all()  # nothing hit: no return (REP 118 0), not "far"
+    assert 0 < float(np.std(frame.depth_m[:, 10:])) < 0.2  # axial noise on the 3 m wall
+    plain = ContinuousSim(HouseList([two_room_house()]), replace(cfg, noise=NoiseConfig()), renderer=_FlatRenderer())
+    plain.reset(EpisodeSpec("t", "two-room", (2.0, 2.0), 0.0, "bed", 4.0))
+    plain.apply_discrete(Action.MOVE_FORWARD)
+    assert plain.odometry_pose == plain.pose == Pose2D(2.25, 2.0, 0.0)

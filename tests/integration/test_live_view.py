@@ -15,6 +15,7 @@ import pytest
 from semnav.cli import main
 from semnav.errors import DependencyNotInstalled
 from semnav.eval.runner import TIMING_KEYS
+from semnav.viz.view_rows import BATCH_STEPS
 
 rr = pytest.importorskip("rerun", reason="rerun-sdk is not installed (semnav[view])")
 pytestmark = [pytest.mark.slow, pytest.mark.egl, pytest.mark.subprocess]  # renders; ffmpeg, rerun's CLI
@@ -48,12 +49,24 @@ def test_recording_loads_and_holds_the_entities(demo: tuple[Path, Path]) -> None
     out, rrd = demo
     row = records(out)[0]
     root = f"/{row['agent']}/{row['episode_id']}"
+    timeline = f"{row['agent']}/{row['episode_id']}"
     timelines: dict[str, set[str]] = {}
+    steps: dict[str, list[int]] = {}  # component -> the steps of its rows
     for chunk in RrdReader(rrd).stream():
         timelines.setdefault(chunk.entity_path, set()).update(chunk.timeline_names)
+        if timeline in chunk.timeline_names:
+            rb = chunk.to_record_batch()
+            for name in ("Image:buffer", "TextLog:text"):
+                if name in rb.schema.names:
+                    steps.setdefault(f"{chunk.entity_path}:{name}", []).extend(
+                        t for t, v in zip(rb.column(timeline).to_pylist(), rb.column(name).to_pylist()) if v is not None)
     missing = [e for e in ENTITIES if f"{root}/{e}" not in timelines]
     assert not missing
-    assert all(f"{row['agent']}/{row['episode_id']}" in timelines[f"{root}/{e}"] for e in ENTITIES if e != "camera/target")
+    assert all(timeline in timelines[f"{root}/{e}"] for e in ENTITIES if e != "camera/target")
+    # steps go out in batches (--view-batch): every observation is there, the last partial batch too
+    assert row["steps"] % BATCH_STEPS != BATCH_STEPS - 1  # the episode's observations do not fill the last batch
+    assert sorted(steps[f"{root}/camera/rgb:Image:buffer"]) == list(range(row["steps"] + 1))
+    assert steps[f"{root}/outcome:TextLog:text"] == [row["steps"]]
 
 
 def test_rerun_cli_verifies_the_recording(demo: tuple[Path, Path]) -> None:
@@ -87,12 +100,18 @@ def test_view_without_a_display_says_so_in_one_line(tmp_path: Path, capsys: pyte
     assert not (tmp_path / "d").exists()  # refused before anything ran
 
 
-def test_view_refuses_several_workers_and_two_targets(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_view_refuses_several_workers_two_targets_and_bad_batches(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     rrd = str(tmp_path / "x.rrd")
     assert main(["eval", "--out", str(tmp_path / "e"), "--workers", "2", "--view-save", rrd, *SMALL]) == 2
     assert "--workers 1" in capsys.readouterr().err
     assert main(["demo", "--out", str(tmp_path / "d"), "--view", "--view-save", rrd, *SMALL]) == 2
     assert "choose one" in capsys.readouterr().err
+    assert main(["demo", "--out", str(tmp_path / "d"), "--view-save", rrd, "--view-batch", "0", *SMALL]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--view-batch 0" in err
+    assert main(["demo", "--out", str(tmp_path / "d"), "--view-batch", "4", *SMALL]) == 2
+    assert "--view-batch goes with --view or --view-save" in capsys.readouterr().err
+    assert not (tmp_path / "d").exists()
 
 
 def test_without_rerun_the_extra_is_named(monkeypatch: pytest.MonkeyPatch) -> None:

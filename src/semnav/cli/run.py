@@ -25,6 +25,7 @@ from semnav.cli.common import (
 )
 from semnav.errors import SemNavError
 from semnav.eval.run_config import RunConfig
+from semnav.viz.view_rows import BATCH_STEPS
 
 log = logging.getLogger("semnav")
 
@@ -61,12 +62,15 @@ def _view_target(args: argparse.Namespace) -> Any:
     """The live view of ``--view`` / ``--view-save`` (a :class:`~semnav.viz.live_view.ViewTarget`), or None;
     refused here, before anything runs, when it cannot work (no rerun-sdk, no display, two targets)."""
     if not args.view and args.view_save is None:
+        if args.view_batch is not None:
+            raise SemNavError("--view-batch goes with --view or --view-save")
         return None
     if args.view and args.view_save is not None:
         raise SemNavError("--view and --view-save: choose one (a viewer window, or a file)")
     from semnav.viz.live_view import ViewTarget, check_view_target
 
-    target = ViewTarget(save=None if args.view else Path(args.view_save))
+    batch = BATCH_STEPS if args.view_batch is None else args.view_batch
+    target = ViewTarget(save=None if args.view else Path(args.view_save), batch_steps=batch)
     check_view_target(target)
     return target
 
@@ -327,3 +331,6 @@ def add_view_options(p: argparse.ArgumentParser) -> None:
                    help="stream every step to a Rerun viewer window (needs semnav[view] and a display; one worker)")
     p.add_argument("--view-save", default=None, metavar="FILE.rrd",
                    help="write the same stream to a Rerun file instead (headless; open it with `rerun FILE.rrd`)")
+    p.add_argument("--view-batch", type=int, default=None, metavar="STEPS",
+                   help=f"steps sent to Rerun together (default {BATCH_STEPS}): larger costs the run less CPU, and a live "
+                        "viewer shows each step up to that many steps late (docs/viewing.md)")

@@ -32,20 +32,27 @@ entity (under the episode's path)    what
 
 Map entities are in map-image pixels (column, row from the top); the map is the agent's own (episode
 frame). An image that did not change since the episode's last step is not logged again (the viewer
-shows the latest one). Viewing only reads what the runner hands its step hook, so results do not
-depend on it.
+shows the latest one), and a mark that disappears gets an empty row. Viewing only reads what the
+runner hands its step hook, so results do not depend on it.
+
+Steps go to Rerun in batches (:mod:`semnav.viz.view_rows`): every :attr:`ViewTarget.batch_steps`
+steps of an episode (``--view-batch``, default :data:`~semnav.viz.view_rows.BATCH_STEPS`), at its last
+step, and, for an episode that stopped early (an error, an interrupt), when the next one begins or the
+stream closes. A live viewer shows a step up to a batch late; a recording holds the same rows whatever
+the batch.
 """
 
 from __future__ import annotations
 
+import functools
 import logging
 import math
 import os
 import queue
 import sys
 import threading
-import zlib
-from collections.abc import Callable, Mapping, Sequence
+import time
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -58,6 +65,7 @@ from semnav.datatypes import Action, CameraSpec, MapLayers, StepRecord
 from semnav.errors import DependencyNotInstalled, SemNavError
 from semnav.viz.episode import FREE_RGB, MARGIN_RGB, OBSTACLE_RGB, UNKNOWN_RGB
 from semnav.viz.topdown import episode_to_world_affine, probability_colour
+from semnav.viz.view_rows import BATCH_STEPS, Columns, StepRows, points_columns, strips_columns, text_columns
 
 log = logging.getLogger(__name__)
 
@@ -73,9 +81,15 @@ class ViewTarget:
 
     Attributes:
         save: an ``.rrd`` file to write; None: a Rerun viewer window started for the run.
+        batch_steps: steps of an episode sent to Rerun in one batch (>= 1; :data:`~semnav.viz.view_rows.BATCH_STEPS`).
     """
 
     save: Path | None = None
+    batch_steps: int = BATCH_STEPS
+
+    def __post_init__(self) -> None:
+        if int(self.batch_steps) < 1:
+            raise SemNavError(f"--view-batch {self.batch_steps}: the live view sends at least 1 step per batch")
 
 
 def require_rerun() -> Any:
@@ -134,20 +148,24 @@ MAP_CLASSES: tuple[tuple[int, str, tuple[int, int, int]], ...] = (
 def map_classes(amap: Any) -> NDArray[np.uint8]:
     """(rows, cols) uint8 :data:`MAP_CLASSES` of an agent map (a :class:`~semnav.mapping.episode_map.MapSnapshot`),
     row 0 at the top (north up)."""
+    import cv2
+
     explored = np.asarray(amap.explored, dtype=bool)
-    out = np.zeros(explored.shape, np.uint8)
-    out[explored] = 1
-    if amap.navigable is not None:
-        out[explored & ~np.asarray(amap.navigable, dtype=bool)] = 2
-    out[np.asarray(amap.obstacles, dtype=bool)] = 3
-    return np.ascontiguousarray(np.flipud(out))
+    if amap.navigable is None:
+        out = explored.astype(np.uint8)
+    else:  # explored 1, plus 1 where explored but not navigable
+        out = explored.view(np.uint8) + (explored > np.asarray(amap.navigable, dtype=bool))
+    out |= np.asarray(amap.obstacles, dtype=bool).view(np.uint8) * np.uint8(3)  # 1 | 3 == 2 | 3 == 3
+    return np.asarray(cv2.flip(out, 0), dtype=np.uint8)
 
 
 def unit_image(layer: NDArray[np.float32]) -> NDArray[np.uint8]:
-    """A [0, 1] map layer as (rows, cols) uint8 levels 0..255 (rounded), north up (row 0 at the top)."""
+    """A [0, 1] map layer as (rows, cols) uint8 levels 0..255 (rounded; below 0 is 0, above 1 is 255), north
+    up (row 0 at the top)."""
     import cv2
 
-    return np.ascontiguousarray(np.flipud(cv2.convertScaleAbs(np.clip(layer, 0.0, 1.0), alpha=255.0)))
+    non_negative = cv2.threshold(np.asarray(layer, dtype=np.float32), 0.0, 0.0, cv2.THRESH_TOZERO)[1]
+    return np.asarray(cv2.flip(cv2.convertScaleAbs(non_negative, alpha=255.0), 0), dtype=np.uint8)
 
 
 def value_classes() -> list[tuple[int, str, tuple[int, int, int]]]:
@@ -162,10 +180,6 @@ def value_classes() -> list[tuple[int, str, tuple[int, int, int]]]:
     return [(i, f"V {i / 255:.2f}", (int(c[0]), int(c[1]), int(c[2]))) for i, c in enumerate(rgb)]
 
 
-def _digest(a: NDArray[Any]) -> tuple[tuple[int, ...], int]:
-    return a.shape, zlib.crc32(np.ascontiguousarray(a).data)
-
-
 QUEUE_STEPS = 32
 """Steps the live view may hold before the run waits for it (nothing is dropped)."""
 
@@ -174,16 +188,21 @@ class ViewStream:
     """A Rerun stream written by a background thread, so that a step waits only for copying its images.
 
     Args:
-        target: where the stream goes (:func:`open_stream`).
+        target: where the stream goes (:func:`open_stream`) and how many steps go in one batch.
 
     Everything is logged by the one thread in the order it was put, so a recording is the same whatever
-    the timing; :meth:`close` waits for the last step. An error of the thread is raised by :meth:`close`.
+    the timing; :meth:`close` waits for the last step and sends what episodes left pending. An error of
+    the thread is raised by :meth:`close`. :attr:`cpu_seconds`: the CPU time of the thread, once closed
+    (Rerun's own threads, which encode and write, are not in it).
     """
 
     def __init__(self, target: ViewTarget) -> None:
         self.stream = open_stream(target)
+        self.batch_steps = target.batch_steps
         self.queue: queue.Queue[tuple[Callable[..., None], tuple[Any, ...]] | None] = queue.Queue(QUEUE_STEPS)
         self.error: BaseException | None = None
+        self.open_episode: StepRows | None = None  # the thread's only
+        self.cpu_seconds = 0.0
         self.thread = threading.Thread(target=self._run, name="semnav-live-view", daemon=True)
         self.thread.start()
 
@@ -191,20 +210,40 @@ class ViewStream:
         """Have the thread call ``fn(*args)`` (blocks while :data:`QUEUE_STEPS` calls wait)."""
         self.queue.put((fn, args))
 
+    def begin(self, rows: StepRows) -> None:
+        """On the thread: a new episode's rows. What earlier episodes left pending (one stopped before its
+        last step) is sent first; ``rows`` is kept to be sent at :meth:`close` if its episode stops."""
+        self._send_pending()
+        self.open_episode = rows
+
+    def _send_pending(self) -> None:
+        if self.open_episode is not None:
+            self.open_episode.flush()  # nothing to send for an episode that reached its last step
+            self.open_episode = None
+
     def _run(self) -> None:
+        t0 = time.thread_time()
+        try:
+            self._serve()
+        finally:
+            self.cpu_seconds = time.thread_time() - t0
+
+    def _serve(self) -> None:
         while True:
             item = self.queue.get()
-            if item is None:
-                return
+            last = item is None
+            call = (self._send_pending, ()) if item is None else item  # at the end, what is pending goes out
             if self.error is None:
                 try:
-                    item[0](*item[1])
+                    call[0](*call[1])
                 except Exception as e:  # noqa: BLE001 - raised by close(); the run is not stopped for a view
                     log.warning("live view: %s (nothing more is logged)", e)
                     self.error = e
+            if last:
+                return
 
     def close(self) -> None:
-        """Log what is queued, flush and close the stream.
+        """Log what is queued and pending, flush and close the stream.
 
         Raises:
             SemNavError: the thread failed.
@@ -232,6 +271,37 @@ class _Step:
     distance_to_goal: float
 
 
+@functools.cache
+def _statics(rr: Any) -> tuple[tuple[str, tuple[Any, ...]], ...]:
+    """(entity under an episode's path, archetypes) logged static once per episode; built once per process."""
+    return (
+        ("camera/depth", (rr.DepthImage.from_fields(meter=1000.0),)),
+        ("map/layers", (rr.AnnotationContext(list(MAP_CLASSES)),)),
+        ("map/value", (rr.AnnotationContext(value_classes()),)),
+        ("map/frontiers", (rr.Points2D.from_fields(radii=2.5),)),
+        ("map/chosen", (rr.Points2D.from_fields(radii=5.0, colors=[(0, 0, 0)]),)),
+        ("map/path", (rr.LineStrips2D.from_fields(colors=[PATH_RGB]),)),
+        ("map/goal", (rr.Points2D.from_fields(radii=4.0, colors=[GOAL_RGB]),)),
+        ("map/agent", (rr.Points2D.from_fields(radii=3.0, colors=[TRAJECTORY_RGB]),
+                       rr.LineStrips2D.from_fields(colors=[TRAJECTORY_RGB]))),
+        ("map/trajectory", (rr.LineStrips2D.from_fields(colors=[TRAJECTORY_RGB]),)),
+    )
+
+
+def _agent_columns(rr: Any) -> Columns:
+    """Rows of ``(position (1, 2), heading tick (2, 2))`` -> ``Points2D`` and ``LineStrips2D`` columns."""
+
+    def columns(values: Sequence[tuple[NDArray[np.float32], NDArray[np.float32]]]) -> Iterable[Any]:
+        return [*rr.Points2D.columns(positions=np.concatenate([v[0] for v in values])),
+                *rr.LineStrips2D.columns(strips=[v[1] for v in values])]
+
+    return columns
+
+
+NO_POINTS = np.zeros((0, 2), np.float32)
+NO_COLOURS = np.zeros((0, 3), np.uint8)
+
+
 class EpisodeView:
     """A step hook (:data:`semnav.sim.wrappers.StepHook`) that logs one episode's steps to a :class:`ViewStream`.
 
@@ -242,11 +312,14 @@ class EpisodeView:
         target: the target category.
         start: the episode's start (x, y, yaw), world frame (metres, radians).
         camera: the camera (depth range, to turn normalised depth into metres).
+
+    Each step's rows go out with the next batch (:attr:`ViewTarget.batch_steps` steps, and the
+    episode's last step; see :mod:`semnav.viz.view_rows`).
     """
 
     def __init__(self, sink: ViewStream, agent: str, episode_id: str, target: str,
                  start: tuple[float, float, float], camera: CameraSpec) -> None:
-        self.rr = require_rerun()
+        rr = self.rr = require_rerun()
         self.sink = sink
         self.stream = sink.stream
         self.root = f"{agent}/{episode_id}"
@@ -256,7 +329,11 @@ class EpisodeView:
         self.world_to_episode = np.linalg.inv(episode_to_world_affine((start[0], start[1]), start[2]))
         self.start_yaw = float(start[2])
         self.trajectory: list[tuple[float, float]] = []
+        self.trajectory_px: tuple[Any, NDArray[np.float32]] = (None, NO_POINTS)  # (frame key, pixels so far)
         self.logged: dict[str, Any] = {}
+        self.rows = StepRows(rr, self.stream, self.timeline, sink.batch_steps)
+        self.points, self.strips, self.text = points_columns(rr), strips_columns(rr), text_columns(rr)
+        self.agent_columns = _agent_columns(rr)
         sink.put(self._begin)
 
     def __call__(self, obs: Mapping[str, Any], info: Mapping[str, Any], action: Any, record: StepRecord | None) -> None:
@@ -276,41 +353,47 @@ class EpisodeView:
 
     def _begin(self) -> None:
         rr = self.rr
+        self.sink.begin(self.rows)
         self.stream.log(f"{self.root}/camera/target", rr.AnnotationContext([(0, "other", (0, 0, 0, 0)),
                                                                             (1, self.target, (255, 0, 0, 140))]),
                         static=True)
-        self.stream.log(f"{self.root}/map/layers", rr.AnnotationContext(list(MAP_CLASSES)), static=True)
-        self.stream.log(f"{self.root}/map/value", rr.AnnotationContext(value_classes()), static=True)
+        for entity, archetypes in _statics(rr):
+            self.stream.log(f"{self.root}/{entity}", *archetypes, static=True)
 
     def _log(self, s: _Step) -> None:
-        """Log one step (on the stream's thread)."""
-        rr = self.rr
-        self.stream.set_time(self.timeline, sequence=s.step)
-        self.stream.log(f"{self.root}/camera/rgb", rr.Image(s.rgb))
-        self.stream.log(f"{self.root}/camera/depth", rr.DepthImage(s.depth_mm, meter=1000.0))
+        """Queue one step's rows (on the stream's thread); the batch goes out every few steps and at the end."""
+        rr, rows, root = self.rr, self.rows, self.root
+        rows.add_image(f"{root}/camera/rgb", s.step, s.rgb, rr.Image, "RGB")
+        rows.add_image(f"{root}/camera/depth", s.step, s.depth_mm, rr.DepthImage)
         if s.target_mask is not None and self._changed("target", s.target_mask):
-            self.stream.log(f"{self.root}/camera/target", rr.SegmentationImage(s.target_mask))
+            rows.add_image(f"{root}/camera/target", s.step, s.target_mask, rr.SegmentationImage)
         ex, ey, eyaw = s.pose
         self.trajectory.append((ex, ey))
         record = s.record
         if record is not None:
             if record.map is not None:
-                self._map(record, record.map, s.pose)
+                self._map(s.step, record, record.map, s.pose)
             det = "" if record.detections is None else f"  detections {record.detections}"
-            self.stream.log(f"{self.root}/status", rr.TextLog(
+            rows.add(f"{root}/status", s.step, (
                 f"step {s.step}  mode {record.mode.value}  action {s.action}: {record.reason}{det}  "
-                f"pose ({ex:.2f}, {ey:.2f}) m, {math.degrees(eyaw):.0f} deg", level="INFO"))
+                f"pose ({ex:.2f}, {ey:.2f}) m, {math.degrees(eyaw):.0f} deg", "INFO"), self.text)
             if record.score is not None:
-                self.stream.log(f"{self.root}/vlm", rr.TextLog(f"scorer answer P={record.score:.3f}", level="DEBUG"))
+                rows.add(f"{root}/vlm", s.step, (f"scorer answer P={record.score:.3f}", "DEBUG"), self.text)
         if not s.action:  # the end of the episode
             reason = "" if record is None else record.reason
-            self.stream.log(f"{self.root}/outcome", rr.TextLog(
+            rows.add(f"{root}/outcome", s.step, (
                 f"{'SUCCESS' if s.success else 'FAILURE'} at step {s.step}: distance to goal "
-                f"{s.distance_to_goal:.2f} m{'; ' + reason if reason else ''}", level="INFO" if s.success else "WARN"))
+                f"{s.distance_to_goal:.2f} m{'; ' + reason if reason else ''}", "INFO" if s.success else "WARN"),
+                self.text)
+        rows.step_done(last=not s.action)
 
     def _changed(self, entity: str, a: NDArray[Any]) -> bool:
         """Whether ``a`` differs from what ``entity`` last showed (an unchanged layer is not logged again)."""
-        return self._new(entity, _digest(a))
+        last = self.logged.get(entity)
+        if isinstance(last, np.ndarray) and last.shape == a.shape and np.array_equal(last, a):
+            return False
+        self.logged[entity] = a
+        return True
 
     def _new(self, entity: str, key: Any) -> bool:
         """Whether ``key`` (hashable, what ``entity`` would show now) differs from the last one logged."""
@@ -319,54 +402,64 @@ class EpisodeView:
         self.logged[entity] = key
         return True
 
-    def _marks(self, record: StepRecord, frame: Any, root: str) -> None:
-        """The frontiers, the chosen one, the path and the goal point, each logged when it changed (or cleared)."""
-        rr = self.rr
+    def _marks(self, step: int, record: StepRecord, frame: Any, root: str) -> None:
+        """The frontiers, the chosen one, the path and the goal point, each queued when it changed (an
+        empty row clears it)."""
+        rows = self.rows
         where = (frame.shape, frame.row0, frame.col0)
         fr = record.frontiers
         if self._new("frontiers", (where, fr)):
-            self.stream.log(f"{root}/frontiers", rr.Points2D(
-                self._px(frame, [f.waypoint for f in fr]), radii=2.5, colors=[probability_colour(f.p) for f in fr],
-                labels=[f"{f.id} {f.p:.2f}" for f in fr]) if fr else rr.Clear(recursive=False))
+            rows.add(f"{root}/frontiers", step, (
+                self._px(frame, [f.waypoint for f in fr]), np.array([probability_colour(f.p) for f in fr], np.uint8),
+                [f"{f.id} {f.p:.2f}" for f in fr]) if fr else (NO_POINTS, NO_COLOURS, []), self.points)
         chosen = [f.waypoint for f in fr if f.id == record.chosen_frontier]
         if self._new("chosen", (where, tuple(chosen))):
-            self.stream.log(f"{root}/chosen", rr.Points2D(self._px(frame, chosen), radii=5.0, colors=[(0, 0, 0)])
-                            if chosen else rr.Clear(recursive=False))
+            rows.add(f"{root}/chosen", step, (self._px(frame, chosen), None, None), self.points)
         if self._new("path", (where, record.path)):
-            self.stream.log(f"{root}/path", rr.LineStrips2D([self._px(frame, record.path)], colors=[PATH_RGB])
-                            if len(record.path) > 1 else rr.Clear(recursive=False))
+            rows.add(f"{root}/path", step, [self._px(frame, record.path)] if len(record.path) > 1 else [],
+                     self.strips)
         gp = record.goal_point
         if self._new("goal", (where, gp, record.goal_confirmed)):
-            self.stream.log(f"{root}/goal", rr.Points2D(
-                self._px(frame, [gp]), radii=4.0, colors=[GOAL_RGB],
-                labels=["goal (confirmed)" if record.goal_confirmed else "goal"]) if gp is not None
-                else rr.Clear(recursive=False))
+            rows.add(f"{root}/goal", step, (NO_POINTS, None, []) if gp is None else (
+                self._px(frame, [gp]), None, ["goal (confirmed)" if record.goal_confirmed else "goal"]), self.points)
 
-    def _px(self, frame: Any, xy: Sequence[Sequence[float]] | NDArray[np.float64]) -> NDArray[np.float64]:
-        """Episode-frame points -> map-image pixels (x = column, y = row from the top), cell centres at +0.5."""
+    def _px(self, frame: Any, xy: Sequence[Sequence[float]] | NDArray[np.float64]) -> NDArray[np.float32]:
+        """Episode-frame points -> (N, 2) map-image pixels (x = column, y = row from the top), cell centres at +0.5."""
         rc = frame.world_to_cell(np.asarray(xy, dtype=np.float64).reshape(-1, 2))
         rows = frame.shape[0]
-        return np.stack([rc[:, 1] + 0.5, rows - rc[:, 0] - 0.5], axis=-1).astype(np.float64)
+        return np.stack([rc[:, 1] + 0.5, rows - rc[:, 0] - 0.5], axis=-1).astype(np.float32)
 
-    def _map(self, record: StepRecord, amap: MapLayers, pose: tuple[float, float, float]) -> None:
-        rr = self.rr
+    def _map(self, step: int, record: StepRecord, amap: MapLayers, pose: tuple[float, float, float]) -> None:
+        rr, rows = self.rr, self.rows
         frame = amap.frame
         root = f"{self.root}/map"
         classes = map_classes(amap)
         if self._changed("layers", classes):
-            self.stream.log(f"{root}/layers", rr.SegmentationImage(classes))
+            rows.add_image(f"{root}/layers", step, classes, rr.SegmentationImage)
         for name in ("value", "confidence"):
             levels = unit_image(np.asarray(amap.value if name == "value" else amap.confidence, dtype=np.float32))
             if self._changed(name, levels):
-                self.stream.log(f"{root}/{name}", rr.SegmentationImage(levels) if name == "value" else rr.Image(levels))
-        self._marks(record, frame, root)
+                if name == "value":
+                    rows.add_image(f"{root}/value", step, levels, rr.SegmentationImage)
+                else:
+                    rows.add_image(f"{root}/confidence", step, levels, rr.Image, "L")
+        self._marks(step, record, frame, root)
         x, y, yaw = pose
         head = self._px(frame, [(x, y), (x + 0.4 * math.cos(yaw), y + 0.4 * math.sin(yaw))])
-        self.stream.log(f"{root}/agent", rr.Points2D(head[:1], radii=3.0, colors=[TRAJECTORY_RGB]),
-                        rr.LineStrips2D([head], colors=[TRAJECTORY_RGB]))
-        self.stream.log(f"{root}/trajectory", rr.LineStrips2D([self._px(frame, self.trajectory)],
-                                                              colors=[TRAJECTORY_RGB]))
+        rows.add(f"{root}/agent", step, (head[:1], head), self.agent_columns)
+        rows.add(f"{root}/trajectory", step, [self._trajectory_px(frame)], self.strips)
+
+    def _trajectory_px(self, frame: Any) -> NDArray[np.float32]:
+        """The trajectory so far in ``frame``'s pixels (N, 2): the new points only, unless the frame changed."""
+        where = (frame.shape, frame.row0, frame.col0)
+        key, px = self.trajectory_px
+        if key != where:
+            px = self._px(frame, self.trajectory)
+        elif len(px) < len(self.trajectory):
+            px = np.concatenate([px, self._px(frame, self.trajectory[len(px):])])
+        self.trajectory_px = (where, px)
+        return px
 
 
-__all__ = ["APPLICATION_ID", "MAP_CLASSES", "QUEUE_STEPS", "EpisodeView", "ViewStream", "ViewTarget", "check_view_target", "has_display", "open_stream",
+__all__ = ["APPLICATION_ID", "BATCH_STEPS", "MAP_CLASSES", "QUEUE_STEPS", "EpisodeView", "ViewStream", "ViewTarget", "check_view_target", "has_display", "open_stream",
            "map_classes", "require_rerun"]

@@ -65,7 +65,15 @@ from semnav.datatypes import Action, CameraSpec, MapLayers, StepRecord
 from semnav.errors import DependencyNotInstalled, SemNavError
 from semnav.viz.episode import FREE_RGB, MARGIN_RGB, OBSTACLE_RGB, UNKNOWN_RGB
 from semnav.viz.topdown import episode_to_world_affine, probability_colour
-from semnav.viz.view_rows import BATCH_STEPS, Columns, StepRows, points_columns, strips_columns, text_columns
+from semnav.viz.view_rows import (
+    BATCH_STEPS,
+    Columns,
+    Slab,
+    StepRows,
+    points_columns,
+    strips_columns,
+    text_columns,
+)
 
 log = logging.getLogger(__name__)
 
@@ -145,27 +153,29 @@ MAP_CLASSES: tuple[tuple[int, str, tuple[int, int, int]], ...] = (
 """The classes of ``map/layers`` (a segmentation image) and their colours (those of the top-down pictures)."""
 
 
-def map_classes(amap: Any) -> NDArray[np.uint8]:
+def map_classes(amap: Any, out: NDArray[np.uint8] | None = None) -> NDArray[np.uint8]:
     """(rows, cols) uint8 :data:`MAP_CLASSES` of an agent map (a :class:`~semnav.mapping.episode_map.MapSnapshot`),
-    row 0 at the top (north up)."""
+    row 0 at the top (north up); written into ``out`` when given (C-contiguous, of that shape)."""
     import cv2
 
     explored = np.asarray(amap.explored, dtype=bool)
     if amap.navigable is None:
-        out = explored.astype(np.uint8)
+        classes = explored.astype(np.uint8)
     else:  # explored 1, plus 1 where explored but not navigable
-        out = explored.view(np.uint8) + (explored > np.asarray(amap.navigable, dtype=bool))
-    out |= np.asarray(amap.obstacles, dtype=bool).view(np.uint8) * np.uint8(3)  # 1 | 3 == 2 | 3 == 3
-    return np.asarray(cv2.flip(out, 0), dtype=np.uint8)
+        classes = explored.view(np.uint8) + (explored > np.asarray(amap.navigable, dtype=bool))
+    classes |= np.asarray(amap.obstacles, dtype=bool).view(np.uint8) * np.uint8(3)  # 1 | 3 == 2 | 3 == 3
+    return np.asarray(cv2.flip(classes, 0, dst=out), dtype=np.uint8)
 
 
-def unit_image(layer: NDArray[np.float32]) -> NDArray[np.uint8]:
+def unit_image(layer: NDArray[np.float32], out: NDArray[np.uint8] | None = None) -> NDArray[np.uint8]:
     """A [0, 1] map layer as (rows, cols) uint8 levels 0..255 (rounded; below 0 is 0, above 1 is 255), north
-    up (row 0 at the top)."""
+    up (row 0 at the top); written into ``out`` when given (C-contiguous, of that shape)."""
     import cv2
 
-    non_negative = cv2.threshold(np.asarray(layer, dtype=np.float32), 0.0, 0.0, cv2.THRESH_TOZERO)[1]
-    return np.asarray(cv2.flip(cv2.convertScaleAbs(non_negative, alpha=255.0), 0), dtype=np.uint8)
+    unit = np.asarray(layer, dtype=np.float32)
+    if cv2.minMaxLoc(unit)[0] < 0.0:  # V and C never are; a read is cheaper than clipping every layer
+        unit = np.asarray(cv2.threshold(unit, 0.0, 0.0, cv2.THRESH_TOZERO)[1], dtype=np.float32)
+    return np.asarray(cv2.flip(cv2.convertScaleAbs(unit, alpha=255.0), 0, dst=out), dtype=np.uint8)
 
 
 def value_classes() -> list[tuple[int, str, tuple[int, int, int]]]:
@@ -334,20 +344,29 @@ class EpisodeView:
         self.rows = StepRows(rr, self.stream, self.timeline, sink.batch_steps)
         self.points, self.strips, self.text = points_columns(rr), strips_columns(rr), text_columns(rr)
         self.agent_columns = _agent_columns(rr)
+        # images go into slabs of a batch where they are made: the run's thread (rgb, depth), the view's (maps)
+        self.slabs = {name: Slab(sink.batch_steps) for name in ("rgb", "depth", "layers", "value", "confidence")}
         sink.put(self._begin)
 
     def __call__(self, obs: Mapping[str, Any], info: Mapping[str, Any], action: Any, record: StepRecord | None) -> None:
-        c = self.camera  # depth in millimetres (uint16), metres = mm / 1000
-        depth = np.round(1000.0 * (c.min_depth + np.asarray(obs["depth"], dtype=np.float32)[..., 0]
-                                   * (c.max_depth - c.min_depth))).astype(np.uint16)
+        c = self.camera  # depth in millimetres (uint16), metres = mm / 1000; one float32 buffer, in place
+        mm = np.asarray(obs["depth"], dtype=np.float32)[..., 0] * np.float32(c.max_depth - c.min_depth)
+        mm += np.float32(c.min_depth)
+        mm *= np.float32(1000.0)
+        depth = self.slabs["depth"].take(mm.shape, np.uint16)  # written here, sent from there (no copy)
+        np.copyto(depth, np.rint(mm, out=mm), casting="unsafe")
+        rgb = self.slabs["rgb"].take(np.shape(obs["rgb"]), np.uint8)
+        np.copyto(rgb, obs["rgb"], casting="unsafe")
+        self.slabs["depth"].keep()
+        self.slabs["rgb"].keep()
         labels = info.get("labels")
         mask = None
         if labels is not None and self.target in SEMANTIC_ID:
-            mask = (np.asarray(labels.semantic) == SEMANTIC_ID[self.target]).astype(np.uint8)
+            mask = np.equal(labels.semantic, SEMANTIC_ID[self.target]).view(np.uint8)
         pose = info["pose"]
         ex, ey = (self.world_to_episode[:2, :2] @ np.array([pose.x, pose.y]) + self.world_to_episode[:2, 2]).tolist()
         self.sink.put(self._log, _Step(
-            int(info.get("steps", 0)), np.array(obs["rgb"], dtype=np.uint8, copy=True), depth, mask,
+            int(info.get("steps", 0)), rgb, depth, mask,
             (ex, ey, float(pose.yaw) - self.start_yaw), "" if action is None else Action(int(action)).name, record,
             bool(info.get("success")), float(info.get("distance_to_goal", float("nan")))))
 
@@ -385,7 +404,9 @@ class EpisodeView:
                 f"{'SUCCESS' if s.success else 'FAILURE'} at step {s.step}: distance to goal "
                 f"{s.distance_to_goal:.2f} m{'; ' + reason if reason else ''}", "INFO" if s.success else "WARN"),
                 self.text)
-        rows.step_done(last=not s.action)
+        if rows.step_done(last=not s.action):  # the next batch's maps start a slab (side by side again)
+            for name in ("layers", "value", "confidence"):
+                self.slabs[name] = Slab(self.sink.batch_steps)
 
     def _changed(self, entity: str, a: NDArray[Any]) -> bool:
         """Whether ``a`` differs from what ``entity`` last showed (an unchanged layer is not logged again)."""
@@ -433,12 +454,16 @@ class EpisodeView:
         rr, rows = self.rr, self.rows
         frame = amap.frame
         root = f"{self.root}/map"
-        classes = map_classes(amap)
+        shape = (frame.rows, frame.cols)
+        classes = map_classes(amap, out=self.slabs["layers"].take(shape, np.uint8))
         if self._changed("layers", classes):
+            self.slabs["layers"].keep()
             rows.add_image(f"{root}/layers", step, classes, rr.SegmentationImage)
         for name in ("value", "confidence"):
-            levels = unit_image(np.asarray(amap.value if name == "value" else amap.confidence, dtype=np.float32))
+            levels = unit_image(np.asarray(amap.value if name == "value" else amap.confidence, dtype=np.float32),
+                                out=self.slabs[name].take(shape, np.uint8))
             if self._changed(name, levels):
+                self.slabs[name].keep()
                 if name == "value":
                     rows.add_image(f"{root}/value", step, levels, rr.SegmentationImage)
                 else:

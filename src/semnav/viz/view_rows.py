@@ -102,11 +102,13 @@ class StepRows:
                                        else (lambda v: archetype.columns(buffer=blobs(v))))
         return self.image_columns[key]
 
-    def step_done(self, last: bool = False) -> None:
-        """Count one step's rows; send every entity's rows when ``every`` steps wait or ``last``."""
+    def step_done(self, last: bool = False) -> bool:
+        """Count one step's rows; send every entity's rows when ``every`` steps wait or ``last``; whether sent."""
         self.steps_pending += 1
         if last or self.steps_pending >= self.every:
             self.flush()
+            return True
+        return False
 
     def flush(self) -> None:
         """Send every pending row now (one ``send_columns`` per entity part)."""
@@ -118,14 +120,71 @@ class StepRows:
         self.steps_pending = 0
 
 
+class Slab:
+    """Memory that images are written into where they are made, one slot after the other, so that a batch
+    of an entity's rows lying side by side in one slab goes to Rerun without another copy (:func:`blobs`).
+
+    Args:
+        slots: images per slab (the batch's steps); a new slab starts when one is full.
+
+    Each slot is written once, before its row is queued, and never again: Rerun reads the slab after.
+    """
+
+    def __init__(self, slots: int) -> None:
+        self.slots = max(1, int(slots))
+        self.buffer = np.empty(0, np.uint8)
+        self.used = 0
+        self.taken = 0
+
+    def take(self, shape: tuple[int, ...], dtype: Any) -> NDArray[Any]:
+        """A C-contiguous array of ``shape`` and ``dtype`` in the next free slot (call :meth:`keep` to keep it;
+        an unkept slot is handed out again)."""
+        dt = np.dtype(dtype)
+        n = int(np.prod(shape)) * dt.itemsize
+        if self.used + n > len(self.buffer):
+            self.buffer = np.empty(n * self.slots, np.uint8)
+            self.used = 0
+        self.taken = n
+        return self.buffer[self.used:self.used + n].view(dt).reshape(shape)
+
+    def keep(self) -> None:
+        """Keep the slot last taken."""
+        self.used += self.taken
+        self.taken = 0
+
+
+def _owner(a: NDArray[Any]) -> NDArray[Any]:
+    while isinstance(a.base, np.ndarray):
+        a = a.base
+    return a
+
+
+def _run_of(buffers: Sequence[NDArray[np.uint8]]) -> NDArray[np.uint8] | None:
+    """The bytes of ``buffers`` as one view when they lie one after the other in one 1-D byte array (a
+    :class:`Slab`'s), else None."""
+    root = _owner(buffers[0])
+    if root.ndim != 1 or root.dtype != np.uint8:
+        return None
+    start = end = buffers[0].ctypes.data
+    for b in buffers:
+        if b.ctypes.data != end or _owner(b) is not root:
+            return None
+        end += len(b)
+    first = start - root.ctypes.data
+    return root[first:first + end - start]
+
+
 def blobs(buffers: Sequence[NDArray[np.uint8]]) -> Any:
     """Byte buffers as one arrow ``list<uint8 not null>`` array, the type of Rerun's image buffers, which Rerun
-    takes as it is: one copy of the bytes (Rerun's own conversion of arrays makes three)."""
+    takes as it is: no copy of the bytes for buffers side by side in a :class:`Slab`, else one (Rerun's own
+    conversion of arrays makes three)."""
     import pyarrow as pa
 
     offsets = np.zeros(len(buffers) + 1, np.int32)
     np.cumsum([len(b) for b in buffers], out=offsets[1:])
-    return pa.ListArray.from_arrays(pa.array(offsets), pa.array(np.concatenate(buffers)), type=BLOB_TYPE())
+    run = _run_of(buffers)
+    values = np.concatenate(buffers) if run is None else run
+    return pa.ListArray.from_arrays(pa.array(offsets), pa.array(values), type=BLOB_TYPE())
 
 
 @functools.lru_cache(maxsize=1)
@@ -169,4 +228,4 @@ def text_columns(rr: Any) -> Columns:
     return columns
 
 
-__all__ = ["BATCH_STEPS", "Columns", "StepRows", "points_columns", "strips_columns", "text_columns"]
+__all__ = ["BATCH_STEPS", "Columns", "Slab", "StepRows", "blobs", "points_columns", "strips_columns", "text_columns"]

@@ -149,3 +149,26 @@ def test_an_episode_s_last_batch_goes_out_at_its_last_step(tmp_path: Path) -> No
 def test_a_batch_below_one_step_is_refused() -> None:
     with pytest.raises(SemNavError, match="--view-batch 0"):
         ViewTarget(batch_steps=0)
+
+
+def test_images_side_by_side_in_a_slab_go_out_without_a_copy() -> None:
+    from semnav.viz.view_rows import Slab, blobs
+
+    slab = Slab(3)
+    images = []
+    for i in range(5):  # 3 kept fit in the first slab, the 4th kept starts a new one
+        a = slab.take((2, 3), np.uint16)
+        a[:] = i
+        if i != 1:
+            images.append(a.reshape(-1).view(np.uint8))
+            slab.keep()  # the 2nd slot is not kept: the 3rd image takes it again
+    first = blobs(images[:2])
+    assert first.values.buffers()[1].address == images[0].ctypes.data  # the slab's own bytes
+    assert [bytes(b) for b in first.to_pylist()] == [bytes(b) for b in images[:2]]
+    assert images[1].ctypes.data == images[0].ctypes.data + images[0].nbytes  # the unkept slot was taken again
+    assert blobs(images[:3]).values.buffers()[1].address == images[0].ctypes.data
+    across = blobs(images)  # two slabs: copied once, the same bytes
+    assert across.values.buffers()[1].address != images[0].ctypes.data
+    assert [bytes(b) for b in across.to_pylist()] == [bytes(b) for b in images]
+    loose = [np.arange(6, dtype=np.uint8), np.arange(5, dtype=np.uint8)]
+    assert [bytes(b) for b in blobs(loose).to_pylist()] == [bytes(b) for b in loose]

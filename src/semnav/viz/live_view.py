@@ -64,7 +64,7 @@ from semnav.categories import SEMANTIC_ID
 from semnav.datatypes import Action, CameraSpec, MapLayers, StepRecord
 from semnav.errors import DependencyNotInstalled, SemNavError
 from semnav.viz.episode import FREE_RGB, MARGIN_RGB, OBSTACLE_RGB, UNKNOWN_RGB
-from semnav.viz.topdown import episode_to_world_affine, probability_colour
+from semnav.viz.topdown import episode_to_world_affine, probability_colours
 from semnav.viz.view_rows import (
     BATCH_STEPS,
     Columns,
@@ -309,7 +309,6 @@ def _agent_columns(rr: Any) -> Columns:
 
 
 NO_POINTS = np.zeros((0, 2), np.float32)
-NO_COLOURS = np.zeros((0, 3), np.uint8)
 
 
 class EpisodeView:
@@ -410,8 +409,10 @@ class EpisodeView:
 
     def _changed(self, entity: str, a: NDArray[Any]) -> bool:
         """Whether ``a`` differs from what ``entity`` last showed (an unchanged layer is not logged again)."""
+        import cv2
+
         last = self.logged.get(entity)
-        if isinstance(last, np.ndarray) and last.shape == a.shape and np.array_equal(last, a):
+        if isinstance(last, np.ndarray) and last.shape == a.shape and cv2.norm(last, a, cv2.NORM_INF) == 0:
             return False
         self.logged[entity] = a
         return True
@@ -423,32 +424,13 @@ class EpisodeView:
         self.logged[entity] = key
         return True
 
-    def _marks(self, step: int, record: StepRecord, frame: Any, root: str) -> None:
-        """The frontiers, the chosen one, the path and the goal point, each queued when it changed (an
-        empty row clears it)."""
-        rows = self.rows
-        where = (frame.shape, frame.row0, frame.col0)
-        fr = record.frontiers
-        if self._new("frontiers", (where, fr)):
-            rows.add(f"{root}/frontiers", step, (
-                self._px(frame, [f.waypoint for f in fr]), np.array([probability_colour(f.p) for f in fr], np.uint8),
-                [f"{f.id} {f.p:.2f}" for f in fr]) if fr else (NO_POINTS, NO_COLOURS, []), self.points)
-        chosen = [f.waypoint for f in fr if f.id == record.chosen_frontier]
-        if self._new("chosen", (where, tuple(chosen))):
-            rows.add(f"{root}/chosen", step, (self._px(frame, chosen), None, None), self.points)
-        if self._new("path", (where, record.path)):
-            rows.add(f"{root}/path", step, [self._px(frame, record.path)] if len(record.path) > 1 else [],
-                     self.strips)
-        gp = record.goal_point
-        if self._new("goal", (where, gp, record.goal_confirmed)):
-            rows.add(f"{root}/goal", step, (NO_POINTS, None, []) if gp is None else (
-                self._px(frame, [gp]), None, ["goal (confirmed)" if record.goal_confirmed else "goal"]), self.points)
-
     def _px(self, frame: Any, xy: Sequence[Sequence[float]] | NDArray[np.float64]) -> NDArray[np.float32]:
         """Episode-frame points -> (N, 2) map-image pixels (x = column, y = row from the top), cell centres at +0.5."""
         rc = frame.world_to_cell(np.asarray(xy, dtype=np.float64).reshape(-1, 2))
-        rows = frame.shape[0]
-        return np.stack([rc[:, 1] + 0.5, rows - rc[:, 0] - 0.5], axis=-1).astype(np.float32)
+        px = np.empty(rc.shape, np.float32)
+        px[:, 0] = rc[:, 1] + 0.5
+        px[:, 1] = frame.rows - rc[:, 0] - 0.5
+        return px
 
     def _map(self, step: int, record: StepRecord, amap: MapLayers, pose: tuple[float, float, float]) -> None:
         rr, rows = self.rr, self.rows
@@ -468,22 +450,46 @@ class EpisodeView:
                     rows.add_image(f"{root}/value", step, levels, rr.SegmentationImage)
                 else:
                     rows.add_image(f"{root}/confidence", step, levels, rr.Image, "L")
-        self._marks(step, record, frame, root)
-        x, y, yaw = pose
-        head = self._px(frame, [(x, y), (x + 0.4 * math.cos(yaw), y + 0.4 * math.sin(yaw))])
-        rows.add(f"{root}/agent", step, (head[:1], head), self.agent_columns)
-        rows.add(f"{root}/trajectory", step, [self._trajectory_px(frame)], self.strips)
+        self._marks(step, record, frame, pose, root)
 
-    def _trajectory_px(self, frame: Any) -> NDArray[np.float32]:
-        """The trajectory so far in ``frame``'s pixels (N, 2): the new points only, unless the frame changed."""
-        where = (frame.shape, frame.row0, frame.col0)
-        key, px = self.trajectory_px
-        if key != where:
-            px = self._px(frame, self.trajectory)
-        elif len(px) < len(self.trajectory):
-            px = np.concatenate([px, self._px(frame, self.trajectory[len(px):])])
-        self.trajectory_px = (where, px)
-        return px
+    def _marks(self, step: int, record: StepRecord, frame: Any, pose: tuple[float, float, float], root: str) -> None:
+        """The frontiers, the chosen one, the path and the goal point, each queued when it changed (an empty
+        row clears it), the pose and the trajectory: all their points turned into pixels at once."""
+        rows = self.rows
+        where = (frame.rows, frame.cols, frame.row0, frame.col0)
+        fr = record.frontiers
+        chosen = [f.waypoint for f in fr if f.id == record.chosen_frontier]
+        gp = record.goal_point
+        x, y, yaw = pose
+        xy: list[Sequence[float]] = []
+
+        def take(points: Sequence[Sequence[float]]) -> slice:
+            xy.extend(points)
+            return slice(len(xy) - len(points), len(xy))
+
+        s_fr = take([f.waypoint for f in fr]) if self._new("frontiers", (where, fr)) else None
+        s_ch = take(chosen) if self._new("chosen", (where, tuple(chosen))) else None
+        s_path = take(record.path) if self._new("path", (where, record.path)) else None
+        s_goal = take([] if gp is None else [gp]) if self._new("goal", (where, gp, record.goal_confirmed)) else None
+        s_head = take([(x, y), (x + 0.4 * math.cos(yaw), y + 0.4 * math.sin(yaw))])
+        key, done = self.trajectory_px
+        known = len(done) if key == where else 0  # a new frame: every point again
+        s_traj = take(self.trajectory[known:])
+        px = self._px(frame, xy)
+        if s_fr is not None:
+            rows.add(f"{root}/frontiers", step, (px[s_fr], probability_colours([f.p for f in fr]),
+                                                  [f"{f.id} {f.p:.2f}" for f in fr]), self.points)
+        if s_ch is not None:
+            rows.add(f"{root}/chosen", step, (px[s_ch], None, None), self.points)
+        if s_path is not None:
+            rows.add(f"{root}/path", step, [px[s_path]] if len(record.path) > 1 else [], self.strips)
+        if s_goal is not None:
+            rows.add(f"{root}/goal", step, (px[s_goal], None, [] if gp is None else [
+                "goal (confirmed)" if record.goal_confirmed else "goal"]), self.points)
+        rows.add(f"{root}/agent", step, (px[s_head][:1], px[s_head]), self.agent_columns)
+        trajectory = np.concatenate([done[:known], px[s_traj]])
+        self.trajectory_px = (where, trajectory)
+        rows.add(f"{root}/trajectory", step, [trajectory], self.strips)
 
 
 __all__ = ["APPLICATION_ID", "BATCH_STEPS", "MAP_CLASSES", "QUEUE_STEPS", "EpisodeView", "ViewStream", "ViewTarget", "check_view_target", "has_display", "open_stream",

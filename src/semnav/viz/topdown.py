@@ -50,6 +50,15 @@ def probability_colour(p: float) -> tuple[int, int, int]:
     return (int(c[0]), int(c[1]), int(c[2]))
 
 
+def probability_colours(p: ArrayLike) -> NDArray[np.uint8]:
+    """(N, 3) uint8 :func:`probability_colour` of (N,) probabilities, at once."""
+    q = np.asarray(p, dtype=np.float64).reshape(-1)
+    finite = np.isfinite(q)
+    out = np.full((len(q), 3), 128, np.uint8)
+    out[finite] = colormap_lut("RdYlGn")[np.rint(np.clip(q[finite], 0.0, 1.0) * 255).astype(np.intp)]
+    return out
+
+
 def episode_to_world_affine(start_xy: tuple[float, float], start_yaw: float) -> Affine:
     """(3, 3) affine taking episode-frame (x, y) metres to world (x, y) metres."""
     c, s = math.cos(start_yaw), math.sin(start_yaw)
@@ -272,4 +281,4 @@ class EpisodeTopDown:
 
 
 __all__ = ["EpisodeTopDown", "TopDownCanvas", "apply_affine", "colormap_lut", "episode_to_world_affine",
-           "layer_affine", "probability_colour"]
+           "layer_affine", "probability_colour", "probability_colours"]

@@ -32,3 +32,11 @@ def test_unit_image_rounds_saturates_and_flips() -> None:
     rng = np.random.default_rng(0)
     big = rng.random((37, 53), np.float32)
     assert np.array_equal(unit_image(big), np.round(255 * big[::-1]).astype(np.uint8))
+
+
+def test_frontier_colours_at_once_are_those_one_by_one() -> None:
+    from semnav.viz.topdown import probability_colour, probability_colours
+
+    ps = [0.0, 0.2, 0.5, 0.5 / 255, 1.0, 1.3, -0.1, float("nan"), float("inf")]
+    assert probability_colours(ps).tolist() == [list(probability_colour(p)) for p in ps]
+    assert probability_colours([]).shape == (0, 3)

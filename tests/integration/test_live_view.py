@@ -21,8 +21,9 @@ rr = pytest.importorskip("rerun", reason="rerun-sdk is not installed (semnav[vie
 pytestmark = [pytest.mark.slow, pytest.mark.egl, pytest.mark.subprocess]  # renders; ffmpeg, rerun's CLI
 
 SMALL = ["--set", "sim.width=64", "--set", "sim.height=48", "--set", "sim.max_steps=40"]
-ENTITIES = ("camera/rgb", "camera/depth", "camera/target", "map/layers", "map/value", "map/confidence",
-            "map/frontiers", "map/chosen", "map/path", "map/agent", "map/trajectory", "status", "vlm", "outcome")
+ENTITIES = ("camera/rgb", "camera/depth", "camera/target", "camera/detections", "camera/detections/mask",
+            "map/layers", "map/value", "map/confidence", "map/frontiers", "map/chosen", "map/path", "map/agent",
+            "map/trajectory", "status", "vlm", "outcome")
 """Documented in semnav.viz.live_view and docs/viewing.md; map/goal appears only once the agent tracks a goal."""
 
 

@@ -14,6 +14,9 @@ entity (under the episode's path)    what
 ``camera/depth``                     the depth observation (``DepthImage`` in millimetres, meter 1000)
 ``camera/target``                    the simulator's mask of the target category's pixels (truth, a
                                      segmentation image; absent on envs without label frames)
+``camera/detections``                the agent's detections of the target in this frame: boxes (cyan),
+                                     labelled ``category score``; none: an empty row
+``camera/detections/mask``           their masks, one segmentation image (1: a detection's pixel, cyan)
 ``map/layers``                       the agent's map as a segmentation image (:data:`MAP_CLASSES`: unknown
                                      grey, explored white, too close to obstacles tan, obstacles brown);
                                      one image pixel per map cell, north up
@@ -61,7 +64,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from semnav.categories import SEMANTIC_ID
-from semnav.datatypes import Action, CameraSpec, MapLayers, StepRecord
+from semnav.datatypes import Action, CameraSpec, Detection, MapLayers, StepRecord
 from semnav.errors import DependencyNotInstalled, SemNavError
 from semnav.viz.episode import FREE_RGB, MARGIN_RGB, OBSTACLE_RGB, UNKNOWN_RGB
 from semnav.viz.topdown import episode_to_world_affine, probability_colours
@@ -70,6 +73,7 @@ from semnav.viz.view_rows import (
     Columns,
     Slab,
     StepRows,
+    boxes_columns,
     points_columns,
     strips_columns,
     text_columns,
@@ -81,6 +85,7 @@ APPLICATION_ID = "semnav"
 GOAL_RGB = (220, 0, 220)
 PATH_RGB = (30, 120, 255)
 TRAJECTORY_RGB = (0, 0, 200)
+DETECTION_RGB = (0, 220, 255)
 
 
 @dataclass(frozen=True)
@@ -193,6 +198,9 @@ def value_classes() -> list[tuple[int, str, tuple[int, int, int]]]:
 QUEUE_STEPS = 32
 """Steps the live view may hold before the run waits for it (nothing is dropped)."""
 
+VIEW_SLABS = ("detected", "layers", "value", "confidence")
+"""The images the view's thread makes, each written into its own :class:`~semnav.viz.view_rows.Slab` per batch."""
+
 
 class ViewStream:
     """A Rerun stream written by a background thread, so that a step waits only for copying its images.
@@ -286,6 +294,7 @@ def _statics(rr: Any) -> tuple[tuple[str, tuple[Any, ...]], ...]:
     """(entity under an episode's path, archetypes) logged static once per episode; built once per process."""
     return (
         ("camera/depth", (rr.DepthImage.from_fields(meter=1000.0),)),
+        ("camera/detections", (rr.Boxes2D.from_fields(colors=[DETECTION_RGB]),)),
         ("map/layers", (rr.AnnotationContext(list(MAP_CLASSES)),)),
         ("map/value", (rr.AnnotationContext(value_classes()),)),
         ("map/frontiers", (rr.Points2D.from_fields(radii=2.5),)),
@@ -342,9 +351,10 @@ class EpisodeView:
         self.logged: dict[str, Any] = {}
         self.rows = StepRows(rr, self.stream, self.timeline, sink.batch_steps)
         self.points, self.strips, self.text = points_columns(rr), strips_columns(rr), text_columns(rr)
+        self.boxes = boxes_columns(rr)
         self.agent_columns = _agent_columns(rr)
         # images go into slabs of a batch where they are made: the run's thread (rgb, depth), the view's (maps)
-        self.slabs = {name: Slab(sink.batch_steps) for name in ("rgb", "depth", "layers", "value", "confidence")}
+        self.slabs = {name: Slab(sink.batch_steps) for name in ("rgb", "depth", *VIEW_SLABS)}
         sink.put(self._begin)
 
     def __call__(self, obs: Mapping[str, Any], info: Mapping[str, Any], action: Any, record: StepRecord | None) -> None:
@@ -375,6 +385,8 @@ class EpisodeView:
         self.stream.log(f"{self.root}/camera/target", rr.AnnotationContext([(0, "other", (0, 0, 0, 0)),
                                                                             (1, self.target, (255, 0, 0, 140))]),
                         static=True)
+        self.stream.log(f"{self.root}/camera/detections/mask", rr.AnnotationContext([
+            (0, "other", (0, 0, 0, 0)), (1, f"detected {self.target}", (*DETECTION_RGB, 120))]), static=True)
         for entity, archetypes in _statics(rr):
             self.stream.log(f"{self.root}/{entity}", *archetypes, static=True)
 
@@ -389,6 +401,7 @@ class EpisodeView:
         self.trajectory.append((ex, ey))
         record = s.record
         if record is not None:
+            self._detections(s.step, record.frame_detections, s.rgb.shape[:2])
             if record.map is not None:
                 self._map(s.step, record, record.map, s.pose)
             det = "" if record.detections is None else f"  detections {record.detections}"
@@ -404,8 +417,22 @@ class EpisodeView:
                 f"{s.distance_to_goal:.2f} m{'; ' + reason if reason else ''}", "INFO" if s.success else "WARN"),
                 self.text)
         if rows.step_done(last=not s.action):  # the next batch's maps start a slab (side by side again)
-            for name in ("layers", "value", "confidence"):
+            for name in VIEW_SLABS:
                 self.slabs[name] = Slab(self.sink.batch_steps)
+
+    def _detections(self, step: int, dets: Sequence[Detection], shape: tuple[int, ...]) -> None:
+        """The frame's detections: their boxes and the union of their masks, each queued when it changed."""
+        rr, root = self.rr, f"{self.root}/camera/detections"
+        if self._new("boxes", tuple((d.box, d.score) for d in dets)):
+            boxes = np.array([d.box for d in dets], np.float32).reshape(-1, 4)
+            self.rows.add(root, step, (boxes, [f"{d.category} {d.score:.2f}" for d in dets]), self.boxes)
+        mask = self.slabs["detected"].take(tuple(dets[0].mask.shape) if dets else tuple(shape), np.uint8)
+        mask.fill(0)
+        for d in dets:
+            np.bitwise_or(mask, d.mask, out=mask)
+        if self._changed("detected", mask):
+            self.slabs["detected"].keep()
+            self.rows.add_image(f"{root}/mask", step, mask, rr.SegmentationImage)
 
     def _changed(self, entity: str, a: NDArray[Any]) -> bool:
         """Whether ``a`` differs from what ``entity`` last showed (an unchanged layer is not logged again)."""

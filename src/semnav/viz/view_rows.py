@@ -219,6 +219,18 @@ def strips_columns(rr: Any) -> Columns:
     return columns
 
 
+def boxes_columns(rr: Any) -> Columns:
+    """Rows of ``(boxes (N, 4) float32 x0, y0, x1, y1 image pixels, labels (N))`` -> ``Boxes2D`` columns (centres
+    and half sizes; an empty row clears)."""
+
+    def columns(values: Sequence[tuple[NDArray[np.float32], Sequence[str]]]) -> Iterable[Any]:
+        b = np.concatenate([v[0] for v in values]).reshape(-1, 4)
+        return rr.Boxes2D.columns(centers=0.5 * (b[:, :2] + b[:, 2:]), half_sizes=0.5 * (b[:, 2:] - b[:, :2]),
+                                  labels=[s for v in values for s in v[1]]).partition([len(v[0]) for v in values])
+
+    return columns
+
+
 def text_columns(rr: Any) -> Columns:
     """Rows of ``(text, level)`` -> ``TextLog`` columns."""
 
@@ -228,4 +240,4 @@ def text_columns(rr: Any) -> Columns:
     return columns
 
 
-__all__ = ["BATCH_STEPS", "Columns", "Slab", "StepRows", "blobs", "points_columns", "strips_columns", "text_columns"]
+__all__ = ["BATCH_STEPS", "Columns", "Slab", "StepRows", "blobs", "boxes_columns", "points_columns", "strips_columns", "text_columns"]

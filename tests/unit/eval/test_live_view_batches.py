@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from semnav.categories import SEMANTIC_ID
-from semnav.datatypes import CameraSpec, FrontierInfo, Mode, Pose2D, StepRecord
+from semnav.datatypes import CameraSpec, Detection, FrontierInfo, Mode, Pose2D, StepRecord
 from semnav.errors import SemNavError
 from semnav.mapping.episode_map import MapSnapshot
 from semnav.mapping.grid import GridFrame
@@ -35,6 +35,17 @@ EVERY_STEP = {"camera/rgb": "Image:buffer", "camera/depth": "DepthImage:buffer",
 """Entities that change at every synthetic step, and one component of each."""
 
 
+def _detections(i: int) -> tuple[Detection, ...]:
+    """The agent's detections at observation ``i``: none, then one box from step 3, a second at 5 and 6, none after 7."""
+    out = []
+    for k, (x0, y0, x1, y1) in enumerate(((2, 1, 7, 5), (9, 3, 15, 11))):
+        if 3 + 2 * k <= i < 7:
+            mask = np.zeros((CAMERA.height, CAMERA.width), bool)
+            mask[y0 + 1:y1 - 1, x0 + 1:x1 - 1] = True
+            out.append(Detection(TARGET, 0.5 + 0.1 * k, mask, (x0, y0 + (i - 3), x1, y1)))
+    return tuple(out)
+
+
 def _step(i: int, last: bool, rng: np.random.Generator) -> tuple[dict[str, Any], dict[str, Any], Any, StepRecord]:
     """The hook's arguments at observation ``i`` (``last``: the episode's final observation, no action)."""
     frame = GridFrame.around((0.0, 0.0), 1.0 if i < GROWS_AT else 1.6, res=0.1)
@@ -47,7 +58,7 @@ def _step(i: int, last: bool, rng: np.random.Generator) -> tuple[dict[str, Any],
     record = StepRecord(mode=Mode.EXPLORE, reason=f"reason {i}", chosen_frontier=1 if frontiers else None,
                         frontiers=frontiers, path=((0.0, 0.0), (0.3, 0.1 * i)) if i % 4 else (),
                         goal_point=(0.5, 0.4) if i >= 7 else None, goal_confirmed=i >= 9,
-                        score=0.5 if i % 2 else None, detections=i // 3, map=snap)
+                        score=0.5 if i % 2 else None, detections=i // 3, frame_detections=_detections(i), map=snap)
     semantic = np.zeros((CAMERA.height, CAMERA.width), np.int32)
     semantic[: i % 5] = SEMANTIC_ID[TARGET]
     obs = {"rgb": rng.integers(0, 255, (CAMERA.height, CAMERA.width, 3), dtype=np.uint8),
@@ -100,6 +111,30 @@ def test_the_same_rows_whatever_the_batch_and_every_step_sent(tmp_path: Path) ->
     assert sorted(rows[(f"{root}/vlm", "TextLog:text")]) == [i for i in range(n) if i % 2]
     assert list(rows[(f"{root}/outcome", "TextLog:text")]) == [n - 1]
     assert rows[(f"{root}/outcome", "TextLog:level")] == {n - 1: ["WARN"]}
+
+
+def test_the_agent_s_detections_are_boxes_and_a_mask_over_the_camera(tmp_path: Path) -> None:
+    rows = _rows(_record(tmp_path / "d.rrd", 4, [("e1", 9, True)]))
+    root = "/agent/e1/camera/detections"
+    centers, halves = rows[(root, "Boxes2D:centers")], rows[(root, "Boxes2D:half_sizes")]
+    labels = rows[(root, "Boxes2D:labels")]
+    # a row where the boxes changed: 0 (none yet), 3, 4 (the box moves), 5, 6 (two boxes), 7 (none again)
+    assert sorted(centers) == [0, 3, 4, 5, 6, 7]
+    for step in centers:
+        dets = _detections(step)
+        assert len(centers[step]) == len(halves[step]) == len(dets)
+        for d, c, h in zip(dets, centers[step], halves[step]):
+            x0, y0, x1, y1 = d.box
+            assert np.allclose(c, [(x0 + x1) / 2, (y0 + y1) / 2]) and np.allclose(h, [(x1 - x0) / 2, (y1 - y0) / 2])
+    assert labels[5] == [f"{TARGET} 0.50", f"{TARGET} 0.60"]
+    masks = rows[(f"{root}/mask", "SegmentationImage:buffer")]
+    assert sorted(masks) == [0, 3, 5, 7]  # the union changes when a detection comes or goes
+    for step, (buf,) in masks.items():
+        union = np.any([d.mask for d in _detections(step)], axis=0) if _detections(step) else np.zeros(
+            (CAMERA.height, CAMERA.width), bool)
+        assert np.array_equal(np.asarray(buf, np.uint8).reshape(CAMERA.height, CAMERA.width), union.astype(np.uint8))
+    (context,) = rows[(f"{root}/mask", "AnnotationContext:context")][None]
+    assert "detected" in str(context)
 
 
 def test_a_map_that_grows_sends_its_format_where_it_changes(tmp_path: Path) -> None:

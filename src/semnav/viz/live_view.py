@@ -307,6 +307,37 @@ def _statics(rr: Any) -> tuple[tuple[str, tuple[Any, ...]], ...]:
     )
 
 
+MARKS = ("frontiers", "chosen", "path", "goal", "agent", "trajectory")
+"""The map's marks (entities under ``map/``), drawn over the map images."""
+
+
+def episode_blueprint(root: str) -> Any:
+    """The viewer's layout for the episode under ``root`` (``<agent>/<episode_id>``): the camera (RGB with the
+    target's mask and the agent's detections), depth (with the detection boxes), the map layers and the value
+    map with the marks over them, the confidence, and the text log (status, scorer answers, outcome); the
+    blueprint and selection panels folded (the viewer's buttons at the top right open them)."""
+    rrb = require_rerun().blueprint
+    marks = [f"$origin/{m}" for m in MARKS]
+    return rrb.Blueprint(rrb.Horizontal(
+        rrb.Vertical(rrb.Spatial2DView(origin=f"/{root}/camera", name="camera",
+                                       contents=["$origin/rgb", "$origin/target", "$origin/detections/**"]),
+                     rrb.Spatial2DView(origin=f"/{root}/camera", name="depth",
+                                       contents=["$origin/depth", "$origin/detections"])),
+        rrb.Vertical(rrb.Spatial2DView(origin=f"/{root}/map", name="map", contents=["$origin/layers", *marks]),
+                     rrb.Horizontal(rrb.Spatial2DView(origin=f"/{root}/map", name="value",
+                                                      contents=["$origin/value", *marks]),
+                                    rrb.Spatial2DView(origin=f"/{root}/map", name="confidence",
+                                                      contents=["$origin/confidence", "$origin/agent"])),
+                     row_shares=[3, 2]),
+        rrb.TextLogView(origin=f"/{root}", name="log", contents=["$origin/status", "$origin/vlm", "$origin/outcome"],
+                        columns=rrb.TextLogColumns(text_log_columns=[  # the text first, its entity after
+                            rrb.components.TextLogColumn(visible=True, kind="Body"),
+                            rrb.components.TextLogColumn(visible=True, kind="EntityPath"),
+                            rrb.components.TextLogColumn(visible=False, kind="LogLevel")])),
+        column_shares=[2, 3, 2]),
+        rrb.BlueprintPanel(state="collapsed"), rrb.SelectionPanel(state="collapsed"), rrb.TimePanel(state="expanded"))
+
+
 def _agent_columns(rr: Any) -> Columns:
     """Rows of ``(position (1, 2), heading tick (2, 2))`` -> ``Points2D`` and ``LineStrips2D`` columns."""
 
@@ -389,6 +420,7 @@ class EpisodeView:
             (0, "other", (0, 0, 0, 0)), (1, f"detected {self.target}", (*DETECTION_RGB, 120))]), static=True)
         for entity, archetypes in _statics(rr):
             self.stream.log(f"{self.root}/{entity}", *archetypes, static=True)
+        self.stream.send_blueprint(episode_blueprint(self.root), make_active=True, make_default=True)
 
     def _log(self, s: _Step) -> None:
         """Queue one step's rows (on the stream's thread); the batch goes out every few steps and at the end."""

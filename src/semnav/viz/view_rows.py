@@ -16,6 +16,7 @@ at or before the one shown, so every buffer has its format. Components that neve
 from __future__ import annotations
 
 import functools
+import math
 from collections.abc import Callable, Iterable, Sequence
 from typing import Any
 
@@ -140,7 +141,7 @@ class Slab:
         """A C-contiguous array of ``shape`` and ``dtype`` in the next free slot (call :meth:`keep` to keep it;
         an unkept slot is handed out again)."""
         dt = np.dtype(dtype)
-        n = int(np.prod(shape)) * dt.itemsize
+        n = math.prod(shape) * dt.itemsize  # not np.prod: a thousand calls an episode
         if self.used + n > len(self.buffer):
             self.buffer = np.empty(n * self.slots, np.uint8)
             self.used = 0

@@ -137,6 +137,34 @@ def test_the_agent_s_detections_are_boxes_and_a_mask_over_the_camera(tmp_path: P
     assert "detected" in str(context)
 
 
+def test_each_episode_sends_a_layout_with_the_map_marks_over_the_map(tmp_path: Path) -> None:
+    """The viewer's layout (a blueprint store beside the recording): the episode's camera and map views, the
+    marks in the map's view (Rerun's own layout would give each image its own view, without the marks)."""
+    from rerun.chunk import RrdReader
+
+    reader = RrdReader(_record(tmp_path / "b.rrd", 4, [("e1", 3, True), ("e2", 3, True)]))
+    origins: list[str] = []
+    queries: dict[str, str] = {}  # view -> its contents
+    names: dict[str, str] = {}
+    for store in reader.blueprints():
+        for chunk in reader.stream(store=store):
+            rb = chunk.to_record_batch()
+            for name, into in (("ViewBlueprint:space_origin", None), ("ViewContents:query", queries),
+                               ("ViewBlueprint:display_name", names)):
+                if name in rb.schema.names:
+                    for v in rb.column(name).to_pylist():
+                        if v is None:
+                            continue
+                        if into is None:
+                            origins.extend(v)
+                        else:
+                            into[chunk.entity_path.removesuffix("/ViewContents")] = " ".join(map(str, v))
+    assert {"/agent/e1/camera", "/agent/e1/map", "/agent/e2/camera", "/agent/e2/map"} <= set(origins)
+    map_view = next(view for view, name in names.items() if "map" in name and "value" not in name)
+    assert all(f"$origin/{m}" in queries[map_view] for m in ("layers", "frontiers", "path", "goal", "trajectory"))
+    assert any("$origin/detections" in q for q in queries.values())
+
+
 def test_a_map_that_grows_sends_its_format_where_it_changes(tmp_path: Path) -> None:
     rows = _rows(_record(tmp_path / "g.rrd", 4, [("e1", 9, True)]))
     formats = rows[("/agent/e1/map/value", "SegmentationImage:format")]

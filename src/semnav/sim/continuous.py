@@ -220,6 +220,7 @@ class ContinuousSim:
                 if m.collided:
                     self._collided = True
                     self._v = 0.0  # a blocked base stops
+                self.follower.moved(self.world.pose, m.moved_m, m.collided, h)
             self.time += h
 
     def _target_velocity(self, h: float) -> tuple[float, float]:

@@ -42,8 +42,10 @@ SCORERS: dict[str, str] = {
     "openai": "semnav.scoring.openai_vlm:OpenAIVLMScorer",
     "blip2": "semnav.scoring.blip2_itm:Blip2ITMScorer",
     "constant": "semnav.scoring.constant:ConstantScorer",
+    "learned": "semnav.scoring.learned:LearnedScorer",
 }
-"""Frontier scorers; ``"sim"`` is the default on the embedded simulator."""
+"""Frontier scorers; ``"sim"`` is the default on the embedded simulator; ``learned`` scores from pixels
+(the shipped network, extra ``learned``)."""
 
 PLANNERS: dict[str, str] = {
     "lsp": "semnav.planning.lsp:LSPPlanner",
@@ -55,8 +57,10 @@ PLANNERS: dict[str, str] = {
 DETECTORS: dict[str, str] = {
     "ground_truth": "semnav.perception.oracle:GroundTruthDetector",
     "ultralytics": "semnav.perception.ultralytics:UltralyticsDetector",
+    "learned": "semnav.perception.learned:LearnedDetector",
 }
-"""Detectors: ``ground_truth`` (simulator labels) and ``ultralytics`` (YOLO + SAM, extra ``detect``)."""
+"""Detectors: ``ground_truth`` (simulator labels), ``ultralytics`` (YOLO + SAM, extra ``detect``) and
+``learned`` (the shipped segmentation network from pixels, extra ``learned``)."""
 
 GOAL_POINTS: dict[str, str] = {
     "closest": "semnav.perception.goal_point:ClosestPointExtractor",

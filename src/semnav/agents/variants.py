@@ -10,6 +10,7 @@ from typing import Any
 
 _VLFM_VALUE_MAP = {"confidence_floor": 0.25, "decision_threshold": 0.35}
 _PLAIN_STOP = {"stop_rule": "distance", "tracker": {"min_hits": 1}}
+_PIXELS = {"detector": {"name": "learned"}, "scorer": {"name": "learned"}, "verifier": {"name": "none"}}
 
 VARIANTS: dict[str, dict[str, Any]] = {
     "semnav": {"planner": {"name": "lsp"}, "verifier": {"name": "sim"}},
@@ -30,6 +31,8 @@ VARIANTS: dict[str, dict[str, Any]] = {
         "selection": {"rule": "vlfm", "acyclic": True}, "map": {"value": dict(_VLFM_VALUE_MAP)}, **_PLAIN_STOP,
     },
     "frontier": {"planner": {"name": "nearest"}, "use_values": False, "scorer": {"name": "constant"}},
+    "semnav-pixels": {"planner": {"name": "lsp"}, **_PIXELS},
+    "semnav-pixels-greedy": {"planner": {"name": "greedy", "hysteresis": 0.0}, **_PIXELS},
 }
 """Named compositions (see the README and ``docs/fidelity.md``): overrides applied to :class:`~semnav.agents.semnav.SemNavConfig` defaults.
 
@@ -54,4 +57,8 @@ VARIANTS: dict[str, dict[str, Any]] = {
   + 0.01 exceeds its value when chosen, the acyclic enforcer, VLFM's confidence floor and threshold,
   re-planned every step, STOP within 0.9 m (with our scorer and detector, not BLIP-2 and YOLO).
 * ``frontier``: nearest frontier, no semantics (classical frontier exploration).
+* ``semnav-pixels``: ``semnav`` reading no label at all: the learned detector and the learned scorer (the
+  shipped network, extra ``learned``, :mod:`semnav.pixels`), no verifier (the detector's own mean class
+  probability, ``agent.detector.min_score``, is the confidence a detection must reach).
+* ``semnav-pixels-greedy``: ``semnav-greedy`` with the same learned parts (LSP against greedy under pixel noise).
 """

@@ -145,7 +145,7 @@ def _add_tools(sub: Any) -> None:
     s.set_defaults(func=cmd_show_house)
 
     b = sub.add_parser("bench", help="print benchmark figures as JSON lines")
-    b.add_argument("what", choices=["sim", "planner", "mapping", "scoring", "habitat", "semmap", "economy", "view", "robot"], help="what to benchmark")
+    b.add_argument("what", choices=["sim", "planner", "mapping", "scoring", "habitat", "semmap", "economy", "view", "robot", "pixels"], help="what to benchmark")
     b.add_argument("--frames", type=int, default=200, help="frames per measurement (sim)")
     b.add_argument("options", nargs=argparse.REMAINDER, metavar="OPTIONS",
                    help="options of the benchmark script, e.g. `semnav bench mapping --source synthetic` "

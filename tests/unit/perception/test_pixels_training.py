@@ -1,0 +1,77 @@
+"""tools/pixels_data.py and tools/pixels_train.py on a tiny dataset: one procedural house, a few frames.
+
+Training needs torch (a tool, never a dependency): the training test skips without it. The data test
+renders (egl) and runs everywhere.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[3]
+
+
+def _tool(name: str):
+    """tools/<name>.py as a module (tools/ is no package)."""
+    key = f"semnav_tools_{name}"
+    if key in sys.modules:
+        return sys.modules[key]
+    spec = importlib.util.spec_from_file_location(key, ROOT / "tools" / f"{name}.py")
+    assert spec is not None and spec.loader is not None
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[key] = mod
+    spec.loader.exec_module(mod)
+    return mod
+
+
+@pytest.fixture(scope="module")
+def tiny_data(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("pixels-data")
+    assert _tool("pixels_data").main(["--out", str(out), "--procedural", "2", "--frames", "4", "--seed", "3",
+                                      "--render-size", "160x120"]) == 0
+    return out
+
+
+@pytest.mark.egl
+def test_data_frames_have_labels_depth_and_view_scores(tiny_data: Path) -> None:
+    index = json.loads((tiny_data / "index.json").read_text())
+    assert index["seed"] == 3 and [h["house"] for h in index["houses"]] == ["proc-7030000", "proc-7030001"]
+    with np.load(tiny_data / "0000.npz") as z:
+        assert z["rgb"].shape == (4, 120, 160, 3) and z["cls"].shape == (4, 120, 160) and z["score"].shape == (4, 6)
+        assert z["cls"].max() <= 6 and np.isfinite(z["depth"][z["depth"] < 100]).all()
+        s = z["score"][np.isfinite(z["score"])]
+        assert s.size and np.all((s > 0) & (s <= 1))
+        # a view score is 1 for the best of the 12 directions, so it is 1 somewhere for some target
+        assert z["pose"].shape == (4, 3)
+    again = tiny_data.parent / "again"
+    _tool("pixels_data").main(["--out", str(again), "--procedural", "1", "--frames", "4", "--seed", "3",
+                               "--render-size", "160x120"])
+    with np.load(tiny_data / "0000.npz") as a, np.load(again / "0000.npz") as b:
+        assert np.array_equal(a["rgb"], b["rgb"]) and np.array_equal(a["score"], b["score"], equal_nan=True)
+
+
+@pytest.mark.egl
+def test_training_exports_a_model_the_runtime_runs(tiny_data: Path, tmp_path: Path) -> None:
+    pytest.importorskip("torch", reason="training needs torch (pip install torch==2.13.0), a tool only")
+    pytest.importorskip("onnx", reason="the ONNX export needs the onnx package")
+    pytest.importorskip("onnxruntime", reason="the extra 'learned' (onnxruntime) is not installed")
+    from semnav.perception.learned import LearnedDetector
+    from semnav.pixels import CLASSES, PixelsNet
+
+    out = tmp_path / "model"
+    assert _tool("pixels_train").main(["--data", str(tiny_data), "--out", str(out), "--epochs", "2", "--batch", "2",
+                                       "--width", "4", "--holdout", "1"]) == 0
+    card = json.loads((out / "pixels.json").read_text())
+    hist = card["training"]["history"]
+    assert len(hist) == 2 and all(np.isfinite(h["seg_loss"]) and np.isfinite(h["check_seg_loss"]) for h in hist)
+    assert card["training"]["data"][0]["check_houses"] == ["proc-7030001"]
+    net = PixelsNet(out / "pixels.onnx")
+    logits, scores = net.run_batch(np.zeros((3, 120, 160, 3), np.uint8))
+    assert logits.shape == (3, len(CLASSES), 120, 160) and scores.shape == (3, 6)
+    assert isinstance(LearnedDetector(net=net).detect(np.zeros((240, 320, 3), np.uint8), "bed"), list)

@@ -453,15 +453,17 @@ class EpisodeView:
                 self.slabs[name] = Slab(self.sink.batch_steps)
 
     def _detections(self, step: int, dets: Sequence[Detection], shape: tuple[int, ...]) -> None:
-        """The frame's detections: their boxes and the union of their masks, each queued when it changed."""
+        """The frame's detections: their boxes and the union of their masks ((H, W) of the camera image,
+        ``shape``; a mask of another shape is left out of it), each queued when it changed."""
         rr, root = self.rr, f"{self.root}/camera/detections"
         if self._new("boxes", tuple((d.box, d.score) for d in dets)):
             boxes = np.array([d.box for d in dets], np.float32).reshape(-1, 4)
             self.rows.add(root, step, (boxes, [f"{d.category} {d.score:.2f}" for d in dets]), self.boxes)
-        mask = self.slabs["detected"].take(tuple(dets[0].mask.shape) if dets else tuple(shape), np.uint8)
+        mask = self.slabs["detected"].take(tuple(shape), np.uint8)
         mask.fill(0)
         for d in dets:
-            np.bitwise_or(mask, d.mask, out=mask)
+            if d.mask is not None and np.shape(d.mask) == mask.shape:
+                np.bitwise_or(mask, d.mask, out=mask)
         if self._changed("detected", mask):
             self.slabs["detected"].keep()
             self.rows.add_image(f"{root}/mask", step, mask, rr.SegmentationImage)

@@ -43,6 +43,8 @@ def _detections(i: int) -> tuple[Detection, ...]:
             mask = np.zeros((CAMERA.height, CAMERA.width), bool)
             mask[y0 + 1:y1 - 1, x0 + 1:x1 - 1] = True
             out.append(Detection(TARGET, 0.5 + 0.1 * k, mask, (x0, y0 + (i - 3), x1, y1)))
+    if i == 6:  # a detector whose mask is not of the image's size: its box is shown, the mask left out
+        out.append(Detection(TARGET, 0.2, np.ones((3, 3), bool), (0, 0, 3, 3)))
     return tuple(out)
 
 
@@ -118,7 +120,7 @@ def test_the_agent_s_detections_are_boxes_and_a_mask_over_the_camera(tmp_path: P
     root = "/agent/e1/camera/detections"
     centers, halves = rows[(root, "Boxes2D:centers")], rows[(root, "Boxes2D:half_sizes")]
     labels = rows[(root, "Boxes2D:labels")]
-    # a row where the boxes changed: 0 (none yet), 3, 4 (the box moves), 5, 6 (two boxes), 7 (none again)
+    # a row where the boxes changed: 0 (none yet), 3, 4 (the box moves), 5 (two), 6 (three), 7 (none again)
     assert sorted(centers) == [0, 3, 4, 5, 6, 7]
     for step in centers:
         dets = _detections(step)
@@ -130,8 +132,8 @@ def test_the_agent_s_detections_are_boxes_and_a_mask_over_the_camera(tmp_path: P
     masks = rows[(f"{root}/mask", "SegmentationImage:buffer")]
     assert sorted(masks) == [0, 3, 5, 7]  # the union changes when a detection comes or goes
     for step, (buf,) in masks.items():
-        union = np.any([d.mask for d in _detections(step)], axis=0) if _detections(step) else np.zeros(
-            (CAMERA.height, CAMERA.width), bool)
+        shown = [d.mask for d in _detections(step) if d.mask.shape == (CAMERA.height, CAMERA.width)]
+        union = np.any(shown, axis=0) if shown else np.zeros((CAMERA.height, CAMERA.width), bool)
         assert np.array_equal(np.asarray(buf, np.uint8).reshape(CAMERA.height, CAMERA.width), union.astype(np.uint8))
     (context,) = rows[(f"{root}/mask", "AnnotationContext:context")][None]
     assert "detected" in str(context)

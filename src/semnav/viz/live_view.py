@@ -34,7 +34,8 @@ entity (under the episode's path)    what
 ===================================  ====================================================================
 
 Map entities are in map-image pixels (column, row from the top); the map is the agent's own (episode
-frame). An image that did not change since the episode's last step is not logged again (the viewer
+frame). Each episode also sends the viewer its layout (:func:`episode_blueprint`), so that the marks are
+drawn over the map images and the detections over the camera's. An image that did not change since the episode's last step is not logged again (the viewer
 shows the latest one), and a mark that disappears gets an empty row. Viewing only reads what the
 runner hands its step hook, so results do not depend on it.
 

@@ -221,6 +221,36 @@ def goal_disk(grid: NavGrid, center_xy: ArrayLike, radius_m: float) -> NDArray[n
     return out
 
 
+def connected_goal(grid: NavGrid, center_xy: ArrayLike, radius_m: float, passable: NDArray[np.bool_]
+                   ) -> NDArray[np.bool_]:
+    """:func:`goal_disk` cut to the part of the disk reachable from its centre without leaving ``passable``.
+
+    ``passable`` is a (rows, cols) bool layer on ``grid.fine`` (the map's navigable cells: free and unknown
+    cells, not the inflated obstacles): the fine cells of the disk 8-connected to the centre's cell through
+    it, as coarse cells, and the centre's own coarse cell. So a frontier's goal region never reaches
+    through a wall to cells on its other side, which the robot may then walk to (the field says they are
+    the goal) and never stand on (they lie in the wall's inflation). With the centre's cell not passable,
+    the plain disk.
+    """
+    fine = grid.fine
+    win, m = fine.disk(center_xy, radius_m)
+    c = fine.world_to_cell(np.asarray(center_xy, dtype=np.float64).reshape(2))
+    if win.empty or not fine.contains(c) or not passable[c[0], c[1]]:
+        return goal_disk(grid, center_xy, radius_m)
+    part = m & np.asarray(passable[win.slices], dtype=np.bool_)
+    lab, _ = ndimage.label(part, structure=np.ones((3, 3), dtype=bool))
+    keep = lab == lab[c[0] - win.r0, c[1] - win.c0]
+    out = np.zeros(grid.frame.shape, dtype=np.bool_)
+    rc = np.argwhere(keep) + np.array([win.r0, win.c0])
+    cc = grid.cell(fine.cell_to_world(rc))
+    ok = grid.frame.contains(cc)
+    out[cc[ok, 0], cc[ok, 1]] = True
+    c0 = grid.cell(np.asarray(center_xy, dtype=np.float64).reshape(2))
+    if grid.frame.contains(c0):
+        out[c0[0], c0[1]] = True
+    return out
+
+
 def frontier_fields(grid: NavGrid, robot_xy: ArrayLike, goals: list[NDArray[np.bool_]],
                     symmetrize: bool = True) -> tuple[DistanceMatrix, list[DistanceField]]:
     """Robot -> goal and goal -> goal distances from one field per goal region.
@@ -265,4 +295,4 @@ def frontier_fields(grid: NavGrid, robot_xy: ArrayLike, goals: list[NDArray[np.b
     return dm, [fields[i] for i in kept]
 
 
-__all__ = ["DistanceField", "NavGrid", "frontier_fields", "goal_disk"]
+__all__ = ["DistanceField", "NavGrid", "connected_goal", "frontier_fields", "goal_disk"]

@@ -69,3 +69,27 @@ def test_unreachable_goals_are_dropped_and_coarsening_is_any() -> None:
     cf, c = f.coarsen(one, 4)
     assert int(c.sum()) == 1 and cf.res == 0.2
     assert c[tuple(cf.world_to_cell(f.cell_to_world(np.array([30, 30]))))]
+
+
+def test_a_frontier_goal_region_does_not_reach_through_a_wall() -> None:
+    """A waypoint 0.25 m below a wall (its inflation between): the plain 0.4 m disk holds cells on the wall's
+    far side, the connected region does not; the robot on the far side is then as far as the way round."""
+    from semnav.mapping.obstacle import ObstacleConfig, ObstacleMap
+    from semnav.planning.fields import connected_goal
+
+    frame = GridFrame.around((0.0, 0.0), 3.0, 0.05)
+    om = ObstacleMap(frame, ObstacleConfig(), 0.18)
+    xs = np.arange(-2.0, 1.0, 0.02)
+    om.add_cells(frame.world_to_cell(np.stack([xs, np.full_like(xs, 0.5)], axis=1)))  # a wall y = 0.5, x < 1
+    nav = om.navigable
+    grid = NavGrid.build(frame, nav, 2)
+    wp = (0.0, 0.25)
+    disk = goal_disk(grid, wp, 0.4)
+    conn = connected_goal(grid, wp, 0.4, nav)
+    above = grid.frame.cell_to_world(np.argwhere(disk))[:, 1] > 0.5
+    assert above.any(), "the set-up: the disk reaches past the wall"
+    assert not (grid.frame.cell_to_world(np.argwhere(conn))[:, 1] > 0.55).any()
+    assert (conn & disk).sum() == conn.sum() and conn.sum() < disk.sum()
+    robot = (0.0, 0.9)  # above the wall: the way round its end at x = 1 is about 2.3 m
+    assert grid.field(disk).value(robot) < 0.6
+    assert grid.field(conn).value(robot) > 1.8

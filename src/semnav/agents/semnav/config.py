@@ -75,6 +75,11 @@ class SemNavConfig:
         stop_radius_m: STOP when the goal point is this close (VLFM's point-nav stop: 0.9 m).
         plan_every: re-run the planner at least every this many steps while exploring.
         waypoint_tolerance_m: a frontier waypoint counts as reached within this distance.
+        frontier_goal: the goal region of a frontier's field: ``"disk"`` (every cell within
+            ``waypoint_tolerance_m``) or ``"connected"`` (the part of that disk connected to the waypoint
+            through navigable cells, :func:`semnav.planning.fields.connected_goal`: a disk reaches
+            through a wall next to the waypoint, and a robot sent to its far side cycles in the wall's
+            inflation until the frontier is given up). ``"disk"`` by default until measured.
         approach_open_radius_m: around a goal point, unknown cells may be crossed within this radius.
         escape_after_collisions: consecutive collisions that trigger an escape turn.
         score_every: only every k-th frame may be scored (1: any; with ``scoring.rule=every``, every
@@ -111,6 +116,7 @@ class SemNavConfig:
     stop_radius_m: float = 0.9
     plan_every: int = 4
     waypoint_tolerance_m: float = 0.4
+    frontier_goal: str = "disk"
     approach_open_radius_m: float = 2.0
     escape_after_collisions: int = 3
     score_every: int = 1
@@ -129,6 +135,8 @@ class SemNavConfig:
             raise ValueError(f"need last_looks >= 0 and frontier_failures >= 1, got {self.last_looks}, {self.frontier_failures}")
         if self.bridge_cells < 0 or self.unreachable_retry_steps < 0 or self.approach_open_radius_m < 0:
             raise ValueError("bridge_cells, unreachable_retry_steps and approach_open_radius_m must be >= 0")
+        if self.frontier_goal not in ("disk", "connected"):
+            raise ValueError(f"frontier_goal must be 'disk' or 'connected', got {self.frontier_goal!r}")
         if self.stop_rule not in STOP_RULES:
             raise ValueError(f"stop_rule must be one of {STOP_RULES}, got {self.stop_rule!r}")
         if self.localization not in LOCALIZATIONS:

@@ -24,7 +24,7 @@ from semnav.agents.semnav.shared import Decision, Shared
 from semnav.datatypes import Action, Mode, Pose2D
 from semnav.errors import NoFrontiers
 from semnav.navigation.controller import NavStatus
-from semnav.planning.fields import frontier_fields, goal_disk
+from semnav.planning.fields import connected_goal, frontier_fields, goal_disk
 from semnav.planning.selection import ranking
 from semnav.plans import FrontierCandidates
 
@@ -167,7 +167,11 @@ class Explore:
             if not win.empty:
                 keep[win.slices] |= m
         grid = sh.grid(self.traversable(), keep, pose)
-        goals = [goal_disk(grid, f.waypoint, cfg.waypoint_tolerance_m) for f in frontiers]
+        if cfg.frontier_goal == "connected":
+            nav = sh.map.navigable
+            goals = [connected_goal(grid, f.waypoint, cfg.waypoint_tolerance_m, nav) for f in frontiers]
+        else:
+            goals = [goal_disk(grid, f.waypoint, cfg.waypoint_tolerance_m) for f in frontiers]
         dm, fields = frontier_fields(grid, pose.xy, goals)
         for i in dm.dropped:
             log.debug("frontier %d unreachable on the map, deferred", frontiers[i].id)

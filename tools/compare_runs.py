@@ -1,6 +1,6 @@
 """Paired comparison of run folders that differ in a simulator setting (``sim.*``: one eval per value).
 
-    python tools/compare_runs.py BASE_DIR LABEL=DIR [LABEL=DIR ...] [--agent NAME] [--md OUT.md]
+    python tools/compare_runs.py BASE_DIR LABEL=DIR [LABEL=DIR ...] [--agent NAME] [--md OUT.md] [--common]
         [--plot OUT.png --x LABEL=VALUE ... --xlabel TEXT]
 
 ``semnav sweep`` varies ``agent.*`` settings only (one env per evaluation); a noise multiplier is a
@@ -51,15 +51,21 @@ def _fmt(iv: Any, sign: bool = False) -> str:
     return f"{f.format(iv.mean)} [{f.format(iv.lo)}, {f.format(iv.hi)}]"
 
 
-def compare(base: Path, runs: list[tuple[str, Path]], agent: str | None) -> tuple[list[str], list[dict[str, Any]]]:
-    """The markdown table and one dict per folder (label, n, sr, spl, d_sr, d_spl intervals)."""
+def compare(base: Path, runs: list[tuple[str, Path]], agent: str | None,
+            common: bool = False) -> tuple[list[str], list[dict[str, Any]]]:
+    """The markdown table and one dict per folder (label, n, sr, spl, d_sr, d_spl intervals); with
+    ``common``, every row on the episodes that every folder has (else each with the base's)."""
     b = _values(base, agent)
+    every = set(b)
+    if common:
+        for _, d in runs:
+            every &= set(_values(d, agent))
     lines = ["| run | episodes paired | SR | SPL | SR diff (run - base) [95% paired] | SPL diff [95% paired] "
              "| only base succeeded | only run succeeded |", "|---|---|---|---|---|---|---|---|"]
     rows = []
     for label, d in [("base", base), *runs]:
         v = _values(d, agent)
-        ids = sorted(set(b) & set(v))
+        ids = sorted(set(b) & set(v) & every)
         left = len(set(b) ^ set(v))
         if left:
             log.warning("%s: %d episodes not in both folders (left out)", label, left)
@@ -114,6 +120,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--x", action="append", default=[], help="LABEL=VALUE: x of a label in the plot")
     p.add_argument("--xlabel", default="noise multiplier")
     p.add_argument("--title", default="")
+    p.add_argument("--common", action="store_true", help="every row on the episodes all folders have")
     a = p.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
     try:
@@ -123,7 +130,7 @@ def main(argv: list[str] | None = None) -> int:
             if not eq:
                 raise SemNavError(f"{item!r}: expected LABEL=DIR")
             runs.append((label, Path(d)))
-        lines, rows = compare(a.base, runs, a.agent)
+        lines, rows = compare(a.base, runs, a.agent, a.common)
         text = "\n".join(lines) + "\n"
         if a.md:
             a.md.write_text(text)

@@ -8,8 +8,8 @@ seconds; the node's CPU per frame) over all episodes.
 
 Re-running the same command (the same ``config.json`` but for its time and episode count) resumes the folder: its episode
 records are kept (error records are dropped, so those episodes run again) and only the missing episodes run;
-``ros2.json`` is rebuilt from every record's ``extra["ros2"]``. A folder of another command or config starts
-afresh.
+``ros2.json`` is rebuilt from every record's ``extra["ros2"]``. A folder with records of another command or
+config is refused in one line (use another ``--out``, or delete it), as ``semnav eval`` refuses it.
 """
 
 from __future__ import annotations
@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from semnav.config import to_dict
+from semnav.errors import SemNavError
 from semnav.eval.evaluate import EPISODES_FILENAME, folder_errors
 from semnav.eval.records import RECORDS_FILENAME, RecordFile, to_jsonable
 from semnav.eval.report import CONFIG_JSON, write_json, write_report
@@ -89,7 +90,11 @@ class RunFolder:
                 old = None
         same = isinstance(old, dict) and {k: v for k, v in old.items() if k not in FREE} == \
             {k: v for k, v in data.items() if k not in FREE}
-        kept = [r for r in self.records.load().episodes if r.agent == self.label and same_episode(r, ids.get(r.episode_id))] if same else []
+        loaded = self.records.load()
+        if loaded.rows and not same:
+            raise SemNavError(f"{self.out} holds the records of another command or config: use another --out, "
+                              "or delete it")
+        kept = [r for r in loaded.episodes if r.agent == self.label and same_episode(r, ids.get(r.episode_id))]
         kept = list({r.episode_id: r for r in kept}.values())
         self.records.rewrite(to_jsonable(r.to_json()) for r in kept)
         if kept:

@@ -1,5 +1,5 @@
 """Run folders of `semnav ros2 bench`: re-running the same command resumes (records kept, errors run again, the
-middleware figures rebuilt from the records); another config starts afresh."""
+middleware figures rebuilt from the records); a folder of another config is refused, its records kept."""
 
 from __future__ import annotations
 
@@ -7,6 +7,9 @@ import dataclasses
 import json
 from pathlib import Path
 
+import pytest
+
+from semnav.errors import SemNavError
 from semnav.eval.run_config import RunConfig
 from semnav.outcomes.metrics import EpisodeRecord
 from semnav.ros2.runs import RunFolder
@@ -28,7 +31,7 @@ def folder(out: Path, cfg: RunConfig) -> RunFolder:
                      {"ros2": {"mode": "discrete", "camera_hz": 5.0}})
 
 
-def test_the_same_command_resumes_and_another_config_starts_afresh(tmp_path: Path) -> None:
+def test_the_same_command_resumes_and_another_config_is_refused(tmp_path: Path) -> None:
     cfg = RunConfig()
     first = folder(tmp_path, cfg)
     assert first.done == set()
@@ -50,6 +53,8 @@ def test_the_same_command_resumes_and_another_config_starts_afresh(tmp_path: Pat
     assert RunFolder(tmp_path, "ros2-bench", cfg, "semnav", moved, {"houses": "procedural", "seed": 0},
                      {"ros2": {"mode": "discrete", "camera_hz": 5.0}}).done == {"e1"}
 
-    other = folder(tmp_path, dataclasses.replace(cfg, sim=dataclasses.replace(cfg.sim, width=96)))
-    assert other.done == set()
-    assert (tmp_path / "episodes.jsonl").read_text() == ""
+    before = (tmp_path / "episodes.jsonl").read_text()
+    with pytest.raises(SemNavError, match="another command or config"):
+        folder(tmp_path, dataclasses.replace(cfg, sim=dataclasses.replace(cfg.sim, width=96)))
+    assert (tmp_path / "episodes.jsonl").read_text() == before  # nothing lost
+    assert folder(tmp_path / "new", dataclasses.replace(cfg, sim=dataclasses.replace(cfg.sim, width=96))).done == set()

@@ -138,6 +138,7 @@ class NodeCore:
     def _set_target(self, target: str) -> None:
         self.search += 1
         self.target = target
+        self._decision = {}  # the last search's decision is not this one's
         self._rgb.clear()
         self._labels.clear()
         self._depth_m.clear()
@@ -318,7 +319,8 @@ class NodeCore:
         self._note_waiting(rs.waiting)
         if rs.acted:
             outs += self._acted(rs, now, time.thread_time() - t0)
-            self._decision = {"image_stamp": rs.image_stamp, "action": None if rs.action is None else Action(rs.action).name,
+            self._decision = {"search": self.search, "image_stamp": rs.image_stamp,
+                              "action": None if rs.action is None else Action(rs.action).name,
                               "command": self._sent, "count": self.counts.get(self._sent or "", 0), **self._frame}
         outs.append(self._status(now, rs))
         return outs

@@ -192,6 +192,7 @@ class EpisodeDriver:
         self.log = TickLog()
         self._published: dict[float, float] = {}
         self._last_decision: Any = None
+        self._search = 0
         self._idle_run = 0
 
     # ------------------------------------------------------------------ incoming
@@ -235,6 +236,7 @@ class EpisodeDriver:
         first = [self.core.target(spec.object_category)]
         self.transport.send(first)
         self._wait(lambda: int(self.status.get("search", 0)) > search0, "the new target", first)
+        self._search = int(self.status.get("search", 0))
         if self.mode == CommandMode.DISCRETE:
             self._run_discrete()
         else:
@@ -285,8 +287,8 @@ class EpisodeDriver:
         """The status's decision when it is a new one (and its measurements logged), else None."""
         d = st.get("decision") or {}
         stamp = d.get("image_stamp")
-        if stamp is None or stamp == self._last_decision:
-            return None
+        if stamp is None or stamp == self._last_decision or int(d.get("search", self._search)) != self._search:
+            return None  # none yet, the one already taken, or the last search's (sim time restarts at 0 per episode)
         self._last_decision = stamp
         key, n = d.get("command"), int(d.get("count") or 0)
         t_pub = self._published.get(float(stamp))

@@ -118,7 +118,7 @@ def test_an_empty_target_cancels_the_search() -> None:
     core.on_target(m.string_msg(KIT, ""))
     outs = feed_frame(core, 1.5, x=0.1)
     st = last_status(outs)
-    assert st["target"] == "" and st["search"] == 2 and st["decision"]["image_stamp"] == 1.0  # no new decision
+    assert st["target"] == "" and st["search"] == 2 and st["decision"] == {}  # no decision in the new (cancelled) search
 
 
 def test_mounts_come_from_tf_when_it_has_them() -> None:

@@ -58,3 +58,18 @@ def test_the_same_command_resumes_and_another_config_is_refused(tmp_path: Path) 
         folder(tmp_path, dataclasses.replace(cfg, sim=dataclasses.replace(cfg.sim, width=96)))
     assert (tmp_path / "episodes.jsonl").read_text() == before  # nothing lost
     assert folder(tmp_path / "new", dataclasses.replace(cfg, sim=dataclasses.replace(cfg.sim, width=96))).done == set()
+
+
+def test_the_driver_does_not_take_the_last_searchs_decision_for_this_ones() -> None:
+    from types import SimpleNamespace
+
+    from semnav.ros2.simcore import EpisodeDriver, SimBridgeConfig
+
+    core = SimpleNamespace(sim=SimpleNamespace(kinematics=SimpleNamespace(control_hz=20.0)))
+    driver = EpisodeDriver(core, None, SimBridgeConfig(mode="discrete"))  # type: ignore[arg-type]
+    driver._search = 3
+    old = {"decision": {"search": 2, "image_stamp": 1.55, "action": "STOP"}}  # sim time restarts at 0 per episode
+    assert driver._new_decision(old) is None
+    new = {"decision": {"search": 3, "image_stamp": 0.0, "action": "TURN_LEFT"}}
+    assert driver._new_decision(new) is not None and driver.log.decisions == ["TURN_LEFT"]
+    assert driver._new_decision(new) is None  # taken already

@@ -155,6 +155,8 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
     n = len(data["rgb"])
     log.info("%d training frames from %d houses, %d check frames", n, len(train_files), 0 if val is None else len(val["rgb"]))
     net = make_net(args.width)
+    if args.init is not None:  # continue a training: the torch weights a --save-state wrote
+        net.load_state_dict(torch.load(args.init, map_location="cpu"))
     params = sum(p.numel() for p in net.parameters())
     opt = torch.optim.AdamW(net.parameters(), lr=args.lr, weight_decay=1e-4)
     steps_per_epoch = max(1, n // args.batch)
@@ -198,11 +200,14 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
         if stop:
             break
     args.out.mkdir(parents=True, exist_ok=True)
+    if args.save_state is not None:
+        torch.save(net.state_dict(), args.save_state)
     export(net, args.out / "pixels.onnx")
     return {"params": int(params), "width": args.width, "train_seed": args.seed,
             "data": [data_card(d, hold) for d in args.data],
             "train_command": "tools/pixels_train.py " + " ".join(sys.argv[1:]),
-            "frames": n, "history": history, "torch": torch.__version__}
+            "frames": n, "history": history, "torch": torch.__version__,
+            "init": None if args.init is None else str(args.init)}
 
 
 def data_card(folder: Path, hold: Sequence[Path]) -> dict[str, Any]:
@@ -229,6 +234,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--holdout", type=int, default=4, help="last house files kept out for the check loss")
     p.add_argument("--threads", type=int, default=1)
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--init", type=Path, default=None, help="start from these torch weights (a --save-state file)")
+    p.add_argument("--save-state", type=Path, default=None,
+                   help="also save the torch weights here (keep it out of src/: the package ships the ONNX file only)")
     args = p.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(message)s")
     card = {"training": train(args)}

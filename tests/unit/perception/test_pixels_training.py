@@ -65,8 +65,14 @@ def test_training_exports_a_model_the_runtime_runs(tiny_data: Path, tmp_path: Pa
     from semnav.pixels import CLASSES, PixelsNet
 
     out = tmp_path / "model"
+    state = tmp_path / "state.pt"
     assert _tool("pixels_train").main(["--data", str(tiny_data), "--out", str(out), "--epochs", "2", "--batch", "2",
-                                       "--width", "4", "--holdout", "1"]) == 0
+                                       "--width", "4", "--holdout", "1", "--save-state", str(state)]) == 0
+    again = tmp_path / "again"
+    assert _tool("pixels_train").main(["--data", str(tiny_data), "--out", str(again), "--epochs", "1", "--batch", "2",
+                                       "--width", "4", "--holdout", "1", "--init", str(state)]) == 0
+    resumed = json.loads((again / "pixels.json").read_text())["training"]
+    assert resumed["init"] == str(state)
     card = json.loads((out / "pixels.json").read_text())
     hist = card["training"]["history"]
     assert len(hist) == 2 and all(np.isfinite(h["seg_loss"]) and np.isfinite(h["check_seg_loss"]) for h in hist)

@@ -107,8 +107,10 @@ def test_the_node_stops_the_robot_when_it_is_stopped(ros: Any, mode: str) -> Non
     statuses: list[str] = []
     node.create_subscription(kit.cls("std_msgs/msg/String"), "semnav/status", lambda msg: statuses.append(msg.data),
                              qos.command_qos())
+    # started with SIGINT ignored, as a background job of a script is: the node must still stop on it
     proc = subprocess.Popen([sys.executable, "-m", "semnav.cli", "ros2", "run", "--target", "chair", "--mode", mode,
-                             "--namespace", ns], env=ros_env(), stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+                             "--namespace", ns], env=ros_env(), stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
     try:
         def peers() -> dict[str, Any]:
             return json.loads(statuses[-1]).get("peers", {}) if statuses else {}

@@ -16,6 +16,8 @@ It imports only ``rclpy`` and the standard message packages, so it runs on a sou
 from __future__ import annotations
 
 import logging
+import signal
+import threading
 from typing import Any
 
 from semnav.ros2 import qos
@@ -229,6 +231,7 @@ def run_node(settings: NodeSettings, namespace: str | None = None, use_sim_time:
              ros_args: list[str] | None = None) -> int:
     """Run the node until Ctrl-C / SIGTERM (``semnav ros2 run``); 0 on a clean stop."""
     rclpy = require_rclpy()
+    _interruptible()
     rclpy.init(args=["semnav", *(ros_args or [])], signal_handler_options=_no_signal_handlers())
     node = None
     try:
@@ -242,6 +245,17 @@ def run_node(settings: NodeSettings, namespace: str | None = None, use_sim_time:
         if rclpy.ok():
             rclpy.shutdown()
     return 0
+
+
+def _interruptible() -> None:
+    """SIGINT raises KeyboardInterrupt here even when this process was started with it ignored.
+
+    A process inherits an ignored SIGINT (a background job of a non-interactive shell, ``nohup``, some
+    supervisors) and Python then leaves it ignored, so ``ros2 launch``'s SIGINT or a bench's stop would not
+    stop the node: it would be killed later without its zero velocity or goal cancel.
+    """
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 def _no_signal_handlers() -> Any:

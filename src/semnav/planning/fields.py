@@ -207,12 +207,17 @@ def goal_disk(grid: NavGrid, center_xy: ArrayLike, radius_m: float) -> NDArray[n
 
     At least the point's own coarse cell (when it lies on the grid), so a goal always exists.
     """
-    fine = grid.fine
-    win, m = fine.disk(center_xy, radius_m)
+    win, m = grid.fine.disk(center_xy, radius_m)
+    return _coarse_goal(grid, win, m, center_xy)
+
+
+def _coarse_goal(grid: NavGrid, win: Window, fine_mask: NDArray[np.bool_], center_xy: ArrayLike) -> NDArray[np.bool_]:
+    """The coarse cells of ``grid`` holding a fine cell of ``fine_mask`` (a window ``win`` of ``grid.fine``), and
+    the coarse cell of ``center_xy`` (when it lies on the grid)."""
     out = np.zeros(grid.frame.shape, dtype=np.bool_)
-    if not win.empty and m.any():
-        rc = np.argwhere(m) + np.array([win.r0, win.c0])
-        c = grid.cell(fine.cell_to_world(rc))
+    if not win.empty and fine_mask.any():
+        rc = np.argwhere(fine_mask) + np.array([win.r0, win.c0])
+        c = grid.cell(grid.fine.cell_to_world(rc))
         ok = grid.frame.contains(c)
         out[c[ok, 0], c[ok, 1]] = True
     c0 = grid.cell(np.asarray(center_xy, dtype=np.float64).reshape(2))
@@ -239,16 +244,7 @@ def connected_goal(grid: NavGrid, center_xy: ArrayLike, radius_m: float, passabl
         return goal_disk(grid, center_xy, radius_m)
     part = m & np.asarray(passable[win.slices], dtype=np.bool_)
     lab, _ = ndimage.label(part, structure=np.ones((3, 3), dtype=bool))
-    keep = lab == lab[c[0] - win.r0, c[1] - win.c0]
-    out = np.zeros(grid.frame.shape, dtype=np.bool_)
-    rc = np.argwhere(keep) + np.array([win.r0, win.c0])
-    cc = grid.cell(fine.cell_to_world(rc))
-    ok = grid.frame.contains(cc)
-    out[cc[ok, 0], cc[ok, 1]] = True
-    c0 = grid.cell(np.asarray(center_xy, dtype=np.float64).reshape(2))
-    if grid.frame.contains(c0):
-        out[c0[0], c0[1]] = True
-    return out
+    return _coarse_goal(grid, win, lab == lab[c[0] - win.r0, c[1] - win.c0], center_xy)
 
 
 def frontier_fields(grid: NavGrid, robot_xy: ArrayLike, goals: list[NDArray[np.bool_]],

@@ -95,12 +95,20 @@ def view_scores(task: HouseTask, pose: Pose2D, fields: dict[str, object]) -> NDA
     return out
 
 
-def poses(task: HouseTask, rng: np.random.Generator, count: int) -> Iterator[Pose2D]:
-    """``count`` camera poses on navigable cells: half aimed at a target instance, half at random."""
+def poses(task: HouseTask, rng: np.random.Generator, count: int,
+          focus: Sequence[str] = ()) -> Iterator[Pose2D]:
+    """``count`` camera poses on navigable cells: half aimed at a target instance, half at random.
+
+    With ``focus`` (category names) the aimed half looks at instances of those categories only, when the
+    house has any (more views of rare or confused targets); without it, at any target instance.
+    """
     grid = task.grid
     free = np.argwhere(grid.navigable)
     world = grid.to_world(free)
     targets = [o for o in task.house.objects if o.category in TARGET_CATEGORIES]
+    focused = [o for o in targets if o.category in focus]
+    if focused:
+        targets = focused
     for k in range(count):
         if targets and k % 2 == 0:
             ob = targets[int(rng.integers(len(targets)))]
@@ -116,7 +124,8 @@ def poses(task: HouseTask, rng: np.random.Generator, count: int) -> Iterator[Pos
         yield Pose2D(float(x), float(y), float(rng.uniform(-math.pi, math.pi)))
 
 
-def render_house(house: House, sim: SimConfig, rng: np.random.Generator, count: int) -> dict[str, NDArray[np.generic]]:
+def render_house(house: House, sim: SimConfig, rng: np.random.Generator, count: int,
+                 focus: Sequence[str] = ()) -> dict[str, NDArray[np.generic]]:
     """The frames of one house (module docstring's arrays)."""
     task = HouseTask(house, sim.occupancy, sim.camera_height, sim.success_distance, sim.visibility)
     fields: dict[str, object] = {}
@@ -128,7 +137,7 @@ def render_house(house: House, sim: SimConfig, rng: np.random.Generator, count: 
     rgbs, clss, depths, scores, ps = [], [], [], [], []
     w, h = INPUT_SIZE
     with Renderer(house, sim.camera, lighting(rng)) as r:
-        for pose in poses(task, rng, count):
+        for pose in poses(task, rng, count, focus):
             f = r.render(pose)
             sy = np.linspace(0, f.rgb.shape[0] - 1, h).round().astype(int)
             sx = np.linspace(0, f.rgb.shape[1] - 1, w).round().astype(int)
@@ -163,6 +172,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--frames", type=int, default=40, help="frames per procedural house (x2 per ProcTHOR house)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--render-size", default="320x240")
+    p.add_argument("--focus", action="append", default=[], choices=TARGET_CATEGORIES,
+                   help="aim the aimed half of the poses at this category's instances (repeatable)")
     args = p.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(message)s")
     rw, rh = (int(v) for v in args.render_size.split("x"))
@@ -174,7 +185,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         count = args.frames if house.id.startswith("proc-") else 2 * args.frames
         hrng = np.random.default_rng([args.seed, k])
         if not path.exists():
-            np.savez_compressed(path, **render_house(house, sim, hrng, count))
+            np.savez_compressed(path, **render_house(house, sim, hrng, count, args.focus))
         index.append({"file": path.name, "house": house.id, "frames": count})
         log.info("%s: %s, %d frames", path.name, house.id, count)
         (args.out / "index.json").write_text(json.dumps({"seed": args.seed, "argv": list(argv or sys.argv[1:]),

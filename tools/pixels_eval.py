@@ -37,11 +37,12 @@ from semnav.scoring.learned import LearnedScorer
 MAX_RANGE_M = 5.0
 
 
-def evaluate(files: Sequence[Path], net: PixelsNet) -> dict[str, Any]:
-    """The figures of the module docstring over the frames of ``files``."""
+def evaluate(files: Sequence[Path], net: PixelsNet, config: LearnedDetectorConfig | None = None) -> dict[str, Any]:
+    """The figures of the module docstring over the frames of ``files`` (the detector with ``config``,
+    default: the agent's default settings)."""
     from scipy.stats import spearmanr
 
-    det = LearnedDetector(LearnedDetectorConfig(), net=net)
+    det = LearnedDetector(config or LearnedDetectorConfig(), net=net)
     scorer = LearnedScorer(net=net)
     k = len(CLASSES)
     conf = np.zeros((k, k), dtype=np.int64)
@@ -143,9 +144,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--card", type=Path, default=None, help="store the figures in this card under --key")
     p.add_argument("--key", default="validation")
     p.add_argument("--sheet", type=Path, default=None, help="also write a PNG of frames: RGB | truth | prediction")
+    p.add_argument("--pixel-threshold", type=float, default=None, help="detector setting (default: the agent's)")
+    p.add_argument("--min-score", type=float, default=None, help="detector setting (default: the agent's)")
     args = p.parse_args(argv)
     files = [f for d in args.data for f in sorted(d.glob("*.npz"))]
-    fig = evaluate(files, PixelsNet(args.model))
+    base = LearnedDetectorConfig()
+    config = LearnedDetectorConfig(pixel_threshold=args.pixel_threshold or base.pixel_threshold,
+                                   min_score=args.min_score or base.min_score)
+    fig = evaluate(files, PixelsNet(args.model), config)
+    fig["detector"] = {"pixel_threshold": config.pixel_threshold, "min_score": config.min_score,
+                       "min_area_frac": config.min_area_frac}
     index = [json.loads((d / "index.json").read_text()) for d in args.data if (d / "index.json").exists()]
     fig["data"] = [{"command": "tools/pixels_data.py " + " ".join(i.get("argv", [])), "seed": i.get("seed"),
                     "houses": [h["house"] for h in i.get("houses", [])]} for i in index]

@@ -36,6 +36,7 @@ from semnav.pixels import CLASSES, INPUT_SIZE, to_input
 log = logging.getLogger("pixels_train")
 
 CLASS_WEIGHTS = (0.5, 3.0, 3.0, 3.0, 3.0, 3.0, 3.0)
+"""The class weights of ``--class-weights fixed`` (the first shipped weights' training)."""
 
 
 def make_net(width: int = 16) -> Any:
@@ -104,14 +105,15 @@ def augment(rgb: np.ndarray, cls: np.ndarray, rng: np.random.Generator) -> tuple
     return np.clip(x, 0, 255), cls
 
 
-def losses(net: Any, rgb: np.ndarray, cls: np.ndarray, score: np.ndarray) -> tuple[Any, Any]:
-    """(segmentation loss, score loss) of a batch (float rgb 0..255)."""
+def losses(net: Any, rgb: np.ndarray, cls: np.ndarray, score: np.ndarray,
+           weights: Sequence[float] = CLASS_WEIGHTS) -> tuple[Any, Any]:
+    """(segmentation loss with class ``weights``, score loss) of a batch (float rgb 0..255)."""
     import torch
 
     x = torch.from_numpy(to_input(rgb))
     logits, pred = net(x)
     seg = torch.nn.functional.cross_entropy(logits, torch.from_numpy(cls.astype(np.int64)),
-                                            weight=torch.tensor(CLASS_WEIGHTS))
+                                            weight=torch.tensor(list(weights)))
     t = torch.from_numpy(np.nan_to_num(score, nan=0.0))
     m = torch.from_numpy(np.isfinite(score).astype(np.float32))
     bce = torch.nn.functional.binary_cross_entropy(pred.clamp(1e-5, 1 - 1e-5), t, reduction="none")
@@ -140,20 +142,62 @@ def export(net: Any, path: Path) -> None:
                       opset_version=17, dynamo=False)
 
 
+def split_files(args: argparse.Namespace) -> tuple[list[Path], list[Path]]:
+    """(training files, check files): the last ``--holdout`` files of the first ``--data`` folder, the files of the
+    ``--check-house`` houses in any ``--data`` folder and every file of the ``--check`` folders are check files."""
+    first = sorted(args.data[0].glob("*.npz"))
+    hold = set(first[-args.holdout:] if args.holdout else [])
+    for d in args.data:
+        index = json.loads((d / "index.json").read_text()) if (d / "index.json").exists() else {}
+        hold |= {d / h["file"] for h in index.get("houses", []) if h["house"] in args.check_house}
+    train_files = [f for d in args.data for f in sorted(d.glob("*.npz")) if f not in hold]
+    check = sorted(hold) + [f for d in args.check for f in sorted(d.glob("*.npz"))]
+    return train_files, check
+
+
+def class_weights(spec: str, cls: np.ndarray) -> tuple[float, ...]:
+    """The loss's class weights: ``fixed`` (:data:`CLASS_WEIGHTS`), ``sqrt`` (background 0.5, class k
+    0.5 * sqrt(share of background / share of k) of the training pixels: rarer classes weigh more) or a
+    comma list of len(CLASSES) numbers."""
+    if spec == "fixed":
+        return CLASS_WEIGHTS
+    if spec == "sqrt":
+        share = np.bincount(cls.ravel(), minlength=len(CLASSES)).astype(np.float64)
+        share = np.maximum(share / share.sum(), 1e-6)
+        return tuple(round(float(0.5 * np.sqrt(share[0] / v)), 3) for v in share)
+    w = tuple(float(v) for v in spec.split(","))
+    if len(w) != len(CLASSES):
+        raise SystemExit(f"--class-weights needs {len(CLASSES)} numbers, got {spec!r}")
+    return w
+
+
+def check_losses(net: Any, val: dict[str, np.ndarray], weights: Sequence[float]) -> dict[str, float]:
+    """Mean segmentation and score loss over the check frames (no augmentation)."""
+    import torch
+
+    net.eval()
+    with torch.no_grad():
+        vs = [losses(net, val["rgb"][i:i + 64].astype(np.float32), val["cls"][i:i + 64], val["score"][i:i + 64],
+                     weights) for i in range(0, len(val["rgb"]), 64)]
+    return {"check_seg_loss": float(np.mean([float(a) for a, _ in vs])),
+            "check_score_loss": float(np.mean([float(s) for _, s in vs]))}
+
+
 def train(args: argparse.Namespace) -> dict[str, Any]:
-    """Train and export; returns the card's training part."""
+    """Train and export; returns the card's training part. Ctrl-C (SIGINT) ends the training early and still
+    exports; with ``--save-state`` the torch weights are saved (and the ONNX exported) after every epoch."""
     import torch
 
     torch.manual_seed(args.seed)
     torch.set_num_threads(args.threads)
     rng = np.random.default_rng(args.seed)
-    first = sorted(args.data[0].glob("*.npz"))
-    hold = first[-args.holdout:] if args.holdout else []
-    train_files = [f for d in args.data for f in sorted(d.glob("*.npz")) if f not in hold]
+    train_files, hold = split_files(args)
     data = load(train_files)
     val = load(hold) if hold else None
+    weights = class_weights(args.class_weights, data["cls"])
     n = len(data["rgb"])
-    log.info("%d training frames from %d houses, %d check frames", n, len(train_files), 0 if val is None else len(val["rgb"]))
+    log.info("%d training frames from %d houses, %d check frames; class weights %s", n, len(train_files),
+             0 if val is None else len(val["rgb"]), weights)
     net = make_net(args.width)
     if args.init is not None:  # continue a training: the torch weights a --save-state wrote
         net.load_state_dict(torch.load(args.init, map_location="cpu"))
@@ -162,49 +206,49 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
     steps_per_epoch = max(1, n // args.batch)
     total = args.epochs * steps_per_epoch
     t0, c0 = time.time(), time.process_time()
-    history = []
+    history: list[dict[str, Any]] = []
     step = 0
-    stop = False
+    args.out.mkdir(parents=True, exist_ok=True)
     for epoch in range(args.epochs):
         net.train()
         order = rng.permutation(n)
         seg_sum = sc_sum = 0.0
-        for b in range(steps_per_epoch):
-            idx = np.sort(order[b * args.batch:(b + 1) * args.batch])
-            x, c = augment(data["rgb"][idx], data["cls"][idx], rng)
-            seg, sc = losses(net, x, c, data["score"][idx])
-            loss = seg + args.score_weight * sc
-            opt.zero_grad()
-            loss.backward()
-            for g in opt.param_groups:
-                g["lr"] = learning_rate(args.lr, max(step / total, (time.time() - t0) / (60.0 * args.minutes)))
-            opt.step()
-            step += 1
-            seg_sum += float(seg.detach())
-            sc_sum += float(sc.detach())
-            if time.time() - t0 > args.minutes * 60:
-                stop = True
-                break
-        entry = {"epoch": epoch, "steps": step, "seg_loss": seg_sum / (b + 1), "score_loss": sc_sum / (b + 1),
-                 "wall_s": round(time.time() - t0),
-                 "cpu_s": round(time.process_time() - c0)}
+        b, stop = 0, False
+        try:
+            for b in range(steps_per_epoch):
+                idx = np.sort(order[b * args.batch:(b + 1) * args.batch])
+                x, c = augment(data["rgb"][idx], data["cls"][idx], rng)
+                seg, sc = losses(net, x, c, data["score"][idx], weights)
+                opt.zero_grad()
+                (seg + args.score_weight * sc).backward()
+                for g in opt.param_groups:
+                    g["lr"] = learning_rate(args.lr, max(step / total, (time.time() - t0) / (60.0 * args.minutes)))
+                opt.step()
+                step += 1
+                seg_sum += float(seg.detach())
+                sc_sum += float(sc.detach())
+                if time.time() - t0 > args.minutes * 60:
+                    stop = True
+                    break
+        except KeyboardInterrupt:
+            log.info("interrupted: exporting the weights so far")
+            stop = True
+        entry: dict[str, Any] = {"epoch": epoch, "steps": step, "seg_loss": seg_sum / (b + 1),
+                                 "score_loss": sc_sum / (b + 1), "wall_s": round(time.time() - t0),
+                                 "cpu_s": round(time.process_time() - c0)}
         if val is not None:
-            net.eval()
-            with torch.no_grad():
-                vs = [losses(net, val["rgb"][i:i + 64].astype(np.float32), val["cls"][i:i + 64], val["score"][i:i + 64])
-                      for i in range(0, len(val["rgb"]), 64)]
-            entry["check_seg_loss"] = float(np.mean([float(a) for a, _ in vs]))
-            entry["check_score_loss"] = float(np.mean([float(s) for _, s in vs]))
+            entry.update(check_losses(net, val, weights))
         history.append(entry)
         log.info("%s", json.dumps(entry))
+        if args.save_state is not None:
+            torch.save(net.state_dict(), args.save_state)
+            export(net, args.out / "pixels.onnx")
         if stop:
             break
-    args.out.mkdir(parents=True, exist_ok=True)
-    if args.save_state is not None:
-        torch.save(net.state_dict(), args.save_state)
     export(net, args.out / "pixels.onnx")
-    return {"params": int(params), "width": args.width, "train_seed": args.seed,
+    return {"params": int(params), "width": args.width, "train_seed": args.seed, "class_weights": list(weights),
             "data": [data_card(d, hold) for d in args.data],
+            "check": [data_card(d, sorted(d.glob("*.npz"))) for d in args.check],
             "train_command": "tools/pixels_train.py " + " ".join(sys.argv[1:]),
             "frames": n, "history": history, "torch": torch.__version__,
             "init": None if args.init is None else str(args.init)}
@@ -232,6 +276,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--width", type=int, default=16)
     p.add_argument("--score-weight", type=float, default=1.0)
     p.add_argument("--holdout", type=int, default=4, help="last house files kept out for the check loss")
+    p.add_argument("--check", type=Path, action="append", default=[],
+                   help="a data folder of check frames only (training-side houses never trained on; repeatable)")
+    p.add_argument("--check-house", action="append", default=[],
+                   help="a house id (as in a --data folder's index.json) kept out of training for the check loss")
+    p.add_argument("--class-weights", default="fixed", help="fixed, sqrt, or a comma list (see class_weights)")
     p.add_argument("--threads", type=int, default=1)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--init", type=Path, default=None, help="start from these torch weights (a --save-state file)")

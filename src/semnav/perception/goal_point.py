@@ -9,7 +9,8 @@ detection within ``associate_m`` of the tracked point confirms and refines it; t
 point was in view at close range but not detected, or when fewer than half of the last
 ``window`` close in-view frames detected it (how intermittent false positives are shed). Stopping
 needs :meth:`GoalTracker.ready_to_stop`: a detection in this frame and in at least 80% of the last
-4 to 6 close in-view frames.
+4 to 6 close in-view frames. When nothing else is left to look for, :meth:`GoalTracker.reinstate`
+brings back a goal dropped after it was confirmed (once per place).
 """
 
 from __future__ import annotations
@@ -251,6 +252,8 @@ class GoalTracker:
         self.rejected: list[NDArray[np.float64]] = []
         self._revival: list[int] = []  # per rejected point: consecutive frames with a detection there
         self.banned: list[NDArray[np.float64]] = []
+        self.dropped: list[_Track] = []  # tracks rejected, banned or forgotten so far, for reinstate()
+        self._reinstated: list[NDArray[np.float64]] = []
 
     @property
     def point(self) -> NDArray[np.float64] | None:
@@ -381,6 +384,7 @@ class GoalTracker:
         if reject:
             self.rejected.append(t.point.copy())
             self._revival.append(0)
+        self.dropped.append(t)
         self._tracks = [x for x in self._tracks if x is not t]
         if self._active is t:
             self._active = None
@@ -390,6 +394,42 @@ class GoalTracker:
         ``revive_after`` frames in a row)."""
         if self._active is not None:
             self._drop(self._active, reject=True)
+
+    def reinstate(self, pose: Pose2D) -> NDArray[np.float64] | None:
+        """Make a goal hypothesis the active goal: one dropped earlier (rejected, banned, or a
+        detection too rare to confirm and forgotten) or not confirmed yet; one whose place
+        (``associate_m``) was reinstated least often, then the one detected most often, then the
+        nearest (the caller bounds how often this is done).
+
+        A last resort, for when nothing else is left to look for (the house explored): a true
+        target the verifier said no to, whose approach failed once, or that was in view for one
+        frame only, is the best hypothesis left. The place is forgiven (no longer rejected or
+        banned); the new track starts with ``min_hits`` detections and no close views, so a STOP
+        there needs new detections. Returns its (2,) episode-frame point, or None (a goal is
+        active, or there is no hypothesis).
+        """
+        candidates = self.dropped + self._tracks
+        if self._active is not None or not candidates:
+            return None
+        r = self.config.associate_m
+
+        def key(t: _Track) -> tuple[int, int, float]:
+            times = sum(1 for q in self._reinstated if np.linalg.norm(t.point - q) < r)
+            return -times, t.hits, -float(np.hypot(t.point[0] - pose.x, t.point[1] - pose.y))
+
+        best = max(candidates, key=key)
+        p = best.point.copy()
+        self._reinstated.append(p)
+        self.dropped = [t for t in self.dropped if np.linalg.norm(t.point - p) >= r]
+        keep = [i for i, q in enumerate(self.rejected) if np.linalg.norm(q - p) >= r]
+        self.rejected = [self.rejected[i] for i in keep]
+        self._revival = [self._revival[i] for i in keep]
+        self.banned = [q for q in self.banned if np.linalg.norm(q - p) >= r]
+        self._tracks = [t for t in self._tracks if np.linalg.norm(t.point - p) >= r]
+        self._active = _Track(point=p.copy(), heights=best.heights, id=self._next_id, hits=self.config.min_hits)
+        self._next_id += 1
+        self._tracks.append(self._active)
+        return p
 
     def ban(self) -> None:
         """Drop the active goal and ignore detections within ``associate_m`` of it for the rest of

@@ -22,7 +22,7 @@ from semnav.sim.houses import HouseList
 
 SMALL = replace(SimConfig(), width=64, height=48)
 RECORD_KEYS = ["plans", "defers", "blacklists", "score_calls", "scores_late", "scores_fused", "scores_fallback",
-               "scores_out", "score_skips_busy", "verify_calls", "verify_rejects", "verify_bans"]
+               "scores_out", "score_skips_busy", "verify_calls", "verify_rejects", "verify_bans", "revisits"]
 """``agent_counters`` in today's records, in their order."""
 
 

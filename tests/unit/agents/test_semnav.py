@@ -138,7 +138,7 @@ def _run_stuck(env, cfg: SemNavConfig, max_steps: int) -> tuple[SemNavAgent, _Al
 
 
 def test_unreachable_frontiers_are_blacklisted_not_looped_on(env) -> None:
-    cfg = replace(SemNavConfig(), initial_spin=False, last_looks=0, frontier_failures=1)
+    cfg = replace(SemNavConfig(), initial_spin=False, last_looks=0, revisits=0, frontier_failures=1)
     agent, stuck, action, _ = _run_stuck(env, cfg, 6)
     ids = [k[1] for k in stuck.goals]  # every field handed over, in order, duplicates kept
     assert len(ids) >= 2, "the agent should have tried several frontiers"
@@ -183,7 +183,8 @@ def test_before_giving_up_it_looks_around_once(env) -> None:
 
 
 def test_a_stuck_frontier_is_set_aside_first_and_blacklisted_on_the_second_failure(env) -> None:
-    cfg = replace(SemNavConfig(), initial_spin=False, last_looks=0, frontier_failures=2, unreachable_retry_steps=0)
+    cfg = replace(SemNavConfig(), initial_spin=False, last_looks=0, revisits=0, frontier_failures=2,
+                  unreachable_retry_steps=0)
     agent, stuck, action, _ = _run_stuck(env, cfg, 10)
     ids = [k[1] for k in stuck.goals]
     counts = {i: ids.count(i) for i in set(ids)}

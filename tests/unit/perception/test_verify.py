@@ -115,3 +115,66 @@ def test_a_chair_called_a_bed_from_every_view_is_not_stopped_at_with_verificatio
     else:
         assert rec.success and end[0] > 4.0  # banned the chair, found the bed
         assert agent.planning_stats["verify_rejects"] >= 1
+
+
+def test_a_dropped_goal_is_reinstated_as_a_last_resort() -> None:
+    cam = CameraSpec()
+    pose = Pose2D(0.0, 0.0, 0.0)
+    t = GoalTracker(TrackerConfig(min_hits=2))
+    assert t.reinstate(pose) is None  # no hypothesis at all
+    a, b, c = np.array([2.0, 0.0]), np.array([2.0, 2.5]), np.array([-1.5, -1.5])
+    for _ in range(3):  # a: confirmed after 3 detections, then banned (two "no"s)
+        t.update([a], pose, cam)
+    t.ban()
+    for _ in range(2):  # b: confirmed after 2, then rejected
+        t.update([b], pose, cam)
+    t.reject()
+    t.update([c], pose, cam)  # c: seen once, never confirmed
+    for _ in range(5):
+        t.update([a + 0.1], pose, cam)  # banned: never tracked however often it is seen
+    assert not t.confirmed
+    # the most detected place first; forgiven: it is tracked again
+    p = t.reinstate(pose)
+    assert p is not None and np.allclose(p, a) and t.confirmed and t.hits == 2
+    assert not t.ready_to_stop()  # a STOP there needs new close views
+    assert t.reinstate(pose) is None  # a goal is active
+    assert t.update([a + 0.1], pose, cam) and t.hits == 3
+    t.reject()
+    # the places not yet gone back to come next, most detected first: b, then c (one frame), then a again
+    got = []
+    for _ in range(3):
+        q = t.reinstate(pose)
+        assert q is not None
+        got.append(q)
+        t.reject()
+    assert [np.allclose(q, x, atol=0.1) for q, x in zip(got, (b, c, a))] == [True] * 3
+
+
+class _NoAtFirst:
+    """A verifier that says no to its first ``n`` questions, then answers as ``inner`` does."""
+
+    def __init__(self, inner, n: int) -> None:
+        self.inner, self.n, self.asked = inner, n, 0
+
+    def verify(self, rgb, box, target, labels=None):
+        self.asked += 1
+        return False if self.asked <= self.n else self.inner.verify(rgb, box, target, labels)
+
+    def __getattr__(self, name):
+        return getattr(self.inner, name)
+
+
+@pytest.mark.parametrize("revisits", [0, 3])
+def test_a_true_goal_banned_by_two_wrong_noes_is_gone_back_to_when_nothing_else_is_left(env, revisits: int) -> None:
+    e, sim, spec = env  # the bed next door is the only bed: once banned, the house is explored in vain
+    over = {"map": {"depth_stride": 2}, "verifier": {"name": "sim", "error_rate": 0.0}, "revisits": revisits}
+    agent = make_agent("semnav", sim.embodiment, over)
+    agent.verifier = agent.shared.verifier = _NoAtFirst(agent.shared.verifier, 2)
+    rec = run_episode(e, agent, spec, f"revisits={revisits}")
+    stats = agent.planning_stats
+    assert stats["verify_bans"] == 1  # the two wrong "no"s banned the bed
+    if revisits == 0:
+        assert not rec.success and rec.extra["final_reason"] in ("no frontier left", "no reachable frontier")
+    else:
+        assert rec.success and stats["revisits"] >= 1
+        assert stats["verify_calls"] >= 4  # asked again at the bed, and before STOP

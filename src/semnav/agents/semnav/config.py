@@ -59,6 +59,13 @@ class SemNavConfig:
             map's height columns this close to it (the surface the point lies on), metres.
         last_looks: before a STOP for want of frontiers, turn once around in place to look again
             (once per spot, at most this many times an episode; 0: stop at once).
+        revisits: with no frontier left (after the last looks), go back to a goal hypothesis before
+            the STOP: a goal dropped (the verifier said no, its approach failed, it was missed in
+            view) or a detection too rare to confirm; places gone back to least often first, then
+            the most detected; at most this many
+            an episode (0: stop at once;
+            :meth:`~semnav.perception.goal_point.GoalTracker.reinstate`). A stand-in verifier that
+            errs 1 time in 10 says no twice to a true target about once in 100 goals.
         frontier_failures: a frontier whose way failed this many times (the follower stuck, or an
             escape after collisions) is blacklisted; before that it is set aside like an unreachable one.
         mark_collisions: after a collision, also mark obstacle points in front on the map (a 0.24 m
@@ -108,6 +115,7 @@ class SemNavConfig:
     margin_cost: float = 1.0
     sight_ignore_m: float = 0.1
     last_looks: int = 2
+    revisits: int = 3
     frontier_failures: int = 2
     mark_collisions: bool = False
     initial_spin: bool = True
@@ -131,8 +139,9 @@ class SemNavConfig:
             raise ValueError(f"verify_bans_after must be >= 1, got {self.verify_bans_after}")
         if self.plan_every < 1 or self.score_every < 1 or self.escape_after_collisions < 1:
             raise ValueError("plan_every, score_every and escape_after_collisions must be >= 1")
-        if self.last_looks < 0 or self.frontier_failures < 1:
-            raise ValueError(f"need last_looks >= 0 and frontier_failures >= 1, got {self.last_looks}, {self.frontier_failures}")
+        if self.last_looks < 0 or self.revisits < 0 or self.frontier_failures < 1:
+            raise ValueError(f"need last_looks >= 0, revisits >= 0 and frontier_failures >= 1, got {self.last_looks}, "
+                             f"{self.revisits}, {self.frontier_failures}")
         if self.bridge_cells < 0 or self.unreachable_retry_steps < 0 or self.approach_open_radius_m < 0:
             raise ValueError("bridge_cells, unreachable_retry_steps and approach_open_radius_m must be >= 0")
         if self.frontier_goal not in ("disk", "connected"):

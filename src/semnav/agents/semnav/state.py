@@ -33,6 +33,7 @@ class Counters:
         verify_calls: questions to the verifier.
         verify_rejects: goals the verifier's answers rejected ...
         verify_bans: ... and those among them whose place was banned.
+        revisits: goals dropped earlier and gone back to with no frontier left (``agent.revisits``).
         cyclic_skips: frontiers the acyclic enforcer skipped (None: not counted, the selection rule
             is not ``vlfm``).
     """
@@ -49,6 +50,7 @@ class Counters:
     verify_calls: int = 0
     verify_rejects: int = 0
     verify_bans: int = 0
+    revisits: int = 0
     cyclic_skips: int | None = None
 
     def add_cyclic_skips(self, n: int) -> None:

@@ -6,12 +6,14 @@ bridged ``bridge_cells`` into navigable unknown cells), so a frontier the planne
 one the controller can reach. A frontier unreachable on today's map is set aside for
 ``unreachable_retry_steps``; one whose way failed ``frontier_failures`` times, or that was reached
 without revealing anything, is blacklisted. With no frontier left the agent takes a last look
-around (:meth:`~semnav.agents.semnav.behaviours.spin.Spin.last_look`), then stops.
+around (:meth:`~semnav.agents.semnav.behaviours.spin.Spin.last_look`), goes back to a goal it
+dropped earlier (:meth:`Explore.revisit`, ``revisits``), then stops.
 """
 
 from __future__ import annotations
 
 import logging
+import math
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -20,8 +22,8 @@ from numpy.typing import NDArray
 from scipy import ndimage
 
 from semnav.agents.semnav.behaviours.spin import Spin
-from semnav.agents.semnav.shared import Decision, Shared
-from semnav.datatypes import Action, Mode, Pose2D
+from semnav.agents.semnav.shared import Decision, Shared, turn_toward
+from semnav.datatypes import Action, Mode, Pose2D, wrap_angle
 from semnav.errors import NoFrontiers
 from semnav.navigation.controller import NavStatus
 from semnav.planning.fields import connected_goal, frontier_fields, goal_disk
@@ -103,12 +105,40 @@ class Explore:
         return self.give_up(ep, pose, "no reachable frontier")
 
     def give_up(self, ep: EpisodeState, pose: Pose2D, why: str) -> Decision:
-        """STOP for want of frontiers, after one last look around from here (:meth:`Spin.last_look`)."""
+        """STOP for want of frontiers, after one last look around from here (:meth:`Spin.last_look`)
+        and the goals dropped earlier (:meth:`revisit`)."""
         look = self.spin.last_look(ep.spin, pose.xy, why)
         if look is not None:
             ep.explore.deferred.clear()
             return look
+        back = self.revisit(ep, pose, why)
+        if back is not None:
+            return back
         return Decision(Action.STOP, why, Mode.STOP)
+
+    def revisit(self, ep: EpisodeState, pose: Pose2D, why: str) -> Decision | None:
+        """Make a goal hypothesis (a goal dropped earlier, a detection too rare to confirm) the active
+        goal (:meth:`~semnav.perception.goal_point.GoalTracker.reinstate`), its place's verifier votes
+        forgotten, and turn toward it (the approach walks there from the next step); None when
+        ``revisits`` are used up or no such goal is left.
+
+        Nothing is lost by it: the alternative is a STOP far from any goal. A true target rejected
+        by a wrong "no" or a failed first approach, or seen in one frame only, gets a new look, from
+        closer.
+        """
+        sh = self.shared
+        if ep.counters.revisits >= sh.config.revisits:
+            return None
+        p = sh.tracker.reinstate(pose)
+        if p is None:
+            return None
+        ep.counters.revisits += 1
+        r = sh.tracker.config.associate_m
+        ep.verify.no_votes = [(q, n) for q, n in ep.verify.no_votes if float(np.linalg.norm(q - p)) >= r]
+        sh.follower.reset()
+        log.debug("%s: back to the goal dropped at %s", why, p)
+        bearing = wrap_angle(math.atan2(p[1] - pose.y, p[0] - pose.x) - pose.yaw)
+        return Decision(turn_toward(bearing), f"{why}: back to a goal hypothesis", Mode.APPROACH)
 
     def defer(self, ep: EpisodeState, fid: int) -> None:
         """Set aside a frontier that is unreachable on today's map; the map may open later."""

@@ -12,8 +12,8 @@ Besides the metrics, the record's ``extra`` keeps what failure analysis and pict
 * ``target_in_view_step``: first step whose camera image shows at least
   :data:`~semnav.measures.steps.VIEW_MIN_FRACTION` of its pixels on an instance of the target category within the camera's
   depth range (simulator truth; None if never);
-* ``saw_target_step``: first step at which the agent's step record had ``detections > 0`` (None if
-  never; absent when the agent has no detector, ``detections`` None);
+* ``saw_target_step``: first step at which the agent's step record had ``detections > 0`` or its own
+  ``saw_target_step`` (None if never; absent when the agent has no detector, ``detections`` None);
 * ``modes``: steps spent per agent :class:`~semnav.datatypes.Mode`, ``final_mode``,
   ``failure_hint`` (the last ``extra["failure_hint"]`` the agent gave), ``final_reason`` (the
   ``reason`` of the agent's last step record) and ``final_goal_point`` (its ``goal_point``, episode

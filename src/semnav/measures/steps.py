@@ -6,7 +6,8 @@
   :data:`VIEW_MIN_FRACTION` of its pixels on an instance of the target within the camera's depth
   range (simulator truth; None if never);
 * :class:`SawTarget`: ``saw_target_step``, the first step at which the agent's record had
-  ``detections > 0`` (None if never; absent for an agent without a detector, ``detections`` None);
+  ``detections > 0`` or named its own ``saw_target_step`` (a detection the verifier rejected at once
+  counts; None if never; absent for an agent without a detector, ``detections`` None);
 * :class:`Modes`: ``modes`` (steps per :class:`~semnav.datatypes.Mode`), ``final_mode``,
   ``final_reason`` and ``final_goal_point`` (episode frame, metres, rounded to mm; or None);
 * :class:`FailureHint`: ``failure_hint``, the last ``extra["failure_hint"]`` the agent gave;
@@ -132,7 +133,9 @@ class SawTarget:
         if rec is None or rec.detections is None:
             return
         self.reports = True
-        if self.step is None and rec.detections > 0:
+        # the tracked goal's detections, or the agent's own first detection: a goal the verifier
+        # rejected in the step it was confirmed leaves detections at 0, yet it was seen
+        if self.step is None and (rec.detections > 0 or rec.saw_target_step is not None):
             self.step = facts.step - 1
 
     def result(self) -> Mapping[str, Any]:

@@ -2,8 +2,8 @@
 
 The runner stores what this needs in ``EpisodeRecord.extra``:
 
-* ``saw_target_step``: first step at which the agent's info reported ``detections > 0`` (None if it
-  never did). The key is **absent** when the agent never reports ``detections`` at all.
+* ``saw_target_step``: first step at which the agent's info reported ``detections > 0`` or its own
+  ``saw_target_step`` (None if it never did). The key is **absent** when the agent never reports ``detections`` at all.
 * ``target_in_view_step``: first step at which the simulator saw a target instance in the camera
   image (ground truth; the runner records it), None if never.
 * ``collision_steps``: the step numbers (1-based) of blocked moves.

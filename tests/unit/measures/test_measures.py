@@ -155,6 +155,13 @@ def test_saw_target_uses_the_step_of_the_observation_acted_on() -> None:
     assert m.result() == {"saw_target_step": 2}
 
 
+def test_saw_target_counts_a_detection_the_agent_dropped_at_once() -> None:
+    m = SawTarget()  # the verifier rejected the goal in the step it was confirmed: no tracked detection
+    dropped = StepRecord(Mode.EXPLORE, "x", detections=0, saw_target_step=2)
+    walk([m], [agent_step(1, rec(detections=0)), agent_step(2, rec(detections=0)), agent_step(3, dropped)])
+    assert m.result() == {"saw_target_step": 2}
+
+
 def test_saw_target_is_left_out_for_an_agent_without_a_detector() -> None:
     m = SawTarget()
     walk([m], [agent_step(1, rec()), agent_step(2, rec())])

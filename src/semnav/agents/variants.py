@@ -9,7 +9,7 @@ from __future__ import annotations
 from typing import Any
 
 _VLFM_VALUE_MAP = {"confidence_floor": 0.25, "decision_threshold": 0.35}
-_PLAIN_STOP = {"stop_rule": "distance", "tracker": {"min_hits": 1}}
+_PLAIN_STOP = {"stop_rule": "distance", "tracker": {"min_hits": 1}, "revisits": 0}
 _PIXELS = {"detector": {"name": "learned"}, "scorer": {"name": "learned"}, "verifier": {"name": "none"}}
 
 VARIANTS: dict[str, dict[str, Any]] = {
@@ -47,7 +47,8 @@ VARIANTS: dict[str, dict[str, Any]] = {
   frontiers up to 16 (the exact DP's 100 ms step budget, ``benchmarks/bench_planner.py``; beyond 16 the
   16 best by Smith's ratio), re-planned every step with no stickiness, every frame scored and each
   answer awaited (``scoring.background=off``), P_S read at the frontier's waypoint cell, STOP when the
-  goal point is within 0.9 m.
+  goal point is within 0.9 m, and no going back to dropped goals when no frontier is left (``revisits=0``,
+  as ``semnav-authors`` and ``vlfm``).
 * ``semnav-authors``: the authors' public code (arnabGMU/vlfm_LSP): LSP with R_S = R_E = 1 (its
   defaults), VLFM's confidence floor 0.25 and 0.35 decision threshold, P_S the median of the non-zero V,
   VLFM's value stickiness (+0.01) and acyclic enforcer over the LSP ordering, re-planned every step,

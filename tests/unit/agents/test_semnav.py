@@ -164,6 +164,7 @@ def test_variants_are_registered_and_differ() -> None:
     assert a.map.value.read == "median_nonzero" and a.map.value.decision_threshold == 0.35 and a.selection.rule == "vlfm"
     ours = make_agent("semnav", cam).config
     assert ours.stop_rule == "confirmed" and ours.plan_every == 4 and ours.planner.config.cap == 14
+    assert ours.revisits > 0 and p.revisits == a.revisits == v.revisits == 0  # the paper's presets stop at once
     fr = make_agent("frontier", cam)
     assert fr.config.planner.name == "nearest" and not fr.config.use_values and fr.config.scorer.name == "constant"
     from semnav.errors import ConfigError

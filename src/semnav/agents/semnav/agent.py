@@ -37,6 +37,7 @@ from semnav.datatypes import (
     Pose2D,
     Privileged,
     StepRecord,
+    wrap_angle,
 )
 from semnav.interfaces import AgentBase, Detector, FrontierScorer, GoalPointExtractor, Planner, Verifier
 from semnav.mapping.episode_map import EpisodeMap
@@ -143,6 +144,7 @@ class SemNavAgent(AgentBase):
         if self.localizer is not None:
             self.localizer.reset()
         self._loc_cpu_s = 0.0
+        self._last_frame: tuple[NDArray[np.float32], Pose2D] | None = None
         self.follower.start_episode()
         self.tracker.reset()
         self.detector.reset()
@@ -156,6 +158,9 @@ class SemNavAgent(AgentBase):
         """One step: sense, then decide (see the module docstring)."""
         ep = self.episode
         obs = observation if isinstance(observation, Observation) else Observation.from_dict(observation)
+        stale = self._stale(obs)
+        if stale:
+            ep.counters.stale_frames += 1
         if self.localizer is not None:
             t0 = time.thread_time()
             obs = self._localize(obs)
@@ -163,11 +168,15 @@ class SemNavAgent(AgentBase):
         pose = obs.pose
         labels = privileged.labels if privileged is not None else None
         self.escape.check_collision(ep.escape, pose, ep.last_action, ep.last_pose)
-        self.map.update(obs)
-        score = self._score(ep, obs, labels)
-        depth_m = self.camera.denormalize_depth(obs.depth[..., 0])
-        self.follower.observe(depth_m, pose)  # a learned controller (pointnav) acts on the depth image too
-        seen = self._detect(ep, obs, depth_m, pose, labels)
+        if stale:  # the image of an earlier pose: nothing of it is placed at this one
+            score, seen = None, False
+            ep.frame_detections, ep.verify.frame_dets = (), []
+        else:
+            self.map.update(obs)
+            score = self._score(ep, obs, labels)
+            depth_m = self.camera.denormalize_depth(obs.depth[..., 0])
+            self.follower.observe(depth_m, pose)  # a learned controller (pointnav) acts on the depth image too
+            seen = self._detect(ep, obs, depth_m, pose, labels)
         d = self._decide(ep, pose, seen)
         ep.mode = d.mode
         ep.steps += 1
@@ -216,6 +225,22 @@ class SemNavAgent(AgentBase):
         return self.episode.counters.as_dict()
 
     # ------------------------------------------------------------------ sensing
+    def _stale(self, obs: Observation) -> bool:
+        """True for a late frame (``skip_stale_frames``): its depth image equals the last step's, bit for
+        bit and with some reading in it, while the odometry moved (more than 1 mm or 0.001 rad).
+
+        A camera that delivers its last frame again (a driver's dropped update) gives an image of the
+        earlier pose with the current pose; mapped there it draws the last view shifted by the step (a
+        wall 4 m away moves 2 m sideways after a 30 degree turn), and its detections land at the wrong
+        place. Without noise two steps never share a depth image with a moved pose (a blocked move,
+        whose image is the same, does not move the pose), so the rule never fires there."""
+        last, self._last_frame = self._last_frame, (obs.depth, obs.pose)
+        if not self.config.skip_stale_frames or last is None:
+            return False
+        depth, pose = last
+        moved = pose.distance_to(obs.pose) > 1e-3 or abs(wrap_angle(pose.yaw - obs.pose.yaw)) > 1e-3
+        return moved and depth.shape == obs.depth.shape and bool(obs.depth.any()) and np.array_equal(depth, obs.depth)
+
     def _localize(self, obs: Observation) -> Observation:
         """The observation with its GPS and compass corrected by the scan matcher (``localization=scan_match``)."""
         assert self.localizer is not None and self._scan_projector is not None

@@ -96,6 +96,9 @@ class SemNavConfig:
             ``scan_match`` (each depth frame matched against the agent's own obstacle map to correct a
             drifting odometry, :mod:`semnav.mapping.localization`; docs/noise.md).
         scan_match: the scan matcher's settings (with ``localization=scan_match``).
+        skip_stale_frames: a late frame (its depth image the last step's exactly, the pose moved) is left
+            out of the map, the scorer and the detector (:meth:`SemNavAgent._stale`; it never fires
+            without noise). False: it is used at the current pose as before.
     """
 
     scorer: Choice = choice_field("scorer", "sim")
@@ -131,6 +134,7 @@ class SemNavConfig:
     unreachable_retry_steps: int = 25
     localization: str = "odometry"
     scan_match: ScanMatchConfig = field(default_factory=ScanMatchConfig)
+    skip_stale_frames: bool = True
 
     def __post_init__(self) -> None:
         if not (self.stop_radius_m > 0 and self.grid_cell_m > 0 and self.waypoint_tolerance_m > 0):

@@ -36,6 +36,8 @@ class Counters:
         revisits: goals dropped earlier and gone back to with no frontier left (``agent.revisits``).
         cyclic_skips: frontiers the acyclic enforcer skipped (None: not counted, the selection rule
             is not ``vlfm``).
+        stale_frames: late frames left out of the map and the detector (``skip_stale_frames``); in the
+            record only when there was one.
     """
 
     plans: int = 0
@@ -52,6 +54,7 @@ class Counters:
     verify_bans: int = 0
     revisits: int = 0
     cyclic_skips: int | None = None
+    stale_frames: int = 0
 
     def add_cyclic_skips(self, n: int) -> None:
         """Count ``n`` more skips of the acyclic enforcer (counted from 0 if not counted yet)."""
@@ -62,6 +65,8 @@ class Counters:
         out = dataclasses.asdict(self)
         if out["cyclic_skips"] is None:
             del out["cyclic_skips"]
+        if not out["stale_frames"]:
+            del out["stale_frames"]
         return out
 
 

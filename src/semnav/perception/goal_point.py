@@ -254,6 +254,7 @@ class GoalTracker:
         self.banned: list[NDArray[np.float64]] = []
         self.dropped: list[_Track] = []  # tracks rejected, banned or forgotten so far, for reinstate()
         self._reinstated: list[NDArray[np.float64]] = []
+        self._unheeded: list[_Obs] = []  # the latest detection ignored near each rejected or banned place
 
     @property
     def point(self) -> NDArray[np.float64] | None:
@@ -360,6 +361,10 @@ class GoalTracker:
         """Drop detections at rejected points, unless one is seen ``revive_after`` frames in a row
         (a real target that was only intermittently visible earlier): then it is tracked again."""
         cfg = self.config
+        for p in points:
+            if any(np.linalg.norm(p[0] - b) < cfg.associate_m for b in [*self.banned, *self.rejected]):
+                self._unheeded = [q for q in self._unheeded if np.linalg.norm(q[0] - p[0]) >= cfg.associate_m]
+                self._unheeded.append((p[0].copy(), p[1]))
         points = [p for p in points if all(np.linalg.norm(p[0] - b) >= cfg.associate_m for b in self.banned)]
         keep: list[_Obs] = []
         seen: set[int] = set()
@@ -403,9 +408,10 @@ class GoalTracker:
 
         A last resort, for when nothing else is left to look for (the house explored): a true
         target the verifier said no to, whose approach failed once, or that was in view for one
-        frame only, is the best hypothesis left. The place is forgiven (no longer rejected or
-        banned); the new track starts with ``min_hits`` detections and no close views, so a STOP
-        there needs new detections. Returns its (2,) episode-frame point, or None (a goal is
+        frame only, is the best hypothesis left. Its point is the latest detection there that was
+        ignored since (the place was rejected or banned), else the dropped track's. The place is
+        forgiven (no longer rejected or banned); the new track starts with ``min_hits`` detections
+        and no close views, so a STOP there needs new detections. Returns its (2,) episode-frame point, or None (a goal is
         active, or there is no hypothesis).
         """
         candidates = self.dropped + self._tracks
@@ -418,7 +424,11 @@ class GoalTracker:
             return -times, t.hits, -float(np.hypot(t.point[0] - pose.x, t.point[1] - pose.y))
 
         best = max(candidates, key=key)
-        p = best.point.copy()
+        p, heights = best.point.copy(), best.heights
+        later = [q for q in self._unheeded if np.linalg.norm(q[0] - p) < r]
+        if later:  # seen there again since it was dropped (from elsewhere, often nearer): that point
+            p, heights = later[-1][0].copy(), _union(heights, later[-1][1])
+        self._unheeded = [q for q in self._unheeded if np.linalg.norm(q[0] - p) >= r]
         self._reinstated.append(p)
         self.dropped = [t for t in self.dropped if np.linalg.norm(t.point - p) >= r]
         keep = [i for i, q in enumerate(self.rejected) if np.linalg.norm(q - p) >= r]
@@ -426,7 +436,7 @@ class GoalTracker:
         self._revival = [self._revival[i] for i in keep]
         self.banned = [q for q in self.banned if np.linalg.norm(q - p) >= r]
         self._tracks = [t for t in self._tracks if np.linalg.norm(t.point - p) >= r]
-        self._active = _Track(point=p.copy(), heights=best.heights, id=self._next_id, hits=self.config.min_hits)
+        self._active = _Track(point=p.copy(), heights=heights, id=self._next_id, hits=self.config.min_hits)
         self._next_id += 1
         self._tracks.append(self._active)
         return p

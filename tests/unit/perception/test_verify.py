@@ -130,12 +130,12 @@ def test_a_dropped_goal_is_reinstated_as_a_last_resort() -> None:
         t.update([b], pose, cam)
     t.reject()
     t.update([c], pose, cam)  # c: seen once, never confirmed
-    for _ in range(5):
-        t.update([a + 0.1], pose, cam)  # banned: never tracked however often it is seen
+    for k in range(5):
+        t.update([a + 0.02 * k], pose, cam)  # banned: never tracked however often it is seen
     assert not t.confirmed
-    # the most detected place first; forgiven: it is tracked again
+    # the most detected place first, at its latest (ignored) detection; forgiven: it is tracked again
     p = t.reinstate(pose)
-    assert p is not None and np.allclose(p, a) and t.confirmed and t.hits == 2
+    assert p is not None and np.allclose(p, a + 0.08) and t.confirmed and t.hits == 2
     assert not t.ready_to_stop()  # a STOP there needs new close views
     assert t.reinstate(pose) is None  # a goal is active
     assert t.update([a + 0.1], pose, cam) and t.hits == 3

@@ -77,7 +77,8 @@ class RobotConfig:
         decision_timeout_s: the longest a decision's segment runs, seconds.
         stall_s: a segment in which the robot has not moved for this long is over (blocked), seconds.
         goal_change_m, goal_change_deg: a goal pose is re-published when it moves more than this.
-        approach_offset_m: a goal pose toward a found object stops this far before it, metres.
+        approach_offset_m: a goal pose toward a found object stops this far before it, metres (while the
+            agent's path does not reach that far; then the goal is the path's end).
         motion_tolerance_m, motion_tolerance_deg: a relative motion is done within this of its target.
         control_dt_s: the control period assumed at the first step, seconds.
     """

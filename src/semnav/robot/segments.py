@@ -14,7 +14,7 @@ runner executes it as a segment until the next decision is due:
   The next decision is due once the robot has moved a step (``forward_step_m``), turned a turn
   (``turn_rad``, when the action was a turn), stalled (no motion for ``stall_s``: blocked), or after
   ``decision_timeout_s``.
-* ``goal_pose``: the goal of the plan (the chosen frontier's waypoint, a point before the goal object
+* ``goal_pose``: the goal of the plan (the chosen frontier's waypoint, a point before the goal object (near it, the end of the agent's path around it)
   facing it) for a navigation stack, whatever the agent's step on its way there (the stack plans its
   own path); the steps and turns of its other behaviours are the relative motion's end pose. A goal is
   published only when it moves by more than ``goal_change_m`` / ``goal_change_rad``. Decisions are due
@@ -53,7 +53,8 @@ class SegmentRule:
         decision_timeout_s: the longest segment, seconds.
         stall_s: a segment whose robot has not moved (1 cm, 1 degree) for this long is over (blocked).
         goal_change_m, goal_change_rad: a goal pose is re-issued when it moves more than this.
-        approach_offset_m: a goal pose toward a found object stops this far before it, facing it.
+        approach_offset_m: a goal pose toward a found object stops this far before it, facing it (while the
+            agent's path does not reach that far; then it is the path's end).
         max_steer_rad: a step forward steers as if the path's next point were at most this off the heading.
     """
 
@@ -111,16 +112,28 @@ class Segment:
         s = self.start
         if self.follows_path:
             if record.mode == Mode.APPROACH and record.goal_point is not None:
-                g = to_odom(origin, *record.goal_point)
-                d = math.hypot(g.x - s.x, g.y - s.y)
-                yaw = math.atan2(g.y - s.y, g.x - s.x)
-                k = max(d - self.rule.approach_offset_m, 0.0)
-                return GoalPose(s.x + k * math.cos(yaw), s.y + k * math.sin(yaw), yaw)
+                return self._approach_goal(to_odom(origin, *record.goal_point))
             chosen = [f for f in record.frontiers if f.id == record.chosen_frontier]
             end = to_odom(origin, *chosen[0].waypoint) if chosen else to_odom(origin, *record.path[-1])
             return GoalPose(end.x, end.y, math.atan2(end.y - s.y, end.x - s.x))
         t = self.motion.target
         return GoalPose(t.x, t.y, t.yaw)
+
+    def _approach_goal(self, g: Pose2D) -> GoalPose:
+        """The goal pose toward a found object at ``g`` (odom frame), facing it: ``approach_offset_m``
+        before it on the straight line while that point lies beyond the agent's path; once the path
+        reaches that far, the path's end (the agent's way around the object on its map: a point on the
+        straight line near the object can be inside it or behind it, and a stack snapping it to a free
+        cell may leave the robot where it is)."""
+        s = self.start
+        d = math.hypot(g.x - s.x, g.y - s.y)
+        k = max(d - self.rule.approach_offset_m, 0.0)
+        reach = sum(math.hypot(b[0] - a[0], b[1] - a[1]) for a, b in zip(self.path, self.path[1:]))
+        if k > reach:
+            yaw = math.atan2(g.y - s.y, g.x - s.x)
+            return GoalPose(s.x + k * math.cos(yaw), s.y + k * math.sin(yaw), yaw)
+        ex, ey = self.path[-1]
+        return GoalPose(ex, ey, math.atan2(g.y - ey, g.x - ex))
 
     def goal_changed(self, previous: GoalPose | None) -> bool:
         """Whether this segment's goal differs enough from ``previous`` to be published."""

@@ -11,8 +11,9 @@ import pytest
 from semnav.camera import CameraSpec
 from semnav.datatypes import Action, FrontierInfo, Mode, Observation, Pose2D, Privileged, StepRecord
 from semnav.interfaces import AgentBase
-from semnav.robot.commands import RelativeMotion, Twist
+from semnav.robot.commands import RelativeMotion, Twist, VelocityLimits
 from semnav.robot.runner import RobotConfig, RobotRunner
+from semnav.robot.segments import Segment, SegmentRule
 from semnav.robot.sensors import RobotInputError
 from semnav.robot.timing import Odometry, OdometryBuffer
 
@@ -163,3 +164,18 @@ def test_cmd_vel_follows_the_path_within_the_speed_limits_and_stop_zeroes_it() -
     assert r.status.stopped and r.status.stop_reason == "goal" and cancelled
     assert max(tw.linear_x for tw in twists) == pytest.approx(0.3) and all(tw.linear_x <= 0.3 for tw in twists)
     assert twists[-1] == Twist() and r.status.step == 3
+
+
+def test_goal_pose_near_a_found_object_follows_the_agents_path_around_it() -> None:
+    """Far from the goal point the goal pose lies on the straight line, ``approach_offset_m`` before it;
+    once the agent's path reaches that far, it is the path's end facing the goal point (the straight
+    line's point, here inside the object, was snapped back to the robot's cell and the robot stood)."""
+    rule = SegmentRule(forward_step_m=0.25, turn_rad=math.radians(30.0))
+    start, origin = Pose2D(0.0, 0.0, 0.0), Pose2D(0.0, 0.0, 0.0)
+    around = ((0.0, 0.0), (0.2, 0.3), (0.5, 0.5), (0.9, 0.5))  # around an object between robot and goal
+    near = StepRecord(mode=Mode.APPROACH, goal_point=(1.1, 0.0), path=around)
+    g = Segment(Action.TURN_LEFT, near, origin, start, 0.0, rule, VelocityLimits(), follow_turns=True).goal
+    assert (g.x, g.y) == (0.9, 0.5) and math.isclose(g.yaw, math.atan2(-0.5, 0.2))
+    far = StepRecord(mode=Mode.APPROACH, goal_point=(4.0, 0.0), path=around)
+    g = Segment(Action.MOVE_FORWARD, far, origin, start, 0.0, rule, VelocityLimits(), follow_turns=True).goal
+    assert math.isclose(g.x, 4.0 - rule.approach_offset_m) and g.y == 0.0 and g.yaw == 0.0

@@ -14,13 +14,11 @@ import subprocess
 import sys
 import threading
 from collections.abc import Callable, Iterator
-from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 import pytest
-from tests.integration.eval_helpers import SMALL, six_episodes
-from tests.unit.scoring.chat_server import TEST_KEY, ChatServer, Reply
+from tests.unit.scoring.chat_server import ChatServer, Reply
 from tests.waiting import HANG_GUARD_S
 
 from semnav.agents import make_agent
@@ -28,25 +26,8 @@ from semnav.eval.report import build_summary, summary_markdown
 from semnav.eval.runner import run_episode
 from semnav.sim.env import ObjectNavEnv
 from semnav.sim.episodes import EpisodeSpec
-from semnav.sim.houses import ProceduralHouses
 
 pytest.importorskip("openai")
-
-SIM = replace(SMALL.sim, max_steps=60)
-
-
-@pytest.fixture(autouse=True)
-def _isolated_env(monkeypatch: pytest.MonkeyPatch) -> None:
-    for var in ("HTTP_PROXY", "HTTPS_PROXY", "ALL_PROXY", "http_proxy", "https_proxy", "all_proxy",
-                "OPENAI_BASE_URL", "OPENAI_LOG"):
-        monkeypatch.delenv(var, raising=False)
-    monkeypatch.setenv("NO_PROXY", "127.0.0.1,localhost")
-    monkeypatch.setenv("OPENAI_API_KEY", TEST_KEY)
-
-
-@pytest.fixture(scope="module")
-def episode() -> EpisodeSpec:
-    return six_episodes()[0]
 
 
 @pytest.fixture
@@ -62,13 +43,6 @@ def server(gate: threading.Event) -> Iterator[ChatServer]:
     yield srv
     gate.set()
     srv.stop()
-
-
-@pytest.fixture
-def env() -> Iterator[ObjectNavEnv]:
-    e = ObjectNavEnv(ProceduralHouses(), SIM)
-    yield e
-    e.close()
 
 
 def held(gate: threading.Event, reply: Reply) -> Callable[[dict[str, Any]], Reply]:

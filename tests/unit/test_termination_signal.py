@@ -37,3 +37,14 @@ def test_terminated_carries_its_signal_and_sigint_is_none() -> None:
     assert termination_signal(info.value) == signal.SIGTERM
     with termination_as_interrupt():  # a new block forgets the last one's signal
         assert termination_signal(KeyboardInterrupt()) is None
+
+
+def test_an_inherited_ignored_sigint_interrupts_inside_and_is_ignored_again_after() -> None:
+    old = signal.signal(signal.SIGINT, signal.SIG_IGN)  # as a background job of a script starts
+    try:
+        with pytest.raises(KeyboardInterrupt) as info, termination_as_interrupt():
+            os.kill(os.getpid(), signal.SIGINT)
+        assert termination_signal(info.value) is None  # Ctrl-C's own exit status, 130
+        assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN
+    finally:
+        signal.signal(signal.SIGINT, old)

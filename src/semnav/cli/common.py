@@ -78,11 +78,17 @@ def termination_as_interrupt() -> Iterator[None]:
     """While inside, SIGTERM and SIGHUP raise :class:`Terminated` in the main thread (like SIGINT's KeyboardInterrupt).
 
     The first signal raises; the handler then goes back to the default action, so a second one ends the
-    process at once (workers still exit with their parent; see :mod:`semnav.eval.worker`).
+    process at once (workers still exit with their parent; see :mod:`semnav.eval.worker`). A SIGINT that the
+    process inherited as ignored (a background job of a script, some supervisors: Python then leaves it
+    ignored) raises KeyboardInterrupt again, so ``kill -INT``, ``timeout -s INT`` and ``ros2 launch`` stop a
+    command the way Ctrl-C does, with its records kept.
     """
     if threading.current_thread() is not threading.main_thread():
         yield
         return
+    old_int = signal.getsignal(signal.SIGINT)
+    if old_int is signal.SIG_IGN:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
 
     def handler(signum: int, frame: FrameType | None) -> None:
         signal.signal(signum, signal.SIG_DFL)
@@ -99,6 +105,8 @@ def termination_as_interrupt() -> Iterator[None]:
     finally:
         for sig, h in old.items():
             signal.signal(sig, h)
+        if old_int is signal.SIG_IGN:
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 @contextlib.contextmanager

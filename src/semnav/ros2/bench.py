@@ -194,14 +194,19 @@ def run_over_ros(plan: Ros2Plan, folder: RunFolder | None, env: dict[str, str], 
 
             labels = agent_needs_labels(plan.variant, plan.overrides)
             core = SimCore(sim, transport.kit, labels=labels)
-            driver = EpisodeDriver(core, transport, plan.bridge)
+            driver = EpisodeDriver(core, transport, plan.bridge, node_exit=proc.poll if proc is not None else None)
             transport.attach(driver)
             log.info("waiting for the node on %s", namespace or "/")
             if not transport.wait_for_node(NODE_START_S, labels):
                 dead = proc is not None and proc.poll() is not None
                 raise SemNavError("the node never came up" + (f" (it exited; see {where / 'node.log'})" if dead else
                                                                ": is `semnav ros2 run --sim-time` running on these topics?"))
-            return run_episodes(plan, driver, sim, folder)
+            try:
+                return run_episodes(plan, driver, sim, folder)
+            except SemNavError as e:
+                if proc is not None and proc.poll() is not None:
+                    raise SemNavError(f"{e} (the node's log: {where / 'node.log'})") from None
+                raise
         finally:
             if proc is not None:
                 code = stop_node(proc)

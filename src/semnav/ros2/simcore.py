@@ -175,12 +175,16 @@ class EpisodeDriver:
         transport: how they reach the node; its incoming messages must be handed to :meth:`on_status`,
             :meth:`on_command` (``"cmd_vel"``, ``"goal_pose"``, ``"action"``) and :meth:`on_cancel`.
         config: the bridge's settings.
+        node_exit: the node process's exit status, None while it runs (``Popen.poll``), when this process
+            started it: a node that exited ends the wait for its answer at once instead of after the retries.
     """
 
-    def __init__(self, core: SimCore, transport: Transport, config: SimBridgeConfig) -> None:
+    def __init__(self, core: SimCore, transport: Transport, config: SimBridgeConfig,
+                 node_exit: Callable[[], int | None] | None = None) -> None:
         self.core = core
         self.transport = transport
         self.config = config
+        self.node_exit = node_exit
         self.mode = CommandMode(config.mode)
         control_hz = float(core.sim.kinematics.control_hz)
         self.dt = 1.0 / control_hz
@@ -247,6 +251,9 @@ class EpisodeDriver:
         for _attempt in range(RETRIES):
             if self.transport.wait(done, WAIT_S):
                 return
+            code = self.node_exit() if self.node_exit is not None else None
+            if code is not None:
+                raise NodeLost(f"the node exited (status {code}) while the sim waited for {what}")
             self.log.resends += 1
             log.warning("the node did not answer (%s) in %.0f s; sending again", what, WAIT_S)
             self.transport.send(outs)

@@ -73,3 +73,31 @@ def test_the_driver_does_not_take_the_last_searchs_decision_for_this_ones() -> N
     new = {"decision": {"search": 3, "image_stamp": 0.0, "action": "TURN_LEFT"}}
     assert driver._new_decision(new) is not None and driver.log.decisions == ["TURN_LEFT"]
     assert driver._new_decision(new) is None  # taken already
+
+
+def test_a_node_that_exited_ends_the_wait_at_once() -> None:
+    from types import SimpleNamespace
+
+    from semnav.ros2.simcore import RETRIES, EpisodeDriver, NodeLost, SimBridgeConfig
+
+    class Silent:  # a transport the node never answers on
+        sent = 0
+
+        def wait(self, done: object, timeout_s: float) -> bool:
+            return False
+
+        def send(self, outs: object) -> None:
+            self.sent += 1
+
+    core = SimpleNamespace(sim=SimpleNamespace(kinematics=SimpleNamespace(control_hz=20.0)))
+    transport = Silent()
+    exits = iter([None, 1])  # running at the first miss, exited (status 1) at the second
+    driver = EpisodeDriver(core, transport, SimBridgeConfig(mode="discrete"),  # type: ignore[arg-type]
+                           node_exit=lambda: next(exits))
+    with pytest.raises(NodeLost, match=r"the node exited \(status 1\) while the sim waited for a first status"):
+        driver._wait(lambda: False, "a first status", [])
+    assert (driver.log.resends, transport.sent) == (1, 1)  # one resend while it ran, none after it exited
+    alive = EpisodeDriver(core, Silent(), SimBridgeConfig(mode="discrete"), node_exit=lambda: None)  # type: ignore[arg-type]
+    with pytest.raises(NodeLost, match="did not answer"):  # a live node that never answers: every retry, as before
+        alive._wait(lambda: False, "a first status", [])
+    assert alive.log.resends == RETRIES

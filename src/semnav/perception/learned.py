@@ -32,9 +32,10 @@ from semnav.pixels import PixelsNet, shared_net
 class LearnedDetectorConfig:
     """Knobs of the learned detector.
 
-    The defaults were chosen on the four procedural houses the training kept out for its check loss
-    (``tools/pixels_eval.py`` over 0.3-0.5): 0.5 / 0.5 finds almost no chair or sofa (the network, trained
-    for one epoch, is unsure of them), 0.3 / 0.3 takes too many views for a chair.
+    The defaults were chosen on the check split of the training side (16 procedural houses of data seed 2 and
+    three ProcTHOR train houses kept out of training; ``tools/pixels_eval.py``), as the best mean frame-level F1
+    of the six targets over (0.3, 0.3), (0.4, 0.4), (0.5, 0.5), (0.4, 0.55), (0.5, 0.65), (0.5, 0.75), (0.6, 0.8):
+    lower settings find more chairs but take other things for toilets, TVs and beds.
 
     Attributes:
         model: path of an ``.onnx`` model ("" : the shipped weights, ``semnav/data/pixels/pixels.onnx``).
@@ -44,8 +45,8 @@ class LearnedDetectorConfig:
     """
 
     model: str = ""
-    pixel_threshold: float = 0.4
-    min_score: float = 0.4
+    pixel_threshold: float = 0.6
+    min_score: float = 0.8
     min_area_frac: float = 0.0015
 
     def __post_init__(self) -> None:

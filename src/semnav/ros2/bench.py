@@ -179,8 +179,10 @@ def stop_node(proc: subprocess.Popen[bytes], timeout_s: float = 20.0) -> int:
 def run_over_ros(plan: Ros2Plan, folder: RunFolder | None, env: dict[str, str], namespace: str | None,
                  spawn: bool, out_dir: Path | None = None) -> list[EpisodeRecord]:
     """Run the plan's episodes with this process as the ROS 2 robot; with ``spawn`` the node is started too."""
+    from semnav.ros2.node import interruptible
     from semnav.ros2.simnode import RosTransport
 
+    interruptible()  # a bench started from a script stops on SIGINT too (its node does), keeping its records
     settings = node_settings(plan)
     proc = None
     with ros_context(env) as ctx:

@@ -231,7 +231,7 @@ def run_node(settings: NodeSettings, namespace: str | None = None, use_sim_time:
              ros_args: list[str] | None = None) -> int:
     """Run the node until Ctrl-C / SIGTERM (``semnav ros2 run``); 0 on a clean stop."""
     rclpy = require_rclpy()
-    _interruptible()
+    interruptible()
     rclpy.init(args=["semnav", *(ros_args or [])], signal_handler_options=_no_signal_handlers())
     node = None
     try:
@@ -247,12 +247,13 @@ def run_node(settings: NodeSettings, namespace: str | None = None, use_sim_time:
     return 0
 
 
-def _interruptible() -> None:
+def interruptible() -> None:
     """SIGINT raises KeyboardInterrupt here even when this process was started with it ignored.
 
     A process inherits an ignored SIGINT (a background job of a non-interactive shell, ``nohup``, some
     supervisors) and Python then leaves it ignored, so ``ros2 launch``'s SIGINT or a bench's stop would not
-    stop the node: it would be killed later without its zero velocity or goal cancel.
+    stop the node: it would be killed later without its zero velocity or goal cancel (and a bench would
+    go on waiting for a node that had stopped).
     """
     if threading.current_thread() is threading.main_thread():
         signal.signal(signal.SIGINT, signal.default_int_handler)

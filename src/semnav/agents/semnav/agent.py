@@ -1,6 +1,8 @@
 """The SemNav agent's loop: sense (collisions, map, scores, detections), then one behaviour decides.
 
-Each step of :meth:`SemNavAgent.act`, in this order: the collision check of the last move
+Each step of :meth:`SemNavAgent.act`, in this order: the late-frame check (a frame that repeats the last
+one while the pose moved is left out of what follows, ``skip_stale_frames``), the pose correction
+(``localization=scan_match``), the collision check of the last move
 (:class:`~.behaviours.escape.Escape`), the map update, the scorer's schedule and the fusion of the
 answers due, the controller's look at the depth image, detection and goal tracking (with the
 verifier's look at a new goal), then the first behaviour that acts: escape, approach (a confirmed

@@ -64,8 +64,8 @@ def test_detector_finds_each_target_on_the_fixed_frames(frames: dict[str, np.nda
             assert d.mask[y0:y1, x0:x1].sum() == d.mask.sum()
             pred |= d.mask
         ious.append(_iou(pred, cls == int(cat) + 1))
-    assert np.mean(ious) >= 0.4, ious
-    assert sum(i > 0.2 for i in ious) >= 4, ious
+    assert np.mean(ious) >= 0.6, ious
+    assert all(i > 0.2 for i in ious), ious  # every target, the toilet included, is found on its frame
 
 
 def test_masks_come_back_at_the_frames_size(frames: dict[str, np.ndarray]) -> None:

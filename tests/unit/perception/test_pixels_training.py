@@ -121,7 +121,7 @@ def test_split_keeps_check_houses_and_folders_out_of_training(tmp_path: Path) ->
     a, b, c = tmp_path / "a", tmp_path / "b", tmp_path / "c"
     for d, houses in ((a, ["h1", "h2", "h3"]), (b, ["h2", "h4"]), (c, ["h5"])):
         d.mkdir()
-        for k, h in enumerate(houses):
+        for k in range(len(houses)):
             (d / f"{k:04d}.npz").write_bytes(b"")
         (d / "index.json").write_text(json.dumps({"seed": 0, "argv": [], "houses": [
             {"file": f"{k:04d}.npz", "house": h, "frames": 1} for k, h in enumerate(houses)]}))

@@ -1,4 +1,4 @@
-"""Command line: ``semnav demo | eval | sweep | report | show-house | export-habitat-dataset | bench | ros2``.
+"""Command line: ``semnav demo | eval | sweep | report | compare | show-house | export-habitat-dataset | bench | ros2``.
 
 Every error a user can cause (bad option, bad setting, bad file, an output folder that is read-only,
 full, a file or another run's, a missing optional package, no EGL) ends in one clear line on stderr
@@ -15,7 +15,7 @@ written. Exit statuses:
   first, the records written so far are kept and re-running the same command resumes.
 
 The commands live in :mod:`semnav.cli.run` (``eval``, ``sweep``, ``demo``, ``export-habitat-dataset``)
-and :mod:`semnav.cli.report` (``report``, ``show-house``, ``bench``), :mod:`semnav.cli.ros2` (``ros2 run | sim |
+and :mod:`semnav.cli.report` (``report``, ``compare``, ``show-house``, ``bench``), :mod:`semnav.cli.ros2` (``ros2 run | sim |
 bench | record | replay``); what they share in
 :mod:`semnav.cli.common`.
 """
@@ -39,7 +39,7 @@ from semnav.cli.common import (
     termination_as_interrupt,
     termination_signal,
 )
-from semnav.cli.report import cmd_bench, cmd_report, cmd_show_house
+from semnav.cli.report import cmd_bench, cmd_compare, cmd_report, cmd_show_house
 from semnav.cli.ros2 import add_ros2
 from semnav.cli.run import (
     add_run_options,
@@ -64,7 +64,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _add_runs(sub: Any) -> None:
-    """``eval``, ``sweep``, ``report`` and ``demo``."""
+    """``eval``, ``sweep``, ``report``, ``compare`` and ``demo``."""
     e = sub.add_parser("eval", help="run agents on sampled episodes; write episodes.jsonl, summary.json/.md, plots")
     add_run_options(e, "eval")
     e.add_argument("--env", choices=["embedded", "habitat"], default="embedded",
@@ -98,6 +98,22 @@ def _add_runs(sub: Any) -> None:
                    help="also write the run page DIR/report/index.html (offline: summary, plots, a sortable table of "
                         "every episode, each failure's top-down picture and video)")
     r.set_defaults(func=cmd_report)
+
+    c = sub.add_parser("compare", help="paired comparison of run folders on the same episodes (e.g. one eval per "
+                       "sim.* value): SR, SPL and paired differences against the base, a curve, or one merged folder")
+    c.add_argument("base", metavar="[LABEL=]BASE", help="the base run folder (label 'base' unless given)")
+    c.add_argument("runs", nargs="+", metavar="LABEL=DIR", help="a run folder compared with the base, and its label")
+    c.add_argument("--agent", default=None, help="the agent label in every folder (default: each folder's first)")
+    c.add_argument("--common", action="store_true", help="every row on the episodes that every folder has")
+    c.add_argument("--md", default=None, metavar="FILE", help="write the table here (default: stdout)")
+    c.add_argument("--plot", default=None, metavar="PNG", help="draw SR and SPL against the --x value of each label")
+    c.add_argument("--x", action="append", default=[], metavar="LABEL=NUMBER", help="a label's x in --plot (repeatable)")
+    c.add_argument("--xlabel", default="noise multiplier", help="--plot's x axis label")
+    c.add_argument("--title", default="", help="--plot's title")
+    c.add_argument("--merge", default=None, metavar="OUT_DIR",
+                   help="also write the folders into one run folder, agent A of label L as A@L, for `semnav report "
+                        "OUT_DIR` (the folders must hold the same episodes.json.gz)")
+    c.set_defaults(func=cmd_compare)
 
     d = sub.add_parser("demo", help="one episode in a procedural house; writes a video, a top-down PNG and a summary")
     d.add_argument("--out", default="runs/demo", help="output folder (default runs/demo)")

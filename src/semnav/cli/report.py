@@ -1,4 +1,4 @@
-"""The commands that look at results and houses: ``report``, ``show-house`` and ``bench``."""
+"""The commands that look at results and houses: ``report``, ``compare``, ``show-house`` and ``bench``."""
 
 from __future__ import annotations
 
@@ -74,6 +74,42 @@ def _report_running(run_dir: Path) -> int:
     print(summary_markdown(summary_of(run_dir, recs)))
     print(f"an evaluation is writing to {run_dir}: this is its summary so far; nothing was written "
           "(it writes its summary when it ends)", file=sys.stderr)
+    return 0
+
+
+def cmd_compare(args: argparse.Namespace) -> int:
+    """``semnav compare BASE LABEL=DIR ...``: the paired table (stdout or ``--md``), ``--plot``, ``--merge``."""
+    from semnav.eval.compare import BASE_LABEL, labelled, markdown, merge, plot
+    from semnav.eval.compare import compare as compare_runs
+
+    base = labelled(args.base, BASE_LABEL)
+    runs = [labelled(item) for item in args.runs]
+    for _, d in [base, *runs]:
+        if not d.is_dir():
+            raise SemNavError(f"{d}: no such folder")
+    xs: dict[str, float] = {}
+    for item in args.x:
+        label, _, v = item.partition("=")
+        try:
+            xs[label] = float(v)
+        except ValueError:
+            raise SemNavError(f"--x {item!r}: expected LABEL=NUMBER") from None
+    if args.x and not args.plot:
+        raise SemNavError("--x is for --plot")
+    rows = compare_runs(base, runs, args.agent, args.common)
+    text = markdown(rows)
+    if args.md:
+        md = Path(args.md)
+        md.parent.mkdir(parents=True, exist_ok=True)
+        md.write_text(text, encoding="utf-8")
+        print(f"wrote {md.resolve()}", file=sys.stderr)
+    else:
+        sys.stdout.write(text)
+    if args.plot:
+        print(f"wrote {plot(rows, xs, Path(args.plot), args.xlabel, args.title).resolve()}", file=sys.stderr)
+    if args.merge:
+        out = merge([base, *runs], Path(args.merge))
+        print(f"wrote {out.resolve()} (`semnav report {args.merge}` pairs its agents)", file=sys.stderr)
     return 0
 
 

@@ -13,7 +13,7 @@ generators differ between settings; the simulated scorer draws its noise from it
 
 Only ``agent.*`` keys can be swept: a ``sim.*`` or ``sampler.*`` value changes the environment or the
 episodes themselves, which one evaluation (one env, one episode set) cannot hold; run one ``eval``
-per value instead (``tools/compare_runs.py`` pairs the folders and plots SR and SPL against the value;
+per value instead (``semnav compare`` pairs the folders and plots SR and SPL against the value;
 docs/noise.md shows the loop for the ``sim.noise.*`` multipliers). Every agent of a sweep must take every grid key, and neither ``--set`` nor the
 agent's own overrides may set a swept key (the grid would silently win).
 
@@ -107,7 +107,7 @@ def parse_grid(text: str) -> GridAxis:
     if parts[0] in _ENV_SECTIONS:
         raise ConfigError(f"{where}: only agent.* settings can be swept; {parts[0]}.* changes "
                           f"{_ENV_SECTIONS[parts[0]]}, and a sweep runs every setting on the same episodes in the "
-                          "same simulator (run one `semnav eval` per value instead; tools/compare_runs.py pairs the folders, "
+                          "same simulator (run one `semnav eval` per value instead; `semnav compare` pairs the folders, "
                           "docs/noise.md shows the loop)")
     if parts[0] != "agent" or len(parts) < 2:
         raise ConfigError(f"{where}: the key must be an agent setting, agent.KEY (e.g. agent.scorer.noise_sigma)")

@@ -61,14 +61,20 @@ def test_wrong_key_stops_the_episode_at_the_first_score(env, episode, server: Ch
 
 
 @pytest.mark.network
-def test_closed_port_stops_the_episode_at_once(env, episode) -> None:
+@pytest.mark.parametrize("background", ["off", "on"])
+def test_closed_port_stops_the_episode_at_once(env, episode, background: str) -> None:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
-    agent = agent_for(env, f"http://127.0.0.1:{port}/v1")
+    agent = agent_for(env, f"http://127.0.0.1:{port}/v1", background=background)
     with pytest.raises(VLMEndpointError, match=f"cannot connect to the VLM endpoint http://127.0.0.1:{port}/v1"):
         run_episode(env, agent, episode, "semnav")
-    assert agent.scorer.usage().requests == 1
+    agent.close()
+    requests = agent.scorer.usage().requests
+    if background == "off":
+        assert requests == 1
+    else:  # the frames asked in the steps before the first refusal came back: at most max_in_flight at once
+        assert 1 <= requests <= agent.config.scoring.max_in_flight
 
 
 def test_30_percent_failures_stop_the_episode(env, episode, server: ChatServer) -> None:

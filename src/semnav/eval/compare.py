@@ -32,6 +32,7 @@ from semnav.errors import SemNavError
 from semnav.eval.folder import CONFIG_JSON, EPISODES_FILENAME, run_records
 from semnav.eval.records import RECORDS_FILENAME, is_error
 from semnav.eval.stats import Interval, bootstrap_ci, paired_difference_ci
+from semnav.outcomes.metrics import EpisodeRecord, spl, success
 
 log = logging.getLogger(__name__)
 
@@ -74,7 +75,7 @@ def labelled(item: str, default: str | None = None) -> tuple[str, Path]:
 def outcomes(run_dir: Path, agent: str | None = None) -> dict[str, tuple[float, float]]:
     """Episode id -> (success 0/1, SPL) of the folder's agent ``agent`` (default: the folder's first).
 
-    Error records are left out. SPL is success x geodesic / max(path length, geodesic), as the reports.
+    Error records are left out; success and SPL as the reports (:mod:`semnav.outcomes.metrics`).
 
     Raises:
         SemNavError: the folder has no records, or none of ``agent``.
@@ -88,9 +89,8 @@ def outcomes(run_dir: Path, agent: str | None = None) -> dict[str, tuple[float, 
     for r in recs.rows:
         if r.get("agent") != name or is_error(r):
             continue
-        ok = bool(r["success"])
-        geo, p = float(r["geodesic_distance"]), float(r["path_length"])
-        out[str(r["episode_id"])] = (1.0 if ok else 0.0, (1.0 if geo <= 0 else geo / max(p, geo)) if ok else 0.0)
+        rec = EpisodeRecord.from_json(r)
+        out[rec.episode_id] = (success(rec), spl(rec))
     if not out:
         raise SemNavError(f"{run_dir}: no episode record of agent {name!r}")
     return out

@@ -14,8 +14,8 @@ runner executes it as a segment until the next decision is due:
   The next decision is due once the robot has moved a step (``forward_step_m``), turned a turn
   (``turn_rad``, when the action was a turn), stalled (no motion for ``stall_s``: blocked), or after
   ``decision_timeout_s``.
-* ``goal_pose``: the goal of the plan (the chosen frontier's waypoint, a point before the goal object (near it, the end of the agent's path around it)
-  facing it) for a navigation stack, whatever the agent's step on its way there (the stack plans its
+* ``goal_pose``: the goal of the plan (the chosen frontier's waypoint, a point before the goal object
+  facing it, or near it the end of the agent's path around it) for a navigation stack, whatever the agent's step on its way there (the stack plans its
   own path); the steps and turns of its other behaviours are the relative motion's end pose. A goal is
   published only when it moves by more than ``goal_change_m`` / ``goal_change_rad``. Decisions are due
   as in ``cmd_vel``.

@@ -62,8 +62,7 @@ class SemNavConfig:
         revisits: with no frontier left (after the last looks), go back to a goal hypothesis before
             the STOP: a goal dropped (the verifier said no, its approach failed, it was missed in
             view) or a detection too rare to confirm; places gone back to least often first, then
-            the most detected; at most this many
-            an episode (0: stop at once;
+            the most detected; at most this many an episode (0: stop at once;
             :meth:`~semnav.perception.goal_point.GoalTracker.reinstate`). A stand-in verifier that
             errs 1 time in 10 says no twice to a true target about once in 100 goals.
         frontier_failures: a frontier whose way failed this many times (the follower stuck, or an
